@@ -1,0 +1,88 @@
+//! monocap's video input: one [`FrameSource`] interface for every way monocap reads video, and
+//! writers for tests and the renderer.
+//!
+//! [`open`] looks at a file's content (never its extension) and picks a reader:
+//! Y4M (built in), image sequences (a folder or a printf pattern such as `frame_%05d.png`),
+//! and anything else through an `ffmpeg` child process when one is on PATH.
+//!
+//! ```no_run
+//! let mut src = monocap_video::open("clip.y4m")?;
+//! println!("{}x{} at {} fps", src.info().width, src.info().height, src.info().fps);
+//! while let Some(frame) = src.next_frame()? {
+//!     let _rgb = &frame.image;
+//! }
+//! # Ok::<(), monocap_video::VideoError>(())
+//! ```
+
+pub mod error;
+pub mod ffmpeg;
+pub mod imageseq;
+pub mod inspect;
+pub mod sniff;
+pub mod source;
+pub mod threaded;
+pub mod y4m;
+pub mod yuv;
+
+pub use error::VideoError;
+pub use ffmpeg::{FfmpegFormat, FfmpegLocation, FfmpegReader, FfmpegWriter};
+pub use imageseq::ImageSequence;
+pub use inspect::{InspectReport, inspect, inspect_with};
+pub use sniff::{Detected, detect};
+pub use source::{DecodeSummary, Frame, FrameSource, Rational, VideoInfo, decode_all};
+pub use threaded::{DecoderThread, spawn_decoder};
+pub use y4m::{Y4mReader, Y4mWriter};
+pub use yuv::Chroma;
+
+use std::path::Path;
+
+/// Choices that change how [`open_with`] reads a file.
+#[derive(Debug, Clone)]
+pub struct OpenOptions {
+    /// Where to look for ffmpeg (or [`FfmpegLocation::Disabled`] to never use it).
+    pub ffmpeg: FfmpegLocation,
+    /// Frame rate given to image sequences, which carry none of their own.
+    pub image_sequence_fps: Rational,
+    /// Decode through ffmpeg even when a built-in decoder could read the file.
+    pub prefer_ffmpeg: bool,
+}
+
+impl Default for OpenOptions {
+    fn default() -> Self {
+        Self {
+            ffmpeg: FfmpegLocation::Auto,
+            image_sequence_fps: imageseq::DEFAULT_FPS,
+            prefer_ffmpeg: false,
+        }
+    }
+}
+
+/// Opens any supported video (or image sequence) with the default options.
+pub fn open(path: impl AsRef<Path>) -> Result<Box<dyn FrameSource>, VideoError> {
+    open_with(path, &OpenOptions::default())
+}
+
+/// Opens any supported video, choosing the reader from the file's content.
+pub fn open_with(
+    path: impl AsRef<Path>,
+    opts: &OpenOptions,
+) -> Result<Box<dyn FrameSource>, VideoError> {
+    let path = path.as_ref();
+    let detected = detect(path, opts)?;
+    match detected {
+        Detected::Y4m if !opts.prefer_ffmpeg => Ok(Box::new(Y4mReader::open(path)?)),
+        Detected::ImageFolder | Detected::ImagePattern | Detected::Image(_) => Ok(Box::new(
+            ImageSequence::open(path, opts.image_sequence_fps)?,
+        )),
+        other => {
+            let description = other.description();
+            let Some(ffmpeg) = opts.ffmpeg.find() else {
+                return Err(VideoError::NeedsFfmpeg {
+                    path: path.to_path_buf(),
+                    format: description,
+                });
+            };
+            Ok(Box::new(FfmpegReader::open(path, &ffmpeg, &description)?))
+        }
+    }
+}

@@ -1,0 +1,161 @@
+//! The frame-source interface every input implements: frames in display order, streaming, with
+//! random access for the editor.
+
+use crate::VideoError;
+use monocap_core::{LumaImage, RgbImage};
+
+/// A frame rate or time base as an exact fraction (25/1, 30000/1001), so frame times never drift.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub struct Rational {
+    /// Numerator.
+    pub num: u32,
+    /// Denominator (never 0 in a valid value).
+    pub den: u32,
+}
+
+impl Rational {
+    /// `num/den`.
+    pub const fn new(num: u32, den: u32) -> Self {
+        Self { num, den }
+    }
+
+    /// The value as a float; 0 when the denominator is 0.
+    pub fn as_f64(self) -> f64 {
+        if self.den == 0 {
+            0.0
+        } else {
+            f64::from(self.num) / f64::from(self.den)
+        }
+    }
+
+    /// True when both parts are positive.
+    pub fn is_valid(self) -> bool {
+        self.num > 0 && self.den > 0
+    }
+
+    /// The fraction in lowest terms.
+    pub fn reduced(self) -> Self {
+        fn gcd(a: u32, b: u32) -> u32 {
+            if b == 0 { a } else { gcd(b, a % b) }
+        }
+        let g = gcd(self.num, self.den).max(1);
+        Self::new(self.num / g, self.den / g)
+    }
+}
+
+impl std::fmt::Display for Rational {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.den == 1 {
+            write!(f, "{}", self.num)
+        } else {
+            write!(f, "{}/{} (~{:.3})", self.num, self.den, self.as_f64())
+        }
+    }
+}
+
+/// What a source knows about its video before decoding it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct VideoInfo {
+    /// Width of delivered frames in pixels (after rotation metadata is applied).
+    pub width: u32,
+    /// Height of delivered frames in pixels (after rotation metadata is applied).
+    pub height: u32,
+    /// Frame rate; time of frame `i` is `i / fps`.
+    pub fps: Rational,
+    /// Number of frames when the container says or the index counts it.
+    pub frame_count: Option<u64>,
+    /// Container name ("Y4M", "AVI", "MP4", "image sequence", ...).
+    pub container: String,
+    /// Codec or pixel format ("yuv420p", "MJPEG", "H.264 High", ...).
+    pub codec: String,
+    /// Which decoder delivers the frames ("built-in Y4M", "ffmpeg 6.1", ...).
+    pub decoder: String,
+    /// Clockwise rotation in degrees that was applied to the decoded pictures (0, 90, 180, 270).
+    pub rotation: u32,
+}
+
+impl VideoInfo {
+    /// Duration in seconds when the frame count is known.
+    pub fn duration_s(&self) -> Option<f64> {
+        let fps = self.fps.as_f64();
+        match self.frame_count {
+            Some(n) if fps > 0.0 => Some(n as f64 / fps),
+            _ => None,
+        }
+    }
+
+    /// Time of frame `index` in seconds (`index / fps`, the house rule).
+    pub fn time_of(&self, index: u64) -> f64 {
+        let fps = self.fps.as_f64();
+        if fps > 0.0 { index as f64 / fps } else { 0.0 }
+    }
+}
+
+/// One decoded picture in display order.
+#[derive(Debug, Clone)]
+pub struct Frame {
+    /// Display-order index, starting at 0.
+    pub index: u64,
+    /// `index / fps` in seconds.
+    pub time_s: f64,
+    /// The picture as interleaved RGB8, top row first.
+    pub image: RgbImage,
+    /// The decoder's own luma plane where the source is YUV (saves a colour conversion for
+    /// brightness-only work); `None` for RGB sources.
+    pub luma: Option<LumaImage>,
+}
+
+impl Frame {
+    /// The luma plane: the source's own when it has one, else computed from RGB (Rec. 601).
+    pub fn luma(&self) -> LumaImage {
+        match &self.luma {
+            Some(l) => l.clone(),
+            None => self.image.to_luma(),
+        }
+    }
+}
+
+/// A video input: yields frames in display order, one at a time, without reading ahead unboundedly.
+pub trait FrameSource: Send {
+    /// What is known about the video.
+    fn info(&self) -> &VideoInfo;
+
+    /// The next frame, `Ok(None)` at the end. After an error the source may be unusable.
+    fn next_frame(&mut self) -> Result<Option<Frame>, VideoError>;
+
+    /// Positions the source so the next call to [`FrameSource::next_frame`] returns frame `index`.
+    fn seek(&mut self, index: u64) -> Result<(), VideoError>;
+}
+
+/// Summary of decoding a whole video: what a memory or integrity check needs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DecodeSummary {
+    /// Frames delivered.
+    pub frames: u64,
+    /// Mean of all RGB bytes of all frames (a cheap content fingerprint).
+    pub mean_level: f64,
+}
+
+/// Decodes every frame of `source`, keeping none of them (memory stays flat), and reports
+/// how many there were; `on_frame` sees each frame before it is dropped.
+pub fn decode_all(
+    source: &mut dyn FrameSource,
+    mut on_frame: impl FnMut(&Frame),
+) -> Result<DecodeSummary, VideoError> {
+    let mut frames = 0u64;
+    let mut sum = 0f64;
+    let mut count = 0f64;
+    while let Some(frame) = source.next_frame()? {
+        on_frame(&frame);
+        let bytes = frame.image.as_bytes();
+        // Sampling every 61st byte keeps the fingerprint cheap next to decoding.
+        let s: u64 = bytes.iter().step_by(61).map(|&b| u64::from(b)).sum();
+        sum += s as f64;
+        count += bytes.len().div_ceil(61) as f64;
+        frames += 1;
+    }
+    Ok(DecodeSummary {
+        frames,
+        mean_level: if count > 0.0 { sum / count } else { 0.0 },
+    })
+}

@@ -1,0 +1,99 @@
+//! Decoding on its own thread, ahead of the consumer, through a bounded queue: on two cores,
+//! decode and analysis overlap while memory stays at `capacity` frames.
+
+use crate::VideoError;
+use crate::source::{Frame, FrameSource, VideoInfo};
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+use std::thread::JoinHandle;
+
+/// A source decoding on a background thread; frames arrive in order through a bounded queue.
+pub struct DecoderThread {
+    info: VideoInfo,
+    rx: Option<Receiver<Result<Frame, VideoError>>>,
+    handle: Option<JoinHandle<()>>,
+}
+
+/// Moves `source` to a new thread that decodes up to `capacity` frames ahead (at least 1).
+pub fn spawn_decoder(mut source: Box<dyn FrameSource>, capacity: usize) -> DecoderThread {
+    let info = source.info().clone();
+    let (tx, rx): (SyncSender<Result<Frame, VideoError>>, _) = sync_channel(capacity.max(1));
+    let handle = std::thread::Builder::new()
+        .name("monocap-decode".into())
+        .spawn(move || {
+            loop {
+                match source.next_frame() {
+                    Ok(Some(f)) => {
+                        if tx.send(Ok(f)).is_err() {
+                            break; // consumer gone
+                        }
+                    }
+                    Ok(None) => break,
+                    Err(e) => {
+                        let _ = tx.send(Err(e));
+                        break;
+                    }
+                }
+            }
+        })
+        .ok();
+    DecoderThread {
+        info,
+        rx: Some(rx),
+        handle,
+    }
+}
+
+impl DecoderThread {
+    /// What the source said about the video.
+    pub fn info(&self) -> &VideoInfo {
+        &self.info
+    }
+
+    /// The next frame in order; `Ok(None)` at the end; the source's error if it failed.
+    pub fn next_frame(&mut self) -> Result<Option<Frame>, VideoError> {
+        if self.handle.is_none() && self.rx.is_some() {
+            // The thread could not be spawned at all.
+            self.rx = None;
+            return Err(VideoError::Thread(
+                "could not start the decoding thread".into(),
+            ));
+        }
+        let Some(rx) = self.rx.as_ref() else {
+            return Ok(None);
+        };
+        match rx.recv() {
+            Ok(Ok(f)) => Ok(Some(f)),
+            Ok(Err(e)) => {
+                self.rx = None;
+                Err(e)
+            }
+            Err(_) => {
+                self.rx = None;
+                // The sender is gone: either a clean end or a panic in the decoder.
+                if let Some(h) = self.handle.take()
+                    && h.join().is_err()
+                {
+                    return Err(VideoError::Thread("the decoder panicked".into()));
+                }
+                Ok(None)
+            }
+        }
+    }
+}
+
+impl Iterator for DecoderThread {
+    type Item = Result<Frame, VideoError>;
+    fn next(&mut self) -> Option<Self::Item> {
+        self.next_frame().transpose()
+    }
+}
+
+impl Drop for DecoderThread {
+    fn drop(&mut self) {
+        // Dropping the receiver makes the thread's next send fail, so it stops promptly.
+        self.rx = None;
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}

@@ -1,0 +1,524 @@
+//! YUV4MPEG2 (Y4M): raw planar frames behind a one-line text header. Reader and writer.
+//!
+//! 4:2:0 in every chroma siting (`420jpeg`, `420mpeg2`, `420paldv`, plain `420`), 4:2:2, 4:4:4,
+//! `444alpha` (alpha ignored) and mono are read; limited-range BT.601 unless the header carries
+//! `XCOLORRANGE=FULL`. Siting only moves where chroma samples sit between luma samples; with
+//! replication upsampling (ffmpeg's default rgb24 path) it does not change the output.
+
+use crate::VideoError;
+use crate::source::{Frame, FrameSource, Rational, VideoInfo};
+use crate::yuv::{Chroma, Matrix, Planes, rgb_to_planes};
+use monocap_core::RgbImage;
+use monocap_core::image::MAX_DIMENSION;
+use std::fs::File;
+use std::io::{BufRead, BufReader, Read, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+
+/// The signature every Y4M file starts with.
+pub const Y4M_MAGIC: &[u8] = b"YUV4MPEG2";
+/// Longest stream header accepted; real headers are under 100 bytes, so more means garbage.
+const MAX_HEADER_LEN: u64 = 4096;
+/// Longest per-frame header accepted ("FRAME" plus optional parameters).
+const MAX_FRAME_HEADER_LEN: u64 = 1024;
+/// Read buffer size: large enough that the frame header and the start of the data come in one read.
+const READ_BUFFER: usize = 1 << 16;
+
+/// A parsed Y4M stream header.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Y4mHeader {
+    /// Picture width.
+    pub width: u32,
+    /// Picture height.
+    pub height: u32,
+    /// Frame rate.
+    pub fps: Rational,
+    /// Subsampling.
+    pub chroma: Chroma,
+    /// The `C` tag as written (`420jpeg` when absent).
+    pub colorspace: String,
+    /// Whether an alpha plane follows the chroma planes (`444alpha`).
+    pub alpha: bool,
+    /// `XCOLORRANGE=FULL` was present.
+    pub full_range: bool,
+    /// Length of the header line including its newline.
+    pub len: u64,
+}
+
+impl Y4mHeader {
+    /// Bytes of picture data per frame (without the `FRAME` line).
+    pub fn frame_bytes(&self) -> u64 {
+        let base = self.chroma.frame_bytes(self.width, self.height);
+        if self.alpha {
+            base + u64::from(self.width) * u64::from(self.height)
+        } else {
+            base
+        }
+    }
+}
+
+fn bad(path: &Path, offset: u64, message: impl Into<String>) -> VideoError {
+    VideoError::BadHeader {
+        path: path.to_path_buf(),
+        offset,
+        message: message.into(),
+    }
+}
+
+/// Parses the header line (without its newline).
+pub fn parse_header(path: &Path, line: &[u8]) -> Result<Y4mHeader, VideoError> {
+    if !line.starts_with(Y4M_MAGIC) {
+        return Err(bad(path, 0, "does not start with YUV4MPEG2"));
+    }
+    let text = std::str::from_utf8(line).map_err(|e| bad(path, 0, format!("not text: {e}")))?;
+    let mut width = None;
+    let mut height = None;
+    let mut fps = Rational::new(25, 1);
+    let mut colorspace = "420jpeg".to_string();
+    let mut full_range = false;
+    let mut offset = Y4M_MAGIC.len() as u64;
+    for tok in text[Y4M_MAGIC.len()..].split(' ') {
+        let off = offset;
+        offset += tok.len() as u64 + 1;
+        if tok.is_empty() {
+            continue;
+        }
+        let (tag, val) = tok.split_at(1);
+        let num = |v: &str| -> Result<u64, VideoError> {
+            v.parse::<u64>()
+                .map_err(|_| bad(path, off, format!("tag {tag}: `{v}` is not a number")))
+        };
+        match tag {
+            "W" => width = Some(num(val)?),
+            "H" => height = Some(num(val)?),
+            "F" => {
+                let (n, d) = val
+                    .split_once(':')
+                    .ok_or_else(|| bad(path, off, format!("frame rate `{val}` is not N:D")))?;
+                let (n, d) = (num(n)?, num(d)?);
+                if n == 0 || d == 0 || n > u64::from(u32::MAX) || d > u64::from(u32::MAX) {
+                    return Err(bad(path, off, format!("frame rate {n}:{d} is not usable")));
+                }
+                fps = Rational::new(n as u32, d as u32);
+            }
+            "C" => colorspace = val.to_string(),
+            "X" => {
+                if let Some(r) = val.strip_prefix("COLORRANGE=") {
+                    full_range = r.eq_ignore_ascii_case("FULL");
+                }
+            }
+            // Interlacing, pixel aspect and unknown tags do not change how pixels are read.
+            _ => {}
+        }
+    }
+    let (Some(w), Some(h)) = (width, height) else {
+        return Err(bad(path, 0, "missing W (width) or H (height)"));
+    };
+    if w == 0 || h == 0 || w > u64::from(MAX_DIMENSION) || h > u64::from(MAX_DIMENSION) {
+        return Err(VideoError::Dimensions {
+            path: path.to_path_buf(),
+            width: w,
+            height: h,
+        });
+    }
+    let (chroma, alpha) = match colorspace.as_str() {
+        "420jpeg" | "420mpeg2" | "420paldv" | "420" => (Chroma::C420, false),
+        "422" => (Chroma::C422, false),
+        "444" => (Chroma::C444, false),
+        "444alpha" => (Chroma::C444, true),
+        "mono" => (Chroma::Mono, false),
+        other => {
+            return Err(VideoError::Unsupported {
+                path: path.to_path_buf(),
+                what: format!(
+                    "Y4M colour space C{other} (8-bit 420*/422/444/444alpha/mono are supported)"
+                ),
+            });
+        }
+    };
+    Ok(Y4mHeader {
+        width: w as u32,
+        height: h as u32,
+        fps,
+        chroma,
+        colorspace,
+        alpha,
+        full_range,
+        len: line.len() as u64 + 1,
+    })
+}
+
+/// Reads one `\n`-terminated line of at most `max` bytes; `None` at a clean end of file.
+fn read_line(r: &mut impl BufRead, max: u64, buf: &mut Vec<u8>) -> std::io::Result<Option<bool>> {
+    buf.clear();
+    let n = r.by_ref().take(max).read_until(b'\n', buf)?;
+    if n == 0 {
+        return Ok(None);
+    }
+    let complete = buf.last() == Some(&b'\n');
+    if complete {
+        buf.pop();
+    }
+    Ok(Some(complete))
+}
+
+/// Streams frames from a Y4M file.
+pub struct Y4mReader {
+    path: PathBuf,
+    reader: BufReader<File>,
+    header: Y4mHeader,
+    info: VideoInfo,
+    next_index: u64,
+    /// Length of the first `FRAME` line, used to compute frame offsets for seeking.
+    frame_header_len: Option<u64>,
+    file_len: u64,
+    buf: Vec<u8>,
+    line: Vec<u8>,
+}
+
+impl Y4mReader {
+    /// Opens `path` and parses its header.
+    pub fn open(path: impl AsRef<Path>) -> Result<Self, VideoError> {
+        let path = path.as_ref().to_path_buf();
+        let file = File::open(&path).map_err(|e| VideoError::io(&path, "open", e))?;
+        let file_len = file
+            .metadata()
+            .map_err(|e| VideoError::io(&path, "stat", e))?
+            .len();
+        if file_len == 0 {
+            return Err(VideoError::Empty { path });
+        }
+        let mut reader = BufReader::with_capacity(READ_BUFFER, file);
+        let mut line = Vec::new();
+        match read_line(&mut reader, MAX_HEADER_LEN, &mut line)
+            .map_err(|e| VideoError::io(&path, "read header", e))?
+        {
+            Some(true) => {}
+            _ => {
+                return Err(VideoError::Truncated {
+                    path,
+                    what: "Y4M stream header (no newline)".into(),
+                    offset: line.len() as u64,
+                });
+            }
+        }
+        let header = parse_header(&path, &line)?;
+        // Peek at the first frame header to learn its length (usually 6: "FRAME\n").
+        let mut frame_header_len = None;
+        let buffered = reader
+            .fill_buf()
+            .map_err(|e| VideoError::io(&path, "read", e))?;
+        if let Some(pos) = buffered
+            .iter()
+            .take(MAX_FRAME_HEADER_LEN as usize)
+            .position(|&b| b == b'\n')
+        {
+            frame_header_len = Some(pos as u64 + 1);
+        }
+        let frame_count = frame_header_len.map(|fh| {
+            let body = file_len.saturating_sub(header.len);
+            body / (fh + header.frame_bytes())
+        });
+        let info = VideoInfo {
+            width: header.width,
+            height: header.height,
+            fps: header.fps,
+            frame_count,
+            container: "Y4M".into(),
+            codec: format!(
+                "raw YUV C{}{}",
+                header.colorspace,
+                if header.full_range { " full range" } else { "" }
+            ),
+            decoder: "built-in Y4M".into(),
+            rotation: 0,
+        };
+        let frame_len = header.frame_bytes() as usize;
+        Ok(Self {
+            path,
+            reader,
+            header,
+            info,
+            next_index: 0,
+            frame_header_len,
+            file_len,
+            buf: vec![0; frame_len],
+            line,
+        })
+    }
+
+    /// The parsed stream header.
+    pub fn header(&self) -> &Y4mHeader {
+        &self.header
+    }
+
+    /// Reads the next frame's raw planes into the internal buffer; false at the end.
+    fn read_raw(&mut self) -> Result<bool, VideoError> {
+        let index = self.next_index;
+        let path = &self.path;
+        match read_line(&mut self.reader, MAX_FRAME_HEADER_LEN, &mut self.line)
+            .map_err(|e| VideoError::io(path, format!("read frame {index}"), e))?
+        {
+            None => return Ok(false),
+            Some(false) => {
+                return Err(VideoError::TruncatedFrame {
+                    path: path.clone(),
+                    index,
+                    got: 0,
+                    expected: self.header.frame_bytes(),
+                });
+            }
+            Some(true) => {}
+        }
+        if !self.line.starts_with(b"FRAME") {
+            return Err(VideoError::CorruptFrame {
+                path: path.clone(),
+                index,
+                message: format!(
+                    "expected a FRAME header, found `{}`",
+                    String::from_utf8_lossy(&self.line[..self.line.len().min(16)])
+                ),
+            });
+        }
+        let mut got = 0usize;
+        while got < self.buf.len() {
+            match self.reader.read(&mut self.buf[got..]) {
+                Ok(0) => {
+                    return Err(VideoError::TruncatedFrame {
+                        path: path.clone(),
+                        index,
+                        got: got as u64,
+                        expected: self.buf.len() as u64,
+                    });
+                }
+                Ok(n) => got += n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(VideoError::io(path, format!("read frame {index}"), e)),
+            }
+        }
+        Ok(true)
+    }
+
+    fn planes(&self) -> Planes<'_> {
+        let (w, h) = (self.header.width, self.header.height);
+        let ylen = w as usize * h as usize;
+        let (cw, ch) = self.header.chroma.plane_size(w, h);
+        let clen = cw as usize * ch as usize;
+        Planes {
+            y: &self.buf[..ylen],
+            y_stride: w as usize,
+            u: &self.buf[ylen..ylen + clen],
+            v: &self.buf[ylen + clen..ylen + 2 * clen],
+            c_stride: cw as usize,
+            width: w,
+            height: h,
+            chroma: self.header.chroma,
+            full_range: self.header.full_range,
+            matrix: Matrix::Bt601,
+        }
+    }
+}
+
+impl FrameSource for Y4mReader {
+    fn info(&self) -> &VideoInfo {
+        &self.info
+    }
+
+    fn next_frame(&mut self) -> Result<Option<Frame>, VideoError> {
+        if !self.read_raw()? {
+            return Ok(None);
+        }
+        let index = self.next_index;
+        let planes = self.planes();
+        let corrupt = |message: String| VideoError::CorruptFrame {
+            path: self.path.clone(),
+            index,
+            message,
+        };
+        let image = planes.to_rgb().map_err(corrupt)?;
+        let luma = planes.luma().map_err(corrupt)?;
+        self.next_index += 1;
+        Ok(Some(Frame {
+            index,
+            time_s: self.info.time_of(index),
+            image,
+            luma: Some(luma),
+        }))
+    }
+
+    fn seek(&mut self, index: u64) -> Result<(), VideoError> {
+        let count = self.info.frame_count.unwrap_or(0);
+        let Some(fh) = self.frame_header_len else {
+            return Err(VideoError::SeekOutOfRange {
+                path: self.path.clone(),
+                index,
+                count: 0,
+            });
+        };
+        if index > count {
+            return Err(VideoError::SeekOutOfRange {
+                path: self.path.clone(),
+                index,
+                count,
+            });
+        }
+        // Every frame header of a file written by common tools is the bare "FRAME\n", so frame
+        // offsets are linear; read_raw still checks each header it lands on.
+        let pos = self.header.len + index * (fh + self.header.frame_bytes());
+        let pos = pos.min(self.file_len);
+        self.reader
+            .seek(SeekFrom::Start(pos))
+            .map_err(|e| VideoError::io(&self.path, format!("seek to frame {index}"), e))?;
+        self.next_index = index;
+        Ok(())
+    }
+}
+
+/// Writes Y4M files (for tests and the renderer). The file appears under its final name only
+/// when [`Y4mWriter::finish`] succeeds; until then it is `<name>.partial`.
+pub struct Y4mWriter {
+    path: PathBuf,
+    tmp: PathBuf,
+    out: Option<std::io::BufWriter<File>>,
+    width: u32,
+    height: u32,
+    chroma: Chroma,
+    frames: u64,
+}
+
+/// Temporary name used while a file is being written.
+pub(crate) fn partial_name(path: &Path) -> PathBuf {
+    let mut name = path
+        .file_name()
+        .map(|n| n.to_os_string())
+        .unwrap_or_default();
+    name.push(".partial");
+    path.with_file_name(name)
+}
+
+impl Y4mWriter {
+    /// A 4:2:0 (`C420jpeg`) writer of `width` x `height` frames at `fps`.
+    pub fn new(
+        path: impl AsRef<Path>,
+        width: u32,
+        height: u32,
+        fps: Rational,
+    ) -> Result<Self, VideoError> {
+        Self::with_chroma(path, width, height, fps, Chroma::C420)
+    }
+
+    /// A writer with the given subsampling (4:2:0, 4:2:2, 4:4:4 or mono).
+    pub fn with_chroma(
+        path: impl AsRef<Path>,
+        width: u32,
+        height: u32,
+        fps: Rational,
+        chroma: Chroma,
+    ) -> Result<Self, VideoError> {
+        let path = path.as_ref().to_path_buf();
+        if width == 0 || height == 0 || width > MAX_DIMENSION || height > MAX_DIMENSION {
+            return Err(VideoError::Dimensions {
+                path,
+                width: width.into(),
+                height: height.into(),
+            });
+        }
+        if !fps.is_valid() {
+            return Err(VideoError::Write {
+                path,
+                message: format!("frame rate {}/{} is not usable", fps.num, fps.den),
+            });
+        }
+        let tmp = partial_name(&path);
+        let file = File::create(&tmp).map_err(|e| VideoError::io(&tmp, "create", e))?;
+        let mut out = std::io::BufWriter::with_capacity(1 << 20, file);
+        let c = match chroma {
+            Chroma::C420 => "420jpeg XYSCSS=420JPEG",
+            Chroma::C422 => "422 XYSCSS=422",
+            Chroma::C444 => "444 XYSCSS=444",
+            Chroma::Mono => "mono XYSCSS=MONO",
+        };
+        writeln!(
+            out,
+            "YUV4MPEG2 W{width} H{height} F{}:{} Ip A1:1 C{c} XCOLORRANGE=LIMITED",
+            fps.num, fps.den
+        )
+        .map_err(|e| VideoError::io(&tmp, "write header", e))?;
+        Ok(Self {
+            path,
+            tmp,
+            out: Some(out),
+            width,
+            height,
+            chroma,
+            frames: 0,
+        })
+    }
+
+    /// Appends one frame (converted to limited-range BT.601).
+    pub fn write_frame(&mut self, img: &RgbImage) -> Result<(), VideoError> {
+        if img.width() != self.width || img.height() != self.height {
+            return Err(VideoError::Write {
+                path: self.path.clone(),
+                message: format!(
+                    "frame {} is {}x{}, the file is {}x{}",
+                    self.frames,
+                    img.width(),
+                    img.height(),
+                    self.width,
+                    self.height
+                ),
+            });
+        }
+        let planes = rgb_to_planes(img, self.chroma).map_err(|message| VideoError::Write {
+            path: self.path.clone(),
+            message,
+        })?;
+        self.write_planes(&planes)
+    }
+
+    /// Appends one frame given as packed planes (Y, U, V) in this writer's subsampling.
+    pub fn write_planes(&mut self, planes: &[u8]) -> Result<(), VideoError> {
+        let expected = self.chroma.frame_bytes(self.width, self.height);
+        if planes.len() as u64 != expected {
+            return Err(VideoError::Write {
+                path: self.path.clone(),
+                message: format!("planes are {} bytes, a frame is {expected}", planes.len()),
+            });
+        }
+        let Some(out) = self.out.as_mut() else {
+            return Err(VideoError::Write {
+                path: self.path.clone(),
+                message: "writer already finished".into(),
+            });
+        };
+        let frame = self.frames;
+        out.write_all(b"FRAME\n")
+            .and_then(|_| out.write_all(planes))
+            .map_err(|e| VideoError::io(&self.tmp, format!("write frame {frame}"), e))?;
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// Flushes and renames the file to its final name; returns the number of frames written.
+    pub fn finish(mut self) -> Result<u64, VideoError> {
+        if let Some(out) = self.out.take() {
+            let file = out
+                .into_inner()
+                .map_err(|e| VideoError::io(&self.tmp, "flush", e.into_error()))?;
+            file.sync_data()
+                .map_err(|e| VideoError::io(&self.tmp, "sync", e))?;
+        }
+        std::fs::rename(&self.tmp, &self.path)
+            .map_err(|e| VideoError::io(&self.path, "rename from .partial", e))?;
+        Ok(self.frames)
+    }
+}
+
+impl Drop for Y4mWriter {
+    fn drop(&mut self) {
+        // An unfinished writer removes its partial file so nothing half-written is left behind.
+        if self.out.take().is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}

@@ -1,0 +1,230 @@
+//! YUV <-> RGB conversion for every planar source and writer, through `yuvutils-rs` (SIMD, no
+//! per-pixel branches). Chroma is upsampled by replication, as ffmpeg's default rgb24 path does.
+
+use monocap_core::{LumaImage, RgbImage};
+use yuvutils_rs::{
+    YuvConversionMode, YuvGrayImage, YuvPlanarImage, YuvPlanarImageMut, YuvRange, YuvStandardMatrix,
+};
+
+/// How the chroma planes are subsampled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Chroma {
+    /// Half width, half height.
+    C420,
+    /// Half width, full height.
+    C422,
+    /// Full resolution.
+    C444,
+    /// No chroma (greyscale).
+    Mono,
+}
+
+impl Chroma {
+    /// Width and height of one chroma plane for a `w` x `h` picture (0x0 for mono).
+    pub fn plane_size(self, w: u32, h: u32) -> (u32, u32) {
+        match self {
+            Chroma::C420 => (w.div_ceil(2), h.div_ceil(2)),
+            Chroma::C422 => (w.div_ceil(2), h),
+            Chroma::C444 => (w, h),
+            Chroma::Mono => (0, 0),
+        }
+    }
+
+    /// Bytes of one 8-bit frame (luma plus both chroma planes).
+    pub fn frame_bytes(self, w: u32, h: u32) -> u64 {
+        let (cw, ch) = self.plane_size(w, h);
+        u64::from(w) * u64::from(h) + 2 * u64::from(cw) * u64::from(ch)
+    }
+}
+
+/// Colour matrix of the YUV data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Matrix {
+    /// ITU-R BT.601 (SD video, JPEG, the default when nothing is signalled).
+    Bt601,
+    /// ITU-R BT.709 (HD video).
+    Bt709,
+}
+
+impl Matrix {
+    fn to_yuv(self) -> YuvStandardMatrix {
+        match self {
+            Matrix::Bt601 => YuvStandardMatrix::Bt601,
+            Matrix::Bt709 => YuvStandardMatrix::Bt709,
+        }
+    }
+}
+
+fn range(full: bool) -> YuvRange {
+    if full {
+        YuvRange::Full
+    } else {
+        YuvRange::Limited
+    }
+}
+
+/// One 8-bit planar picture borrowed from a decoder or file buffer.
+#[derive(Debug, Clone, Copy)]
+pub struct Planes<'a> {
+    /// Luma samples, `y_stride` bytes per row.
+    pub y: &'a [u8],
+    /// Bytes per luma row.
+    pub y_stride: usize,
+    /// Cb samples (empty for mono).
+    pub u: &'a [u8],
+    /// Cr samples (empty for mono).
+    pub v: &'a [u8],
+    /// Bytes per chroma row.
+    pub c_stride: usize,
+    /// Picture width.
+    pub width: u32,
+    /// Picture height.
+    pub height: u32,
+    /// Subsampling.
+    pub chroma: Chroma,
+    /// True for full-range (JPEG) levels, false for limited (16..235) video levels.
+    pub full_range: bool,
+    /// Colour matrix.
+    pub matrix: Matrix,
+}
+
+impl Planes<'_> {
+    /// Checks that every plane is long enough for the declared size and strides, so the
+    /// converter (which panics on short planes) is never handed bad input.
+    pub fn check(&self) -> Result<(), String> {
+        let (w, h) = (self.width as usize, self.height as usize);
+        let need = |stride: usize, rows: usize, row_len: usize| {
+            if rows == 0 {
+                0
+            } else {
+                stride * (rows - 1) + row_len
+            }
+        };
+        if self.y_stride < w || self.y.len() < need(self.y_stride, h, w) {
+            return Err(format!(
+                "luma plane too small ({} bytes, stride {}) for {}x{}",
+                self.y.len(),
+                self.y_stride,
+                w,
+                h
+            ));
+        }
+        if self.chroma != Chroma::Mono {
+            let (cw, ch) = self.chroma.plane_size(self.width, self.height);
+            let n = need(self.c_stride, ch as usize, cw as usize);
+            if self.c_stride < cw as usize || self.u.len() < n || self.v.len() < n {
+                return Err(format!(
+                    "chroma planes too small ({}/{} bytes, stride {}) for {}x{}",
+                    self.u.len(),
+                    self.v.len(),
+                    self.c_stride,
+                    cw,
+                    ch
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Converts to interleaved RGB8 into `out` (length `width * height * 3`).
+    pub fn to_rgb_into(&self, out: &mut [u8]) -> Result<(), String> {
+        self.check()?;
+        let (w, h) = (self.width, self.height);
+        if out.len() != w as usize * h as usize * 3 {
+            return Err("output buffer has the wrong size".into());
+        }
+        let r = range(self.full_range);
+        let m = self.matrix.to_yuv();
+        let res = match self.chroma {
+            Chroma::Mono => {
+                let gray = YuvGrayImage {
+                    y_plane: self.y,
+                    y_stride: self.y_stride as u32,
+                    width: w,
+                    height: h,
+                };
+                yuvutils_rs::yuv400_to_rgb(&gray, out, w * 3, r, m)
+            }
+            c => {
+                let img = YuvPlanarImage {
+                    y_plane: self.y,
+                    y_stride: self.y_stride as u32,
+                    u_plane: self.u,
+                    u_stride: self.c_stride as u32,
+                    v_plane: self.v,
+                    v_stride: self.c_stride as u32,
+                    width: w,
+                    height: h,
+                };
+                match c {
+                    Chroma::C420 => yuvutils_rs::yuv420_to_rgb(&img, out, w * 3, r, m),
+                    Chroma::C422 => yuvutils_rs::yuv422_to_rgb(&img, out, w * 3, r, m),
+                    _ => yuvutils_rs::yuv444_to_rgb(&img, out, w * 3, r, m),
+                }
+            }
+        };
+        res.map_err(|e| format!("colour conversion failed: {e:?}"))
+    }
+
+    /// Converts to a new RGB image.
+    pub fn to_rgb(&self) -> Result<RgbImage, String> {
+        let mut img = RgbImage::new(self.width, self.height).map_err(|e| e.to_string())?;
+        self.to_rgb_into(img.as_bytes_mut())?;
+        Ok(img)
+    }
+
+    /// Copies the luma plane out (dropping any stride padding).
+    pub fn luma(&self) -> Result<LumaImage, String> {
+        self.check()?;
+        let (w, h) = (self.width as usize, self.height as usize);
+        let data = if self.y_stride == w {
+            self.y[..w * h].to_vec()
+        } else {
+            let mut d = Vec::with_capacity(w * h);
+            for row in self.y.chunks(self.y_stride).take(h) {
+                d.extend_from_slice(&row[..w]);
+            }
+            d
+        };
+        LumaImage::from_vec(self.width, self.height, data).map_err(|e| e.to_string())
+    }
+}
+
+/// Converts an RGB image to tightly packed 8-bit limited-range BT.601 planes (Y, then U, then
+/// V), for the Y4M writer.
+pub fn rgb_to_planes(img: &RgbImage, chroma: Chroma) -> Result<Vec<u8>, String> {
+    let (w, h) = (img.width(), img.height());
+    let r = YuvRange::Limited;
+    let m = YuvStandardMatrix::Bt601;
+    let mode = YuvConversionMode::Balanced;
+    let rgb = img.as_bytes();
+    match chroma {
+        Chroma::Mono => Ok(img.to_luma().into_vec()),
+        c => {
+            let sub = match c {
+                Chroma::C420 => yuvutils_rs::YuvChromaSubsampling::Yuv420,
+                Chroma::C422 => yuvutils_rs::YuvChromaSubsampling::Yuv422,
+                _ => yuvutils_rs::YuvChromaSubsampling::Yuv444,
+            };
+            let mut planar = YuvPlanarImageMut::<u8>::alloc(w, h, sub);
+            let res = match c {
+                Chroma::C420 => yuvutils_rs::rgb_to_yuv420(&mut planar, rgb, w * 3, r, m, mode),
+                Chroma::C422 => yuvutils_rs::rgb_to_yuv422(&mut planar, rgb, w * 3, r, m, mode),
+                _ => yuvutils_rs::rgb_to_yuv444(&mut planar, rgb, w * 3, r, m, mode),
+            };
+            res.map_err(|e| format!("colour conversion failed: {e:?}"))?;
+            let (cw, ch) = c.plane_size(w, h);
+            let mut out = Vec::with_capacity(c.frame_bytes(w, h) as usize);
+            push_plane(&mut out, planar.y_plane.borrow(), planar.y_stride, w, h);
+            push_plane(&mut out, planar.u_plane.borrow(), planar.u_stride, cw, ch);
+            push_plane(&mut out, planar.v_plane.borrow(), planar.v_stride, cw, ch);
+            Ok(out)
+        }
+    }
+}
+
+fn push_plane(out: &mut Vec<u8>, plane: &[u8], stride: u32, w: u32, h: u32) {
+    for row in plane.chunks(stride as usize).take(h as usize) {
+        out.extend_from_slice(&row[..w as usize]);
+    }
+}

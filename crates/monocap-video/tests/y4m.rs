@@ -1,0 +1,395 @@
+//! Y4M: hand-built files checked against the BT.601 formula, every colour space, writer round
+//! trips compared with ffmpeg's decode, seeking, and bad input.
+
+mod common;
+
+use common::*;
+use monocap_video::{
+    Chroma, FrameSource, OpenOptions, Rational, VideoError, Y4mReader, Y4mWriter, open, open_with,
+};
+use std::path::Path;
+
+/// Builds a Y4M file by hand: `frames` frames whose planes come from `plane_fn(frame, plane, i)`.
+fn handmade(
+    path: &Path,
+    w: u32,
+    h: u32,
+    tag: &str,
+    extra: &str,
+    frames: u32,
+    (cw, ch): (u32, u32),
+) -> Vec<Vec<[u8; 3]>> {
+    let mut bytes = format!("YUV4MPEG2 W{w} H{h} F25:1 Ip A1:1 C{tag}{extra}\n").into_bytes();
+    let mut planes_all = Vec::new();
+    for f in 0..frames {
+        bytes.extend_from_slice(b"FRAME\n");
+        let y: Vec<u8> = (0..w * h)
+            .map(|i| (16 + (i * 3 + f * 11) % 220) as u8)
+            .collect();
+        let u: Vec<u8> = (0..cw * ch)
+            .map(|i| (40 + (i * 5 + f) % 180) as u8)
+            .collect();
+        let v: Vec<u8> = (0..cw * ch)
+            .map(|i| (200 - (i * 7 + f) % 170) as u8)
+            .collect();
+        bytes.extend_from_slice(&y);
+        if tag != "mono" {
+            bytes.extend_from_slice(&u);
+            bytes.extend_from_slice(&v);
+        }
+        if tag == "444alpha" {
+            bytes.extend(std::iter::repeat_n(255u8, (w * h) as usize));
+        }
+        planes_all.push((y, u, v));
+    }
+    std::fs::write(path, &bytes).unwrap();
+    // Expected RGB: each pixel takes the chroma sample covering it (replication).
+    let (sx, sy) = (w.div_ceil(cw.max(1)), h.div_ceil(ch.max(1)));
+    planes_all
+        .iter()
+        .map(|(y, u, v)| {
+            let mut px = Vec::new();
+            for yy in 0..h {
+                for xx in 0..w {
+                    let yv = y[(yy * w + xx) as usize];
+                    let full = extra.contains("FULL");
+                    if tag == "mono" {
+                        px.push(bt601(yv, 128, 128, full));
+                    } else {
+                        let ci = ((yy / sy) * cw + xx / sx) as usize;
+                        px.push(bt601(yv, u[ci], v[ci], full));
+                    }
+                }
+            }
+            px
+        })
+        .collect()
+}
+
+/// Largest per-channel difference allowed between the decoder and the float formula:
+/// fixed-point conversion rounds differently by a level or two.
+const FORMULA_TOLERANCE: u8 = 2;
+
+#[test]
+fn every_colour_space_matches_the_bt601_formula() {
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (16u32, 8u32);
+    let cases: &[(&str, &str, (u32, u32))] = &[
+        ("420jpeg", "", (8, 4)),
+        ("420mpeg2", "", (8, 4)),
+        ("420paldv", "", (8, 4)),
+        ("420", "", (8, 4)),
+        ("422", "", (8, 8)),
+        ("444", "", (16, 8)),
+        ("444alpha", "", (16, 8)),
+        ("mono", "", (0, 0)),
+        ("444", " XCOLORRANGE=FULL", (16, 8)),
+        ("420jpeg", " XCOLORRANGE=FULL", (8, 4)),
+    ];
+    for (tag, extra, cdims) in cases {
+        let path = dir.path().join(format!("c_{tag}{}.y4m", extra.len()));
+        let expected = handmade(&path, w, h, tag, extra, 3, *cdims);
+        let mut src = open(&path).unwrap();
+        assert_eq!(src.info().frame_count, Some(3), "{tag}");
+        assert_eq!(src.info().fps, Rational::new(25, 1));
+        for (f, exp) in expected.iter().enumerate() {
+            let frame = src.next_frame().unwrap().unwrap();
+            assert_eq!(frame.index, f as u64);
+            assert!((frame.time_s - f as f64 / 25.0).abs() < 1e-12);
+            let got = frame.image.as_bytes();
+            let mut worst = 0u8;
+            for (i, e) in exp.iter().enumerate() {
+                for c in 0..3 {
+                    worst = worst.max(got[i * 3 + c].abs_diff(e[c]));
+                }
+            }
+            assert!(
+                worst <= FORMULA_TOLERANCE,
+                "{tag}{extra} frame {f}: worst diff {worst}"
+            );
+            // The luma plane is handed over untouched.
+            let luma = frame.luma.as_ref().unwrap();
+            let y: Vec<u8> = (0..w * h)
+                .map(|i| (16 + (i * 3 + f as u32 * 11) % 220) as u8)
+                .collect();
+            assert_eq!(luma.as_bytes(), &y[..], "{tag}");
+        }
+        assert!(src.next_frame().unwrap().is_none());
+    }
+}
+
+#[test]
+fn odd_sizes_are_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("odd.y4m");
+    let expected = handmade(&path, 7, 5, "420jpeg", "", 2, (4, 3));
+    let mut src = open(&path).unwrap();
+    let frame = src.next_frame().unwrap().unwrap();
+    assert_eq!((frame.image.width(), frame.image.height()), (7, 5));
+    let got = frame.image.as_bytes();
+    for (i, e) in expected[0].iter().enumerate() {
+        for c in 0..3 {
+            assert!(
+                got[i * 3 + c].abs_diff(e[c]) <= FORMULA_TOLERANCE,
+                "pixel {i}"
+            );
+        }
+    }
+}
+
+#[test]
+fn writer_round_trip_and_ffmpeg_agreement() {
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (64u32, 48u32);
+    for chroma in [Chroma::C420, Chroma::C444, Chroma::C422] {
+        let path = dir.path().join(format!("rt_{chroma:?}.y4m"));
+        let mut wr =
+            Y4mWriter::with_chroma(&path, w, h, Rational::new(30000, 1001), chroma).unwrap();
+        let frames: Vec<_> = (0..6).map(|i| synthetic_frame(w, h, i)).collect();
+        for f in &frames {
+            wr.write_frame(f).unwrap();
+        }
+        assert!(!path.exists(), "file must not appear before finish");
+        assert_eq!(wr.finish().unwrap(), 6);
+        let mut src = open(&path).unwrap();
+        assert_eq!(src.info().fps, Rational::new(30000, 1001));
+        let mut ours = Vec::new();
+        while let Some(f) = src.next_frame().unwrap() {
+            ours.push(f.image.into_vec());
+        }
+        assert_eq!(ours.len(), 6);
+        for (i, (o, f)) in ours.iter().zip(&frames).enumerate() {
+            // Lossy only through chroma subsampling and 8-bit YUV rounding.
+            let d = mean_abs_diff(o, f.as_bytes());
+            let limit = if chroma == Chroma::C444 { 1.0 } else { 6.0 };
+            assert!(
+                d < limit,
+                "{chroma:?} frame {i}: mean diff to the source {d}"
+            );
+        }
+        if let Some(ff) = ffmpeg_or_skip("y4m writer vs ffmpeg") {
+            let theirs = ffmpeg_frames(&ff, &path, w, h);
+            assert_eq!(theirs.len(), ours.len(), "frame count vs ffmpeg");
+            for (i, (o, t)) in ours.iter().zip(&theirs).enumerate() {
+                let d = mean_abs_diff(o, t);
+                assert!(d <= 2.0, "{chroma:?} frame {i}: mean diff to ffmpeg {d}");
+            }
+        }
+    }
+}
+
+#[test]
+fn seek_returns_the_same_frame_as_streaming() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("seek.y4m");
+    let mut wr = Y4mWriter::new(&path, 32, 16, Rational::new(25, 1)).unwrap();
+    for i in 0..10 {
+        wr.write_frame(&synthetic_frame(32, 16, i)).unwrap();
+    }
+    wr.finish().unwrap();
+    let mut src = Y4mReader::open(&path).unwrap();
+    let mut all = Vec::new();
+    while let Some(f) = src.next_frame().unwrap() {
+        all.push(f.image);
+    }
+    src.seek(7).unwrap();
+    let f = src.next_frame().unwrap().unwrap();
+    assert_eq!(f.index, 7);
+    assert_eq!(f.image, all[7]);
+    src.seek(2).unwrap();
+    assert_eq!(src.next_frame().unwrap().unwrap().image, all[2]);
+    src.seek(10).unwrap();
+    assert!(src.next_frame().unwrap().is_none());
+    let e = src.seek(11).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            VideoError::SeekOutOfRange {
+                index: 11,
+                count: 10,
+                ..
+            }
+        ),
+        "{e}"
+    );
+}
+
+#[test]
+fn unfinished_writer_leaves_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("gone.y4m");
+    {
+        let mut wr = Y4mWriter::new(&path, 8, 8, Rational::new(25, 1)).unwrap();
+        wr.write_frame(&synthetic_frame(8, 8, 0)).unwrap();
+        assert!(dir.path().join("gone.y4m.partial").exists());
+    }
+    assert!(!path.exists());
+    assert!(!dir.path().join("gone.y4m.partial").exists());
+    let mut wr = Y4mWriter::new(&path, 8, 8, Rational::new(25, 1)).unwrap();
+    let e = wr.write_frame(&synthetic_frame(9, 8, 0)).unwrap_err();
+    assert!(e.to_string().contains("is 9x8, the file is 8x8"), "{e}");
+}
+
+fn write(dir: &Path, name: &str, bytes: &[u8]) -> std::path::PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    p
+}
+
+#[test]
+fn truncated_file_delivers_earlier_frames_then_reports_the_index() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("t.y4m");
+    let mut wr = Y4mWriter::new(&path, 16, 16, Rational::new(25, 1)).unwrap();
+    for i in 0..5 {
+        wr.write_frame(&synthetic_frame(16, 16, i)).unwrap();
+    }
+    wr.finish().unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let header = bytes.iter().position(|&b| b == b'\n').unwrap() + 1;
+    let frame = 6 + 16 * 16 * 3 / 2;
+    let cut = write(dir.path(), "cut.y4m", &bytes[..header + 3 * frame + 100]);
+    let mut src = open(&cut).unwrap();
+    for i in 0..3 {
+        assert_eq!(src.next_frame().unwrap().unwrap().index, i);
+    }
+    let e = src.next_frame().unwrap_err();
+    assert!(
+        matches!(
+            e,
+            VideoError::TruncatedFrame {
+                index: 3,
+                got: 94,
+                expected: 384,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert!(
+        e.to_string()
+            .contains("frame 3 is incomplete (94 of 384 bytes)"),
+        "{e}"
+    );
+}
+
+#[test]
+fn corrupt_frame_marker_mid_stream_reports_its_index() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("c.y4m");
+    let mut wr = Y4mWriter::new(&path, 16, 16, Rational::new(25, 1)).unwrap();
+    for i in 0..4 {
+        wr.write_frame(&synthetic_frame(16, 16, i)).unwrap();
+    }
+    wr.finish().unwrap();
+    let mut bytes = std::fs::read(&path).unwrap();
+    let header = bytes.iter().position(|&b| b == b'\n').unwrap() + 1;
+    let frame = 6 + 16 * 16 * 3 / 2;
+    bytes[header + 2 * frame..header + 2 * frame + 5].copy_from_slice(b"XXXXX");
+    let bad = write(dir.path(), "bad.y4m", &bytes);
+    let mut src = open(&bad).unwrap();
+    assert_eq!(src.next_frame().unwrap().unwrap().index, 0);
+    assert_eq!(src.next_frame().unwrap().unwrap().index, 1);
+    let e = src.next_frame().unwrap_err();
+    assert!(
+        matches!(e, VideoError::CorruptFrame { index: 2, .. }),
+        "{e:?}"
+    );
+    assert!(
+        e.to_string()
+            .contains("frame 2 is corrupt: expected a FRAME header"),
+        "{e}"
+    );
+}
+
+#[test]
+fn bad_headers_give_exact_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let no_ffmpeg = OpenOptions {
+        ffmpeg: monocap_video::FfmpegLocation::Disabled,
+        ..Default::default()
+    };
+
+    let p = write(
+        d,
+        "huge.y4m",
+        b"YUV4MPEG2 W100000 H100000 F25:1 C420jpeg\nFRAME\n",
+    );
+    let e = open(&p).err().unwrap();
+    assert!(
+        matches!(
+            e,
+            VideoError::Dimensions {
+                width: 100_000,
+                height: 100_000,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert!(
+        e.to_string()
+            .contains("frame size 100000x100000 is not usable"),
+        "{e}"
+    );
+
+    let p = write(d, "zero.y4m", b"YUV4MPEG2 W0 H10 F25:1\n");
+    assert!(matches!(
+        open(&p).err().unwrap(),
+        VideoError::Dimensions { width: 0, .. }
+    ));
+
+    let p = write(d, "p10.y4m", b"YUV4MPEG2 W16 H16 F25:1 C420p10\nFRAME\n");
+    let e = open(&p).err().unwrap();
+    assert!(matches!(e, VideoError::Unsupported { .. }), "{e:?}");
+    assert!(e.to_string().contains("Y4M colour space C420p10"), "{e}");
+
+    let p = write(d, "now.y4m", b"YUV4MPEG2 H16 F25:1\n");
+    let e = open(&p).err().unwrap();
+    assert!(matches!(e, VideoError::BadHeader { .. }), "{e:?}");
+    assert!(
+        e.to_string().contains("missing W (width) or H (height)"),
+        "{e}"
+    );
+
+    let p = write(d, "rate.y4m", b"YUV4MPEG2 W16 H16 F25:0\n");
+    let e = open(&p).err().unwrap();
+    assert!(
+        e.to_string().contains("frame rate 25:0 is not usable"),
+        "{e}"
+    );
+
+    let p = write(d, "nonl.y4m", b"YUV4MPEG2 W16 H16 F25:1");
+    let e = open(&p).err().unwrap();
+    assert!(matches!(e, VideoError::Truncated { .. }), "{e:?}");
+    assert!(
+        e.to_string().contains("Y4M stream header (no newline)"),
+        "{e}"
+    );
+
+    let p = write(d, "empty.y4m", b"");
+    let e = open(&p).err().unwrap();
+    assert!(matches!(e, VideoError::Empty { .. }), "{e:?}");
+    assert!(
+        e.to_string().ends_with("the file is empty (0 bytes)"),
+        "{e}"
+    );
+
+    // A header with no frames: zero frames, no error.
+    let p = write(d, "noframes.y4m", b"YUV4MPEG2 W16 H16 F25:1\n");
+    let mut src = open(&p).unwrap();
+    assert!(src.next_frame().unwrap().is_none());
+
+    // Text behind a video extension, with ffmpeg disabled and (if present) enabled.
+    let p = write(d, "fake.mp4", b"hello, this is not a video at all\n");
+    for opts in [no_ffmpeg.clone(), OpenOptions::default()] {
+        let e = open_with(&p, &opts).err().unwrap();
+        assert!(matches!(e, VideoError::UnknownFormat { .. }), "{e:?}");
+        assert!(
+            e.to_string()
+                .contains("not a video or image file monocap recognises (first bytes: 68 65 6c 6c"),
+            "{e}"
+        );
+    }
+}
