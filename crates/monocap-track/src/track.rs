@@ -1,0 +1,973 @@
+//! Frame-to-frame tracking: a constant-acceleration Kalman filter per marker predicts; blobs are
+//! searched in windows around the predictions (full frame when a marker is missing, so a marker
+//! that reappears far from where it vanished is re-acquired); one global min-cost assignment on
+//! distance, colour and limb-length consistency gives every marker at most one blob and every
+//! blob at most as many markers as it holds (merged markers share one blob until they separate).
+
+use crate::TrackError;
+use crate::assign::{INFEASIBLE, hungarian};
+use crate::colour::CLASS_MAX_DISTANCE;
+use crate::detect::{Blob, Detector, Rect};
+use crate::label::Calibration;
+use monocap_core::RgbImage;
+use std::borrow::Borrow;
+
+/// What a marker's position in one frame rests on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TrackState {
+    /// Measured: a blob was assigned to the marker in this frame.
+    Tracked,
+    /// Not seen for a few frames; the position is the filter's prediction.
+    Predicted,
+    /// Not seen for longer; the position is carried along with a neighbouring marker.
+    Occluded,
+    /// Not seen for so long that the position means little; needs a correction.
+    Lost,
+    /// Pinned by a correction.
+    Manual,
+}
+
+impl TrackState {
+    /// Every state, in the order used by summaries.
+    pub const ALL: [TrackState; 5] = [
+        TrackState::Tracked,
+        TrackState::Predicted,
+        TrackState::Occluded,
+        TrackState::Lost,
+        TrackState::Manual,
+    ];
+
+    /// The name used in tracks.csv.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            TrackState::Tracked => "tracked",
+            TrackState::Predicted => "predicted",
+            TrackState::Occluded => "occluded",
+            TrackState::Lost => "lost",
+            TrackState::Manual => "manual",
+        }
+    }
+
+    /// Parses a tracks.csv state name.
+    pub fn parse(text: &str) -> Option<TrackState> {
+        TrackState::ALL.into_iter().find(|s| s.as_str() == text)
+    }
+
+    /// True when the position was measured or given by a person (not predicted).
+    pub fn is_measured(self) -> bool {
+        matches!(self, TrackState::Tracked | TrackState::Manual)
+    }
+}
+
+/// One marker in one frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrackPoint {
+    /// Pixels, x right (centre of the top-left pixel at 0).
+    pub x: f64,
+    /// Pixels, y down.
+    pub y: f64,
+    /// What the position rests on.
+    pub state: TrackState,
+}
+
+/// All markers over all frames of a take.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tracks {
+    /// Marker names, in the marker set's order.
+    pub markers: Vec<String>,
+    /// Frames per second (time_s = frame / fps).
+    pub fps: f64,
+    /// `frames[f][m]`: marker `m` in frame `f`.
+    pub frames: Vec<Vec<TrackPoint>>,
+}
+
+/// A frame where the tracker needs a person to look.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HelpRequest {
+    /// Frame index.
+    pub frame: usize,
+    /// Marker name.
+    pub marker: String,
+    /// Why (identity doubtful, lost, re-acquired after a long gap).
+    pub reason: String,
+    /// Bigger is more important; requests are reported in decreasing order.
+    pub importance: f64,
+}
+
+/// Frames a missing marker stays `predicted` before it becomes `occluded` (carried with its
+/// neighbour): the filter's extrapolation is good for a few frames, then drifts.
+pub const PREDICTED_MAX_FRAMES: usize = 3;
+/// Seconds a marker may stay unseen before it is called `lost`.
+pub const LOST_AFTER_S: f64 = 4.0;
+/// Jerk noise of the constant-acceleration model (px² per frame⁵-ish): human limbs change their
+/// acceleration quickly at 25 fps, so the filter must be ready to follow.
+pub const JERK_VARIANCE: f64 = 30.0;
+/// Variance of a single-blob centroid measurement (px²): sub-pixel on clean frames, ~1 px with
+/// noise and blur.
+pub const MEASUREMENT_VARIANCE: f64 = 1.0;
+/// Gate half-size in standard deviations of the prediction.
+pub const GATE_SIGMAS: f64 = 5.0;
+/// Extra gate margin in marker radii (a blob's centroid may sit a radius off in blur).
+pub const GATE_RADII: f64 = 3.0;
+/// Each frame a marker is unseen its gate grows by this factor (the thesis's growing window).
+pub const GATE_GROWTH: f64 = 1.5;
+/// A limb's 2-D length may exceed its init length by this factor (the actor walking toward the
+/// camera) before the assignment pays for it; projection alone only shortens limbs.
+pub const LIMB_STRETCH: f64 = 1.3;
+/// Penalty weight of a limb stretched beyond [`LIMB_STRETCH`] (per (10 % of its length)²).
+pub const LIMB_PENALTY: f64 = 4.0;
+/// Weight of the colour distance in the assignment (per 0.1 chroma units, squared).
+pub const COLOUR_WEIGHT: f64 = 1.0;
+/// Cost of leaving a marker unassigned: above any feasible pairing, so a marker with a blob in
+/// its gate takes it unless another marker needs that blob more.
+pub const MISS_COST: f64 = 1e6;
+/// Extra cost for the second and later marker sharing one merged blob, so separate blobs are
+/// preferred whenever they exist.
+pub const SHARE_COST: f64 = 9.0;
+/// Two same-coloured markers whose swapped assignment costs less than this more than the chosen
+/// one are flagged as a doubtful identity.
+pub const AMBIGUITY_COST: f64 = 1.0;
+/// Velocity kept per frame once a marker is occluded, so the extrapolation settles.
+const OCCLUDED_VELOCITY_DAMPING: f64 = 0.6;
+
+/// Tracker settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrackConfig {
+    /// Frames per second of the take.
+    pub fps: f64,
+    /// Search windows around the predictions (fast); `false` detects the full frame every frame
+    /// (the reference path: both must give identical answers).
+    pub windowed: bool,
+    /// Detection threshold; `None` uses the calibration's.
+    pub threshold: Option<u8>,
+    /// Frames a marker may stay unseen before it is `lost`; `None` is [`LOST_AFTER_S`] seconds.
+    pub lost_after_frames: Option<usize>,
+}
+
+impl Default for TrackConfig {
+    fn default() -> Self {
+        Self {
+            fps: 25.0,
+            windowed: true,
+            threshold: None,
+            lost_after_frames: None,
+        }
+    }
+}
+
+/// A constant-acceleration Kalman filter on one axis (state: position, velocity, acceleration).
+#[derive(Clone, Copy, Debug)]
+struct Axis {
+    x: [f64; 3],
+    p: [[f64; 3]; 3],
+}
+
+impl Axis {
+    fn new(pos: f64) -> Axis {
+        Axis {
+            x: [pos, 0.0, 0.0],
+            p: [
+                [MEASUREMENT_VARIANCE, 0.0, 0.0],
+                [0.0, 100.0, 0.0],
+                [0.0, 0.0, 100.0],
+            ],
+        }
+    }
+
+    fn predict(&mut self) {
+        let [p, v, a] = self.x;
+        self.x = [p + v + 0.5 * a, v + a, a];
+        let f = [[1.0, 1.0, 0.5], [0.0, 1.0, 1.0], [0.0, 0.0, 1.0]];
+        let mut fp = [[0.0; 3]; 3];
+        for i in 0..3 {
+            for j in 0..3 {
+                fp[i][j] = (0..3).map(|k| f[i][k] * self.p[k][j]).sum();
+            }
+        }
+        let q = [
+            [1.0 / 20.0, 1.0 / 8.0, 1.0 / 6.0],
+            [1.0 / 8.0, 1.0 / 3.0, 1.0 / 2.0],
+            [1.0 / 6.0, 1.0 / 2.0, 1.0],
+        ];
+        for i in 0..3 {
+            for j in 0..3 {
+                self.p[i][j] =
+                    (0..3).map(|k| fp[i][k] * f[j][k]).sum::<f64>() + JERK_VARIANCE * q[i][j];
+            }
+        }
+    }
+
+    fn update(&mut self, z: f64, r: f64) {
+        let s = self.p[0][0] + r;
+        let k = [self.p[0][0] / s, self.p[1][0] / s, self.p[2][0] / s];
+        let innov = z - self.x[0];
+        for i in 0..3 {
+            self.x[i] += k[i] * innov;
+        }
+        let row0 = self.p[0];
+        for i in 0..3 {
+            for j in 0..3 {
+                self.p[i][j] -= k[i] * row0[j];
+            }
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+struct MarkerTrack {
+    ax: Axis,
+    ay: Axis,
+    missed: usize,
+    carry: Option<(usize, [f64; 2])>,
+}
+
+/// The frame-by-frame tracker.
+#[derive(Debug)]
+pub struct Tracker {
+    calib: Calibration,
+    config: TrackConfig,
+    threshold: u8,
+    min_area: u32,
+    radius: f64,
+    area: f64,
+    neighbours: Vec<Vec<(usize, f64)>>,
+    parents: Vec<Option<usize>>,
+    tracks: Vec<MarkerTrack>,
+    out: Vec<TrackPoint>,
+    frame: usize,
+    det: Detector,
+    blobs: Vec<Blob>,
+    rects: Vec<Rect>,
+    help: Vec<HelpRequest>,
+    lost_help: Vec<Option<usize>>,
+    last_doubt: Vec<Option<usize>>,
+}
+
+impl Tracker {
+    /// A tracker starting at the calibration's init positions (all `tracked`, at rest).
+    pub fn new(calibration: Calibration, config: TrackConfig) -> Tracker {
+        let set = &calibration.marker_set;
+        let n = set.markers.len();
+        let mut neighbours = vec![Vec::new(); n];
+        for (k, l) in set.limbs.iter().enumerate() {
+            let len = calibration.limb_lengths_px.get(k).copied().unwrap_or(0.0);
+            neighbours[l.parent].push((l.child, len));
+            neighbours[l.child].push((l.parent, len));
+        }
+        let tracks = calibration
+            .init_positions
+            .iter()
+            .map(|p| MarkerTrack {
+                ax: Axis::new(p[0]),
+                ay: Axis::new(p[1]),
+                missed: 0,
+                carry: None,
+            })
+            .collect();
+        let out = calibration
+            .init_positions
+            .iter()
+            .map(|p| TrackPoint {
+                x: p[0],
+                y: p[1],
+                state: TrackState::Tracked,
+            })
+            .collect();
+        let area = calibration.median_area().max(1.0);
+        Tracker {
+            threshold: config.threshold.unwrap_or(calibration.threshold),
+            min_area: calibration.min_area(),
+            radius: (area / std::f64::consts::PI).sqrt(),
+            area,
+            parents: set.parents(),
+            neighbours,
+            tracks,
+            out,
+            frame: 0,
+            det: Detector::default(),
+            blobs: Vec::new(),
+            rects: Vec::new(),
+            help: Vec::new(),
+            lost_help: vec![None; n],
+            last_doubt: vec![None; n],
+            calib: calibration,
+            config,
+        }
+    }
+
+    /// Restarts tracking at frame `frame` from earlier tracks (frames before `frame`), seeding
+    /// each marker's filter from its last measured positions: how a correction re-tracks forward.
+    pub fn resume(
+        calibration: Calibration,
+        config: TrackConfig,
+        tracks: &Tracks,
+        frame: usize,
+    ) -> Tracker {
+        let mut t = Tracker::new(calibration, config);
+        t.frame = frame;
+        let upto = frame.min(tracks.frames.len());
+        let lost_after = t.config.lost_after();
+        for m in 0..t.tracks.len() {
+            if upto == 0 {
+                break;
+            }
+            let lo = upto.saturating_sub(4);
+            let window: Vec<(usize, TrackPoint)> = (lo..upto)
+                .filter_map(|f| tracks.frames[f].get(m).map(|p| (f, *p)))
+                .collect();
+            let Some(&(_, last)) = window.last() else {
+                continue;
+            };
+            let mut tr = MarkerTrack {
+                ax: Axis::new(last.x),
+                ay: Axis::new(last.y),
+                missed: 0,
+                carry: None,
+            };
+            // Replay the last few measured positions through the filter for a velocity, then
+            // predict up to the frame before `frame`.
+            let measured: Vec<(usize, TrackPoint)> = window
+                .iter()
+                .copied()
+                .filter(|(_, p)| p.state.is_measured())
+                .collect();
+            if let Some(&(f0, p0)) = measured.first() {
+                tr.ax = Axis::new(p0.x);
+                tr.ay = Axis::new(p0.y);
+                let mut f = f0;
+                for &(fi, pi) in &measured[1..] {
+                    while f < fi {
+                        tr.ax.predict();
+                        tr.ay.predict();
+                        f += 1;
+                    }
+                    tr.ax.update(pi.x, MEASUREMENT_VARIANCE);
+                    tr.ay.update(pi.y, MEASUREMENT_VARIANCE);
+                }
+                while f + 1 < upto {
+                    tr.ax.predict();
+                    tr.ay.predict();
+                    f += 1;
+                }
+            }
+            tr.missed = (0..upto)
+                .rev()
+                .take(lost_after + 1)
+                .take_while(|&f| {
+                    tracks.frames[f]
+                        .get(m)
+                        .is_some_and(|p| !p.state.is_measured())
+                })
+                .count();
+            t.tracks[m] = tr;
+            t.out[m] = last;
+        }
+        t
+    }
+
+    /// The calibration in use.
+    pub fn calibration(&self) -> &Calibration {
+        &self.calib
+    }
+
+    /// Index of the next frame [`Tracker::step`] will process.
+    pub fn frame(&self) -> usize {
+        self.frame
+    }
+
+    /// The frames needing help found so far (unsorted).
+    pub fn help_requests(&self) -> &[HelpRequest] {
+        &self.help
+    }
+
+    /// Tracks one frame.
+    pub fn step(&mut self, image: &RgbImage) -> &[TrackPoint] {
+        self.step_with_pins(image, &[])
+    }
+
+    /// Tracks one frame with some markers pinned by corrections: `(marker, x, y)`. A pinned
+    /// marker takes the given position (state `manual`), claims the blob under it, and its
+    /// filter restarts there.
+    pub fn step_with_pins(
+        &mut self,
+        image: &RgbImage,
+        pins: &[(usize, f64, f64)],
+    ) -> &[TrackPoint] {
+        let n = self.tracks.len();
+        let frame = self.frame;
+        self.frame += 1;
+        let prev_out = self.out.clone();
+        // 1. Predict.
+        let mut pred = vec![[0.0; 2]; n];
+        let mut sigma = vec![0.0; n];
+        for (i, t) in self.tracks.iter_mut().enumerate() {
+            if t.missed > PREDICTED_MAX_FRAMES {
+                t.ax.x[1] *= OCCLUDED_VELOCITY_DAMPING;
+                t.ay.x[1] *= OCCLUDED_VELOCITY_DAMPING;
+                t.ax.x[2] = 0.0;
+                t.ay.x[2] = 0.0;
+            }
+            t.ax.predict();
+            t.ay.predict();
+            pred[i] = [t.ax.x[0], t.ay.x[0]];
+            sigma[i] = (t.ax.p[0][0].max(t.ay.p[0][0]) + MEASUREMENT_VARIANCE).sqrt();
+        }
+        // Occluded markers ride along with their carrying neighbour's prediction.
+        for _ in 0..n {
+            for i in 0..n {
+                if self.tracks[i].missed > PREDICTED_MAX_FRAMES
+                    && let Some((k, off)) = self.tracks[i].carry
+                {
+                    pred[i] = [pred[k][0] + off[0], pred[k][1] + off[1]];
+                }
+            }
+        }
+        let gate: Vec<f64> = (0..n)
+            .map(|i| {
+                let g = GATE_SIGMAS * sigma[i] + GATE_RADII * self.radius + 2.0;
+                g * GATE_GROWTH.powi(self.tracks[i].missed.min(20) as i32)
+            })
+            .collect();
+        let reacquire: Vec<bool> = self
+            .tracks
+            .iter()
+            .map(|t| t.missed > PREDICTED_MAX_FRAMES)
+            .collect();
+        // 2. Detect: windows when every marker was found last frame, else the full frame.
+        let (w, h) = (image.width(), image.height());
+        let mut full = !self.config.windowed || self.tracks.iter().any(|t| t.missed > 0);
+        if !full {
+            self.rects.clear();
+            for i in 0..n {
+                if let Some(r) = Rect::around(pred[i][0], pred[i][1], gate[i], w, h) {
+                    self.rects.push(r);
+                }
+            }
+            merge_rects(&mut self.rects);
+            self.blobs.clear();
+            for r in &self.rects {
+                self.det
+                    .detect_rect(image, *r, self.threshold, self.min_area, &mut self.blobs);
+            }
+            if self.blobs.iter().any(|b| b.cut) {
+                full = true;
+            }
+        }
+        if full {
+            self.blobs.clear();
+            self.det.detect_rect(
+                image,
+                Rect::full(image),
+                self.threshold,
+                self.min_area,
+                &mut self.blobs,
+            );
+        }
+        // Pins claim the blob under them.
+        let mut pinned = vec![None; n];
+        for &(m, x, y) in pins {
+            if m < n {
+                pinned[m] = Some([x, y]);
+                if let Some(j) = self
+                    .blobs
+                    .iter()
+                    .position(|b| (b.x - x).hypot(b.y - y) < 2.0 * self.radius + 2.0)
+                {
+                    self.blobs.remove(j);
+                }
+            }
+        }
+        let mut result = self.assign(&pred, &sigma, &gate, &reacquire, &pinned);
+        if !full
+            && result
+                .iter()
+                .enumerate()
+                .any(|(i, r)| r.is_none() && pinned[i].is_none())
+        {
+            // Something left its window: look at the whole frame before calling it missing.
+            self.blobs.clear();
+            self.det.detect_rect(
+                image,
+                Rect::full(image),
+                self.threshold,
+                self.min_area,
+                &mut self.blobs,
+            );
+            for &(_, x, y) in pins {
+                if let Some(j) = self
+                    .blobs
+                    .iter()
+                    .position(|b| (b.x - x).hypot(b.y - y) < 2.0 * self.radius + 2.0)
+                {
+                    self.blobs.remove(j);
+                }
+            }
+            result = self.assign(&pred, &sigma, &gate, &reacquire, &pinned);
+        }
+        // 3. Update.
+        let lost_after = self.config.lost_after();
+        let mut done = vec![false; n];
+        let singles: Vec<f64> = result
+            .iter()
+            .flatten()
+            .filter(|m| !m.shared)
+            .map(|m| f64::from(self.blobs[m.blob].area))
+            .collect();
+        if !singles.is_empty() {
+            let mut s = singles;
+            s.sort_by(f64::total_cmp);
+            // Follow the markers' apparent size slowly (the actor moving in depth).
+            self.area = 0.9 * self.area + 0.1 * s[s.len() / 2];
+        }
+        for i in 0..n {
+            let t = &mut self.tracks[i];
+            if let Some(p) = pinned[i] {
+                t.ax = Axis::new(p[0]);
+                t.ay = Axis::new(p[1]);
+                t.missed = 0;
+                t.carry = None;
+                self.out[i] = TrackPoint {
+                    x: p[0],
+                    y: p[1],
+                    state: TrackState::Manual,
+                };
+                done[i] = true;
+                continue;
+            }
+            if let Some(m) = &result[i] {
+                if t.missed > PREDICTED_MAX_FRAMES {
+                    let gap = t.missed;
+                    self.help.push(HelpRequest {
+                        frame,
+                        marker: self.calib.marker_set.markers[i].name.clone(),
+                        reason: format!(
+                            "re-acquired after {gap} frames unseen: check its identity"
+                        ),
+                        importance: gap as f64,
+                    });
+                    t.ax = Axis::new(m.pos[0]);
+                    t.ay = Axis::new(m.pos[1]);
+                } else {
+                    let r = if m.shared {
+                        self.radius * self.radius
+                    } else {
+                        MEASUREMENT_VARIANCE
+                    };
+                    t.ax.update(m.pos[0], r);
+                    t.ay.update(m.pos[1], r);
+                }
+                t.missed = 0;
+                t.carry = None;
+                self.lost_help[i] = None;
+                self.out[i] = TrackPoint {
+                    x: m.pos[0],
+                    y: m.pos[1],
+                    state: TrackState::Tracked,
+                };
+                done[i] = true;
+            }
+        }
+        // Missing markers: choose a carrier when they vanish, then place them.
+        for i in 0..n {
+            if done[i] {
+                continue;
+            }
+            if self.tracks[i].missed == 0 {
+                let prev = prev_out[i];
+                let best = self.neighbours[i]
+                    .iter()
+                    .map(|&(k, _)| k)
+                    .filter(|&k| done[k])
+                    .min_by_key(|&k| (self.parents[i] != Some(k)) as u8);
+                // Where it stood relative to that neighbour when last seen.
+                self.tracks[i].carry =
+                    best.map(|k| (k, [prev.x - prev_out[k].x, prev.y - prev_out[k].y]));
+            }
+            self.tracks[i].missed += 1;
+        }
+        for _ in 0..n {
+            for i in 0..n {
+                if done[i] {
+                    continue;
+                }
+                let t = &self.tracks[i];
+                let pos = if t.missed > PREDICTED_MAX_FRAMES {
+                    match t.carry {
+                        Some((k, off)) if done[k] => {
+                            Some([self.out[k].x + off[0], self.out[k].y + off[1]])
+                        }
+                        Some(_) => None,
+                        None => Some(pred[i]),
+                    }
+                } else {
+                    Some(pred[i])
+                };
+                let Some(mut pos) = pos else { continue };
+                pos[0] = pos[0].clamp(0.0, f64::from(w) - 1.0);
+                pos[1] = pos[1].clamp(0.0, f64::from(h) - 1.0);
+                let missed = t.missed;
+                let state = if missed > lost_after {
+                    TrackState::Lost
+                } else if missed > PREDICTED_MAX_FRAMES {
+                    TrackState::Occluded
+                } else {
+                    TrackState::Predicted
+                };
+                if missed > PREDICTED_MAX_FRAMES {
+                    // Keep the filter where the marker is believed to be.
+                    let t = &mut self.tracks[i];
+                    t.ax.x[0] = pos[0];
+                    t.ay.x[0] = pos[1];
+                }
+                if state == TrackState::Lost {
+                    match self.lost_help[i] {
+                        Some(h) => self.help[h].importance += 1.0,
+                        None => {
+                            self.lost_help[i] = Some(self.help.len());
+                            self.help.push(HelpRequest {
+                                frame,
+                                marker: self.calib.marker_set.markers[i].name.clone(),
+                                reason: format!("lost: unseen for {missed} frames"),
+                                importance: 1000.0,
+                            });
+                        }
+                    }
+                }
+                self.out[i] = TrackPoint {
+                    x: pos[0],
+                    y: pos[1],
+                    state,
+                };
+                done[i] = true;
+            }
+        }
+        self.flag_doubts(frame, &result, &pred, &sigma);
+        &self.out
+    }
+
+    fn assign(
+        &self,
+        pred: &[[f64; 2]],
+        sigma: &[f64],
+        gate: &[f64],
+        reacquire: &[bool],
+        pinned: &[Option<[f64; 2]>],
+    ) -> Vec<Option<Match>> {
+        let n = self.tracks.len();
+        let rows: Vec<usize> = (0..n).filter(|&i| pinned[i].is_none()).collect();
+        // Columns: one slot per marker a blob may hold.
+        let mut slots: Vec<(usize, usize)> = Vec::new();
+        for (j, b) in self.blobs.iter().enumerate() {
+            for s in 0..b.marker_count(self.area) {
+                slots.push((j, s));
+            }
+        }
+        let r = rows.len();
+        let c = slots.len() + r;
+        let mut cost = vec![INFEASIBLE; r * c];
+        // A reference position per marker for limb checks: only markers found last frame (or
+        // pinned now) are trustworthy enough.
+        let reference: Vec<Option<[f64; 2]>> = (0..n)
+            .map(|i| pinned[i].or((self.tracks[i].missed == 0).then_some(pred[i])))
+            .collect();
+        for (ri, &i) in rows.iter().enumerate() {
+            let class = self.calib.marker_class[i];
+            for (si, &(j, s)) in slots.iter().enumerate() {
+                let b = &self.blobs[j];
+                let merged = b.marker_count(self.area) > 1;
+                let cd = f64::from(self.calib.classes.distance(class, b.chroma));
+                let cmax = f64::from(CLASS_MAX_DISTANCE) * if merged { 2.0 } else { 1.0 };
+                if cd > cmax {
+                    continue;
+                }
+                let d = (b.x - pred[i][0]).hypot(b.y - pred[i][1]);
+                if !reacquire[i] && d > gate[i] {
+                    continue;
+                }
+                let sg = sigma[i] + self.radius;
+                let mut cst = (d / sg).powi(2) + COLOUR_WEIGHT * (cd / 0.1).powi(2);
+                if s > 0 {
+                    cst += SHARE_COST * s as f64;
+                }
+                let mut feasible = true;
+                for &(k, len) in &self.neighbours[i] {
+                    let Some(rp) = reference[k] else { continue };
+                    if len <= 0.0 {
+                        continue;
+                    }
+                    let dn = (b.x - rp[0]).hypot(b.y - rp[1]);
+                    let allowed = len * LIMB_STRETCH + 2.0 * sigma[k] + 2.0 * self.radius;
+                    if dn > allowed {
+                        if reacquire[i] {
+                            feasible = false;
+                        }
+                        cst += LIMB_PENALTY * ((dn - allowed) / (0.1 * len + 1.0)).powi(2);
+                    }
+                }
+                if feasible {
+                    cost[ri * c + si] = cst;
+                }
+            }
+            cost[ri * c + slots.len() + ri] = MISS_COST;
+        }
+        let a = if r > 0 {
+            hungarian(&cost, r, c)
+        } else {
+            Vec::new()
+        };
+        let mut out: Vec<Option<Match>> = vec![None; n];
+        let mut holders: Vec<Vec<usize>> = vec![Vec::new(); self.blobs.len()];
+        for (ri, &i) in rows.iter().enumerate() {
+            let col = a[ri];
+            if col < slots.len() && cost[ri * c + col] < INFEASIBLE {
+                holders[slots[col].0].push(i);
+                out[i] = Some(Match {
+                    blob: slots[col].0,
+                    pos: [0.0; 2],
+                    shared: false,
+                    cost: cost[ri * c + col],
+                });
+            }
+        }
+        for (j, hs) in holders.iter().enumerate() {
+            let b = &self.blobs[j];
+            if hs.len() == 1 {
+                if let Some(m) = out[hs[0]].as_mut() {
+                    m.pos = [b.x, b.y];
+                }
+                continue;
+            }
+            // Merged markers: keep their predicted spread around the blob's centroid, no wider
+            // than the blob itself.
+            let k = hs.len() as f64;
+            let mean = [
+                hs.iter().map(|&i| pred[i][0]).sum::<f64>() / k,
+                hs.iter().map(|&i| pred[i][1]).sum::<f64>() / k,
+            ];
+            let half = [
+                f64::from(b.bbox.x1 - b.bbox.x0) / 2.0,
+                f64::from(b.bbox.y1 - b.bbox.y0) / 2.0,
+            ];
+            for &i in hs {
+                let off = [
+                    (pred[i][0] - mean[0]).clamp(-half[0], half[0]),
+                    (pred[i][1] - mean[1]).clamp(-half[1], half[1]),
+                ];
+                if let Some(m) = out[i].as_mut() {
+                    m.pos = [b.x + off[0], b.y + off[1]];
+                    m.shared = true;
+                }
+            }
+        }
+        out
+    }
+
+    fn flag_doubts(
+        &mut self,
+        frame: usize,
+        result: &[Option<Match>],
+        pred: &[[f64; 2]],
+        sigma: &[f64],
+    ) {
+        let n = self.tracks.len();
+        let fps = self.config.fps.max(1.0) as usize;
+        for i in 0..n {
+            for k in i + 1..n {
+                if self.calib.marker_class[i] != self.calib.marker_class[k] {
+                    continue;
+                }
+                let (Some(mi), Some(mk)) = (&result[i], &result[k]) else {
+                    continue;
+                };
+                if mi.blob == mk.blob {
+                    continue;
+                }
+                let bi = &self.blobs[mi.blob];
+                let bk = &self.blobs[mk.blob];
+                let c = |m: usize, b: &Blob| {
+                    ((b.x - pred[m][0]).hypot(b.y - pred[m][1]) / (sigma[m] + self.radius)).powi(2)
+                };
+                let chosen = c(i, bi) + c(k, bk);
+                let swapped = c(i, bk) + c(k, bi);
+                if swapped - chosen < AMBIGUITY_COST {
+                    let recent = |x: Option<usize>| x.is_some_and(|f| frame < f + fps);
+                    if recent(self.last_doubt[i]) || recent(self.last_doubt[k]) {
+                        continue;
+                    }
+                    self.last_doubt[i] = Some(frame);
+                    self.last_doubt[k] = Some(frame);
+                    let names = &self.calib.marker_set.markers;
+                    self.help.push(HelpRequest {
+                        frame,
+                        marker: names[i].name.clone(),
+                        reason: format!(
+                            "identity doubtful: {} and {} are the same colour and could be swapped",
+                            names[i].name, names[k].name
+                        ),
+                        importance: 10.0 + (AMBIGUITY_COST - (swapped - chosen)),
+                    });
+                }
+            }
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Match {
+    blob: usize,
+    pos: [f64; 2],
+    shared: bool,
+    #[allow(dead_code)]
+    cost: f64,
+}
+
+impl TrackConfig {
+    fn lost_after(&self) -> usize {
+        self.lost_after_frames
+            .unwrap_or((LOST_AFTER_S * self.fps).round().max(1.0) as usize)
+    }
+}
+
+/// Merges overlapping rectangles until none overlap, so no pixel is searched twice (a blob
+/// found twice would be two blobs).
+fn merge_rects(rects: &mut Vec<Rect>) {
+    let mut changed = true;
+    while changed {
+        changed = false;
+        'outer: for i in 0..rects.len() {
+            for j in i + 1..rects.len() {
+                if rects[i].overlaps(&rects[j]) {
+                    rects[i] = rects[i].union(&rects[j]);
+                    rects.swap_remove(j);
+                    changed = true;
+                    break 'outer;
+                }
+            }
+        }
+    }
+}
+
+/// The result of tracking a take.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrackRun {
+    /// The tracks.
+    pub tracks: Tracks,
+    /// Frames needing help, most important first.
+    pub help: Vec<HelpRequest>,
+}
+
+/// A correction: marker `marker` is at (x, y) in frame `frame`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Correction {
+    /// Marker name.
+    pub marker: String,
+    /// Frame index.
+    pub frame: usize,
+    /// Pixels.
+    pub x: f64,
+    /// Pixels.
+    pub y: f64,
+}
+
+/// Tracks every frame (frame 0 first) with the given corrections pinned; the frames must all
+/// have the calibration's size.
+pub fn track_all<I, F>(
+    frames: I,
+    calibration: &Calibration,
+    config: &TrackConfig,
+    corrections: &[Correction],
+) -> Result<TrackRun, TrackError>
+where
+    I: IntoIterator<Item = F>,
+    F: Borrow<RgbImage>,
+{
+    let tracker = Tracker::new(calibration.clone(), config.clone());
+    run_tracker(tracker, frames, corrections, Vec::new())
+}
+
+/// Re-tracks from the earliest correction forward: frames before it are kept from `previous`,
+/// and `frames_from` must yield the frames from that index on.
+pub fn retrack<I, F>(
+    previous: &Tracks,
+    frames_from: I,
+    calibration: &Calibration,
+    config: &TrackConfig,
+    corrections: &[Correction],
+) -> Result<TrackRun, TrackError>
+where
+    I: IntoIterator<Item = F>,
+    F: Borrow<RgbImage>,
+{
+    let start = corrections
+        .iter()
+        .map(|c| c.frame)
+        .min()
+        .unwrap_or(previous.frames.len())
+        .min(previous.frames.len());
+    let tracker = Tracker::resume(calibration.clone(), config.clone(), previous, start);
+    let kept = previous.frames[..start].to_vec();
+    run_tracker(tracker, frames_from, corrections, kept)
+}
+
+fn run_tracker<I, F>(
+    mut tracker: Tracker,
+    frames: I,
+    corrections: &[Correction],
+    mut out: Vec<Vec<TrackPoint>>,
+) -> Result<TrackRun, TrackError>
+where
+    I: IntoIterator<Item = F>,
+    F: Borrow<RgbImage>,
+{
+    let set = tracker.calib.marker_set.clone();
+    let mut pins: Vec<(usize, usize, f64, f64)> = Vec::new();
+    for c in corrections {
+        let m = set.find(&c.marker).ok_or_else(|| {
+            TrackError::Invalid(format!(
+                "correction for frame {}: unknown marker {:?} (markers: {})",
+                c.frame,
+                c.marker,
+                set.markers
+                    .iter()
+                    .map(|m| m.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))
+        })?;
+        pins.push((c.frame, m, c.x, c.y));
+    }
+    for img in frames {
+        let img = img.borrow();
+        let f = tracker.frame();
+        if img.width() != tracker.calib.width || img.height() != tracker.calib.height {
+            return Err(TrackError::Invalid(format!(
+                "frame {f} is {}x{} but the calibration frame was {}x{}",
+                img.width(),
+                img.height(),
+                tracker.calib.width,
+                tracker.calib.height
+            )));
+        }
+        let here: Vec<(usize, f64, f64)> = pins
+            .iter()
+            .filter(|p| p.0 == f)
+            .map(|p| (p.1, p.2, p.3))
+            .collect();
+        out.push(tracker.step_with_pins(img, &here).to_vec());
+    }
+    let mut help = tracker.help.clone();
+    help.sort_by(|a, b| {
+        b.importance
+            .total_cmp(&a.importance)
+            .then(a.frame.cmp(&b.frame))
+    });
+    Ok(TrackRun {
+        tracks: Tracks {
+            markers: set.markers.iter().map(|m| m.name.clone()).collect(),
+            fps: tracker.config.fps,
+            frames: out,
+        },
+        help,
+    })
+}
