@@ -149,6 +149,48 @@ mod tests {
     }
 
     #[test]
+    fn non_depth_first_skeletons_are_written_depth_first() {
+        use monocap_core::glam::{DQuat, DVec3};
+        use monocap_core::{Channel, Joint, Pose, Skeleton};
+        // Parents-first but breadth-first: root, a, b, a's child. BVH nesting puts the child
+        // right after `a`, so the file (and what reads back) has the order root, a, a1, b.
+        let j = |name: &str, parent, x| Joint {
+            name: name.into(),
+            parent,
+            offset: DVec3::new(x, 0.0, 0.0),
+            channels: vec![Channel::Zrotation],
+            end_site: None,
+        };
+        let skeleton = Skeleton::new(vec![
+            j("root", None, 0.0),
+            j("a", Some(0), 1.0),
+            j("b", Some(0), 2.0),
+            j("a1", Some(1), 3.0),
+        ])
+        .unwrap();
+        let mut pose = Pose::rest(4);
+        for (i, q) in pose.rotations.iter_mut().enumerate() {
+            *q = DQuat::from_rotation_z((10.0 * i as f64).to_radians());
+        }
+        let m = Motion {
+            skeleton,
+            frame_time: 0.1,
+            frames: vec![pose],
+        };
+        let text = write(&m);
+        let names: Vec<&str> = text
+            .lines()
+            .filter_map(|l| l.trim().strip_prefix("JOINT "))
+            .collect();
+        assert_eq!(names, ["a", "a1", "b"]);
+        assert_eq!(text.lines().last(), Some("0 10 30 20"));
+        let back = crate::parse(&text, "dfs.bvh").unwrap();
+        assert_eq!(back.skeleton.find("a1"), Some(2));
+        assert_eq!(back.skeleton.joint(2).parent, Some(1));
+        assert_eq!(back.skeleton.joint(3).name, "b");
+    }
+
+    #[test]
     fn number_format() {
         assert_eq!(fixed(0.0), "0");
         assert_eq!(fixed(-0.0), "0");
