@@ -37,8 +37,8 @@ pub fn standard_template(name: &str) -> Option<&'static Template> {
     standard_templates().iter().find(|t| t.name == name)
 }
 
-/// Most values per line when an array of numbers is written, to keep lines readable.
-const VALUES_PER_LINE: usize = 12;
+/// Most values per line when an array of numbers is written: a 4×4 matrix fits on one line.
+const VALUES_PER_LINE: usize = 16;
 
 /// Formats a number so that our reader gives back the same value and kind: floats always carry
 /// a decimal point and use the shortest text that round-trips; NaN and infinities use the

@@ -151,3 +151,89 @@ pub fn info_value(info: &[(String, String)], key: &str) -> String {
         .map(|(_, v)| v.clone())
         .unwrap_or_else(|| panic!("assimp info has no {key}: {info:?}"))
 }
+
+/// What `assimp dump FILE out.xml` says about one animation channel.
+#[derive(Debug, Default)]
+pub struct DumpChannel {
+    /// (time, x, y, z)
+    pub positions: Vec<(f64, [f64; 3])>,
+    /// (time, [x, y, z, w]) as assxml prints them.
+    pub rotations: Vec<(f64, [f64; 4])>,
+}
+
+/// An assimp XML dump reduced to what the tests compare.
+#[derive(Debug, Default)]
+pub struct Dump {
+    /// Node names in document order.
+    pub nodes: Vec<String>,
+    /// (name, duration in ticks, ticks per second) per animation.
+    pub animations: Vec<(String, f64, f64)>,
+    /// Channels of the first animation by node name.
+    pub channels: std::collections::HashMap<String, DumpChannel>,
+}
+
+fn attr(line: &str, key: &str) -> Option<String> {
+    let start = line.find(&format!("{key}=\""))? + key.len() + 2;
+    let end = line[start..].find('"')? + start;
+    Some(line[start..end].to_string())
+}
+
+/// Runs `assimp dump` (ASSXML) on `file` and reads nodes, animations and key lists.
+pub fn assimp_dump(file: &std::path::Path) -> Dump {
+    let out_path = file.with_extension("assxml");
+    let out = std::process::Command::new("assimp")
+        .arg("dump")
+        .arg(file)
+        .arg(&out_path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "assimp dump failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&out_path).unwrap();
+    let mut dump = Dump::default();
+    let mut lines = text.lines();
+    let mut current: Option<String> = None;
+    let mut anim_index = 0usize;
+    let nums = |l: &str| -> Vec<f64> { l.split_whitespace().map(|v| v.parse().unwrap()).collect() };
+    while let Some(line) = lines.next() {
+        let l = line.trim();
+        if l.starts_with("<Node name=") {
+            dump.nodes.push(attr(l, "name").unwrap());
+        } else if l.starts_with("<Animation name=") {
+            anim_index += 1;
+            dump.animations.push((
+                attr(l, "name").unwrap(),
+                attr(l, "duration").unwrap().parse().unwrap(),
+                attr(l, "tick_cnt").unwrap().parse().unwrap(),
+            ));
+        } else if l.starts_with("<NodeAnim node=") {
+            current = if anim_index == 1 {
+                attr(l, "node")
+            } else {
+                None
+            };
+        } else if let Some(node) = &current {
+            if l.starts_with("<PositionKey time=") {
+                let t: f64 = attr(l, "time").unwrap().parse().unwrap();
+                let v = nums(lines.next().unwrap());
+                dump.channels
+                    .entry(node.clone())
+                    .or_default()
+                    .positions
+                    .push((t, [v[0], v[1], v[2]]));
+            } else if l.starts_with("<RotationKey time=") {
+                let t: f64 = attr(l, "time").unwrap().parse().unwrap();
+                let v = nums(lines.next().unwrap());
+                dump.channels
+                    .entry(node.clone())
+                    .or_default()
+                    .rotations
+                    .push((t, [v[0], v[1], v[2], v[3]]));
+            }
+        }
+    }
+    dump
+}
