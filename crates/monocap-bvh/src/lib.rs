@@ -23,6 +23,8 @@
 //! assert_eq!(err.to_string(), "bad.bvh:3:1: expected '{' after ROOT name, found 'OFFSET'");
 //! ```
 
+#![warn(missing_docs)]
+
 mod error;
 mod reader;
 mod writer;

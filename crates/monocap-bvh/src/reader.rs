@@ -147,8 +147,10 @@ impl<'a> Parser<'a> {
         parse_finite(t.text).map_err(|m| self.error(t.start, format!("{what}: {m}")))
     }
 
-    /// Reads `HIERARCHY … MOTION`, returning the joints.
-    fn hierarchy(&mut self) -> Result<Vec<Joint>, BvhError> {
+    /// Reads `HIERARCHY … MOTION`, returning the joints and the joint indices in the order
+    /// their CHANNELS lines appear (the order of values on a motion line; it differs from the
+    /// joint order when a CHANNELS line follows a child joint's block).
+    fn hierarchy(&mut self) -> Result<(Vec<Joint>, Vec<usize>), BvhError> {
         let t = self.next_or_eof("'HIERARCHY'", "")?;
         if !t.is("HIERARCHY") {
             return Err(self.error(
@@ -167,6 +169,7 @@ impl<'a> Parser<'a> {
         // Where each name was first declared, to point at it when it comes again.
         let mut declared: std::collections::HashMap<&'a str, usize> = Default::default();
         let mut stack: Vec<Open> = Vec::new();
+        let mut channel_order: Vec<usize> = Vec::new();
         // `Some(keyword token)` while a ROOT/JOINT header still has to be read.
         let mut pending: Option<(Tok<'a>, Option<usize>)> = Some((t, None));
         loop {
@@ -239,6 +242,7 @@ impl<'a> Parser<'a> {
                     ));
                 }
                 open.has_channels = true;
+                channel_order.push(j);
                 joints[j].channels = self.channels(&joints[j].name)?;
             } else if t.is("JOINT") {
                 pending = Some((t, Some(j)));
@@ -281,7 +285,7 @@ impl<'a> Parser<'a> {
                 ));
             }
         }
-        Ok(joints)
+        Ok((joints, channel_order))
     }
 
     /// The name after ROOT/JOINT: the words on the same line before `{` (names with spaces
@@ -543,13 +547,13 @@ pub fn parse(text: &str, source: &str) -> Result<Motion, BvhError> {
         source,
         pos: 0,
     };
-    let joints = p.hierarchy()?;
+    let (joints, channel_order) = p.hierarchy()?;
     let (count, count_tok, frame_time) = p.motion_header()?;
 
-    let plan: Vec<(usize, Slot)> = joints
+    let plan: Vec<(usize, Slot)> = channel_order
         .iter()
-        .enumerate()
-        .flat_map(|(j, joint)| {
+        .flat_map(|&j| {
+            let joint = &joints[j];
             let mut rot = 0;
             joint.channels.iter().map(move |c| {
                 let slot = if c.is_rotation() {

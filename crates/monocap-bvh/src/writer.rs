@@ -2,6 +2,7 @@
 //! reads back with identical channels.
 
 use monocap_core::Motion;
+use monocap_core::glam::{DQuat, DVec3};
 use monocap_core::rotation::quat_to_euler;
 use std::fmt::Write as _;
 
@@ -44,7 +45,8 @@ pub(crate) fn push_exact(out: &mut String, v: f64) {
 /// [`rotation_order`](monocap_core::Joint::rotation_order) and only the angles of the listed
 /// axes are written, so any turn about a missing axis is lost. Likewise a translation component
 /// without a position channel is dropped. Non-finite values are written as they are (`NaN`,
-/// `inf`) and the reader will reject them.
+/// `inf`) and the reader will reject them; a pose with fewer entries than joints writes rest
+/// values for the missing ones.
 pub fn write(motion: &Motion) -> String {
     let skeleton = &motion.skeleton;
     let joints = skeleton.joints();
@@ -109,7 +111,10 @@ pub fn write(motion: &Motion) -> String {
             if joint.channels.is_empty() {
                 continue;
             }
-            let angles = quat_to_euler(rotation_orders[j], pose.rotations[j]);
+            // A pose shorter than the skeleton (a caller's bug) writes rest values, not a panic.
+            let q = pose.rotations.get(j).copied().unwrap_or(DQuat::IDENTITY);
+            let t = pose.translations.get(j).copied().unwrap_or(DVec3::ZERO);
+            let angles = quat_to_euler(rotation_orders[j], q);
             let mut rot = 0;
             for c in &joint.channels {
                 if !first {
@@ -120,7 +125,7 @@ pub fn write(motion: &Motion) -> String {
                     rot += 1;
                     angles[rot - 1].to_degrees()
                 } else {
-                    pose.translations[j][c.axis().index()]
+                    t[c.axis().index()]
                 };
                 push_fixed(&mut out, v);
             }
@@ -130,7 +135,7 @@ pub fn write(motion: &Motion) -> String {
     out
 }
 
-fn push_vec(out: &mut String, v: monocap_core::glam::DVec3) {
+fn push_vec(out: &mut String, v: DVec3) {
     push_exact(out, v.x);
     out.push(' ');
     push_exact(out, v.y);
@@ -150,7 +155,6 @@ mod tests {
 
     #[test]
     fn non_depth_first_skeletons_are_written_depth_first() {
-        use monocap_core::glam::{DQuat, DVec3};
         use monocap_core::{Channel, Joint, Pose, Skeleton};
         // Parents-first but breadth-first: root, a, b, a's child. BVH nesting puts the child
         // right after `a`, so the file (and what reads back) has the order root, a, a1, b.

@@ -172,3 +172,22 @@ fn write_to_replaces_atomically() {
         "{err}"
     );
 }
+
+#[test]
+fn values_follow_channels_declaration_order() {
+    // The root's CHANNELS line comes after its child's block, so the child's value is first on
+    // the motion line: child Zrotation 90, then root Xposition 5.
+    let text = "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nJOINT c\n{\nOFFSET 1 0 0\nCHANNELS 1 Zrotation\n\
+                End Site\n{\nOFFSET 1 0 0\n}\n}\nCHANNELS 1 Xposition\n}\nMOTION\nFrames: 1\n\
+                Frame Time: 1\n90 5\n";
+    let m = monocap_bvh::parse(text, "late.bvh").unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(m.frames[0].translations[0], DVec3::new(5.0, 0.0, 0.0));
+    let w = m.skeleton.world_transforms(&m.frames[0]);
+    // Child at (6, 0, 0), turned 90° about z: its end site at (6, 1, 0).
+    assert!(close(
+        m.skeleton.end_site_positions(&w)[0].1,
+        DVec3::new(6.0, 1.0, 0.0)
+    ));
+    let again = monocap_bvh::parse(&monocap_bvh::write(&m), "again.bvh").unwrap();
+    assert_eq!(again, m);
+}
