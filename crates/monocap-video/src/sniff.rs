@@ -165,15 +165,24 @@ pub fn detect(path: &Path, opts: &OpenOptions) -> Result<Detected, VideoError> {
 
 /// Finds the first video stream's handler/compression FourCC in the AVI header bytes at hand.
 fn avi_fourcc(head: &[u8]) -> Option<String> {
-    let pos = head.windows(8).position(|w| w == b"strhvids")?;
-    let fcc = head.get(pos + 8..pos + 12)?;
+    // strh: "strh", size, fccType ("vids"), fccHandler.
+    let mut from = 0;
+    let strh = loop {
+        let pos = from + head.get(from..)?.windows(4).position(|w| w == b"strh")?;
+        if head.get(pos + 8..pos + 12)? == b"vids" {
+            break pos;
+        }
+        from = pos + 4;
+    };
+    let handler = head.get(strh + 12..strh + 16)?;
     // The strf BITMAPINFOHEADER's biCompression is more reliable than strh's handler.
-    if let Some(strf) = head.windows(4).position(|w| w == b"strf") {
-        let comp = head.get(strf + 8 + 16..strf + 8 + 20)?;
+    if let Some(rel) = head[strh..].windows(4).position(|w| w == b"strf")
+        && let Some(comp) = head.get(strh + rel + 8 + 16..strh + rel + 8 + 20)
+    {
         if comp == [0, 0, 0, 0] {
             return Some("raw ".into());
         }
         return Some(String::from_utf8_lossy(comp).into_owned());
     }
-    Some(String::from_utf8_lossy(fcc).into_owned())
+    Some(String::from_utf8_lossy(handler).into_owned())
 }
