@@ -262,14 +262,14 @@ pub fn take_tree(motion: &Motion, name: &str, options: &TakeOptions) -> Result<X
     top.children
         .push(Child::Object(matrix_object(DMat4::IDENTITY)));
     top.children.push(Child::Object(root_frame));
-    if options.mesh {
-        if let Some(mesh) = take_mesh(motion, &names, options.bone_width) {
-            let mut body = DataObject::new("Frame", Some("monocap_body"));
-            body.children
-                .push(Child::Object(matrix_object(DMat4::IDENTITY)));
-            body.children.push(Child::Object(mesh));
-            top.children.push(Child::Object(body));
-        }
+    if options.mesh
+        && let Some(mesh) = take_mesh(motion, &names, options.bone_width)
+    {
+        let mut body = DataObject::new("Frame", Some("monocap_body"));
+        body.children
+            .push(Child::Object(matrix_object(DMat4::IDENTITY)));
+        body.children.push(Child::Object(mesh));
+        top.children.push(Child::Object(body));
     }
     items.push(Item::Object(top));
 

@@ -56,10 +56,10 @@ fn parse_number(text: &str) -> Option<Value> {
         }
         return None;
     }
-    if !text.contains(['.', 'e', 'E']) {
-        if let Ok(i) = text.parse::<i64>() {
-            return Some(Value::Int(i));
-        }
+    if !text.contains(['.', 'e', 'E'])
+        && let Ok(i) = text.parse::<i64>()
+    {
+        return Some(Value::Int(i));
     }
     text.parse::<f64>().ok().map(Value::Float)
 }
