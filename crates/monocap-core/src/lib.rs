@@ -13,6 +13,7 @@
 //! assert!((back[1] - 0.2).abs() < 1e-12);
 //! ```
 
+pub mod angles;
 pub mod error;
 pub mod image;
 pub mod markers;

@@ -1,0 +1,62 @@
+//! `monocap`: the command-line tool. Thin glue over the library crates; every library error is
+//! turned into a message a person can act on, and into an exit code scripts can test.
+
+mod progress;
+mod synth;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Exit code for input the user can fix (a bad file, an unknown option value).
+pub const EXIT_BAD_INPUT: u8 = 2;
+/// Exit code for a failure inside monocap itself.
+pub const EXIT_INTERNAL: u8 = 70;
+
+/// Motion capture from one ordinary camera and coloured markers.
+#[derive(Parser)]
+#[command(name = "monocap", version, about, long_about = None)]
+struct Cli {
+    /// Print nothing but errors.
+    #[arg(long, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a marker video with exact ground truth from a BVH motion (the test renderer).
+    Synth(synth::SynthArgs),
+}
+
+/// An error with the exit code it maps to.
+pub struct Failure {
+    /// What to print.
+    pub message: String,
+    /// The process exit code.
+    pub code: u8,
+}
+
+impl Failure {
+    /// A problem with the user's input.
+    pub fn input(message: impl std::fmt::Display) -> Self {
+        Failure {
+            message: message.to_string(),
+            code: EXIT_BAD_INPUT,
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Synth(args) => synth::run(args, cli.quiet),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("monocap: error: {}", f.message);
+            ExitCode::from(f.code)
+        }
+    }
+}
