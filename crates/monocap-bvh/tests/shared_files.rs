@@ -178,7 +178,11 @@ fn shared_files_round_trip() {
         let text = monocap_bvh::write(&m);
         let again =
             monocap_bvh::parse(&text, "rewritten.bvh").unwrap_or_else(|err| panic!("{err}"));
-        assert_same_motion(&m, &again, e.file);
+        let (deg, pos) = assert_same_motion(&m, &again, e.file);
+        eprintln!(
+            "{}: round trip worst rotation {deg:.2e}°, position {pos:.2e}",
+            e.file
+        );
     }
 }
 

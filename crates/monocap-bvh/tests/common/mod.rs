@@ -24,7 +24,8 @@ pub fn bvh_dir() -> Option<PathBuf> {
 
 /// Asserts that `b` is `a` after a write→read round trip: same hierarchy and frame time,
 /// rotations and world positions (every joint and end site, every frame) within tolerance.
-pub fn assert_same_motion(a: &Motion, b: &Motion, what: &str) {
+/// Returns the worst rotation error (degrees) and the worst position error.
+pub fn assert_same_motion(a: &Motion, b: &Motion, what: &str) -> (f64, f64) {
     assert_eq!(a.skeleton, b.skeleton, "{what}: hierarchy differs");
     assert_eq!(a.frame_time, b.frame_time, "{what}: frame time differs");
     assert_eq!(
@@ -59,7 +60,5 @@ pub fn assert_same_motion(a: &Motion, b: &Motion, what: &str) {
             assert!(d < POSITION_TOL, "{what}: frame {f} point {j} moved by {d}");
         }
     }
-    eprintln!(
-        "{what}: worst rotation error {worst_deg:.3e}°, worst position error {worst_pos:.3e}"
-    );
+    (worst_deg, worst_pos)
 }
