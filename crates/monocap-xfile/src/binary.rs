@@ -251,7 +251,7 @@ impl Reader<'_> {
     }
 
     fn object(&mut self, template: String, at: usize, depth: usize) -> Result<DataObject, XError> {
-        if depth > MAX_DEPTH {
+        if depth >= MAX_DEPTH {
             return Err(self.err(at, format!("objects nested deeper than {MAX_DEPTH} levels")));
         }
         let mut obj = DataObject {

@@ -36,6 +36,7 @@ pub use apply::{JointMap, apply};
 pub use error::{Location, XError};
 pub use io::{MAX_FILE_BYTES, write_text_atomically};
 pub use take::{TakeOptions, take_tree, write_take};
+pub use text::MAX_DEPTH;
 pub use tree::{
     Child, DataObject, Dim, Encoding, Header, Item, Restriction, Template, TemplateMember, Value,
     XFile,

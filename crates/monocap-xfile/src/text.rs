@@ -6,9 +6,11 @@
 use crate::error::{Location, XError};
 use crate::tree::{Child, DataObject, Dim, Item, Restriction, Template, TemplateMember, Value};
 
-/// Deepest nesting of data objects accepted; real files nest a few dozen levels (one per bone),
-/// and the limit keeps a hostile file from exhausting the stack.
-pub(crate) const MAX_DEPTH: usize = 512;
+/// Most levels of nested data objects accepted. Real files nest a few dozen levels (one per
+/// bone in a chain); every pass over the tree (parse, views, write, compare, drop) recurses,
+/// and 256 levels fit a 2 MiB thread stack even in a debug build (tests/hostile.rs), so a
+/// hostile file cannot exhaust the stack.
+pub const MAX_DEPTH: usize = 256;
 
 #[derive(Clone, Debug, PartialEq)]
 enum Tok {
@@ -360,7 +362,7 @@ impl Parser<'_> {
     }
 
     fn object(&mut self, template: String, line: u32, depth: usize) -> Result<DataObject, XError> {
-        if depth > MAX_DEPTH {
+        if depth >= MAX_DEPTH {
             return Err(self.err(format!("objects nested deeper than {MAX_DEPTH} levels")));
         }
         let mut obj = DataObject {
