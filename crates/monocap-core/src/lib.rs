@@ -15,6 +15,7 @@
 
 pub mod angles;
 pub mod error;
+pub mod fsutil;
 pub mod image;
 pub mod markers;
 pub mod rotation;

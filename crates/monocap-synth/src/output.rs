@@ -80,17 +80,12 @@ pub fn serialize_marker_set<S: serde::Serializer>(
     .serialize(s)
 }
 
-/// Writes `bytes` to `path` via a `.partial` name, so a crash never leaves a complete-looking file.
+/// Writes `bytes` to `path` atomically (see [`monocap_core::fsutil::write_atomic`]).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SynthError> {
-    let io = |source| SynthError::Io {
+    monocap_core::fsutil::write_atomic(path, bytes).map_err(|source| SynthError::Io {
         path: path.to_path_buf(),
         source,
-    };
-    let mut name = path.file_name().unwrap_or_default().to_os_string();
-    name.push(".partial");
-    let tmp = path.with_file_name(name);
-    std::fs::write(&tmp, bytes).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(io)
+    })
 }
 
 /// Formats a float for CSV with fixed decimals and no negative zero.
