@@ -261,12 +261,32 @@ fn facing(take: &[DVec3], character: &[DVec3]) -> DQuat {
     DQuat::from_rotation_y(cross.atan2(dot))
 }
 
-/// Adds the take as a new AnimationSet called `take_name` to a copy of `character`.
-pub fn apply(
+/// How [`apply_with`] retargets.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ApplyOptions {
+    /// false (the default): the take's rest pose is the character's bind pose, exactly.
+    /// true: first turn each mapped bone of the character so that it points where the take's
+    /// bone points in the take's rest pose (a shortest-arc correction per bone, towards the
+    /// bone's first mapped child), then apply the take's world deltas; each bone then points
+    /// the way the actor's bone points at every frame. Use it when the two rest poses differ,
+    /// e.g. BCN_Epileptic is bound with the arms hanging while CMU's rest pose is a T-pose
+    /// (80–95° apart, see tests/pose_match.rs).
+    pub align_rest_directions: bool,
+}
+
+/// Adds the take as a new AnimationSet called `take_name` to a copy of `character`, with the
+/// take's rest pose on the character's bind pose ([`ApplyOptions::default`]).
+pub fn apply(character: &XFile, motion: &Motion, map: &JointMap, take_name: &str) -> Result<XFile, XError> {
+    apply_with(character, motion, map, take_name, &ApplyOptions::default())
+}
+
+/// [`apply`] with options.
+pub fn apply_with(
     character: &XFile,
     motion: &Motion,
     map: &JointMap,
     take_name: &str,
+    options: &ApplyOptions,
 ) -> Result<XFile, XError> {
     if motion.frames.is_empty() {
         return Err(XError::Apply("the take has no frames".into()));
@@ -312,6 +332,30 @@ pub fn apply(
     };
 
     let driven: HashMap<usize, usize> = pairs.iter().map(|(j, f)| (*f, *j)).collect();
+    // Per driven frame, the correction applied before the deltas (identity unless aligning).
+    let frame_of: HashMap<usize, usize> = pairs.iter().copied().collect();
+    let correction: HashMap<usize, DQuat> = pairs
+        .iter()
+        .map(|&(j, f)| {
+            if !options.align_rest_directions {
+                return (f, DQuat::IDENTITY);
+            }
+            let child = sk.children(j).find_map(|c| frame_of.get(&c).map(|g| (c, *g)));
+            let q = match child {
+                Some((c, g)) => {
+                    let take_dir = turn * mirror_point(rest[c].position - rest[j].position);
+                    let char_dir = bind_world[g].w_axis.truncate() - bind_world[f].w_axis.truncate();
+                    if take_dir.length() > 0.0 && char_dir.length() > 0.0 {
+                        DQuat::from_rotation_arc(char_dir.normalize(), take_dir.normalize())
+                    } else {
+                        DQuat::IDENTITY
+                    }
+                }
+                None => DQuat::IDENTITY,
+            };
+            (f, q)
+        })
+        .collect();
     let first = sk.world_transforms(&motion.frames[0]);
     let mut rot_tracks: HashMap<usize, Vec<DQuat>> = HashMap::new();
     let mut pos_tracks: HashMap<usize, Vec<DVec3>> = HashMap::new();
@@ -327,7 +371,7 @@ pub fn apply(
                 let delta = turn * delta * turn.inverse();
                 let (_, bind_world_rot, _) = srt(bind_world[i]);
                 let (_, parent_rot, _) = srt(parent_world);
-                let local_rot = (parent_rot.inverse() * delta * bind_world_rot).normalize();
+                let local_rot = (parent_rot.inverse() * delta * correction[&i] * bind_world_rot).normalize();
                 let t = if Some((j, i)) == root_pair {
                     let disp = mirror_point(w[j].position - first[j].position);
                     let target = bind_world[i].w_axis.truncate() + turn * (disp * scale);

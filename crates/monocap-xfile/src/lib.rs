@@ -32,7 +32,7 @@ pub mod tree;
 pub mod views;
 mod writer;
 
-pub use apply::{JointMap, apply};
+pub use apply::{ApplyOptions, JointMap, apply, apply_with};
 pub use error::{Location, XError};
 pub use io::{MAX_FILE_BYTES, write_text_atomically};
 pub use take::{TakeOptions, take_tree, write_take};

@@ -8,7 +8,8 @@ use monocap_core::glam::{DMat4, DQuat, DVec3};
 use monocap_core::rotation::angle_between;
 use monocap_core::{Motion, Pose};
 use monocap_xfile::take::rotation_from_key_values;
-use monocap_xfile::{AnimationSetInfo, FrameInfo, Item, JointMap, KeyKind, XFile, apply};
+use monocap_xfile::take::mirror_point;
+use monocap_xfile::{AnimationSetInfo, ApplyOptions, FrameInfo, Item, JointMap, KeyKind, XFile, apply, apply_with};
 
 /// Agreement between the character's bone rotation and the take's: the characters' bind
 /// matrices are orthonormal only to their six decimals (~1e-6 rad ≈ 6e-5°), which the
@@ -283,4 +284,54 @@ fn assimp_loads_the_applied_characters_with_the_originals_meshes_and_bones() {
         // 24 frames at 120 fps in 4800 ticks per second: the last key is at 23 × 40 ticks.
         assert_eq!((*duration, *tps), (920.0, 4800.0), "{file}");
     }
+}
+
+#[test]
+fn aligned_rest_directions_make_each_bone_point_like_the_actors() {
+    let Some((dir, m)) = inputs(40) else { return };
+    let character = XFile::read(dir.join("BCN_Epileptic.X")).unwrap();
+    let map = JointMap::builtin_for(&m, &character).unwrap();
+    let options = ApplyOptions {
+        align_rest_directions: true,
+    };
+    let applied = apply_with(&character, &m, &map, "walk", &options).unwrap();
+    let set = check_preserved(&character, &applied, "walk");
+    let frames = character.frames();
+    let frame = |take_joint: &str| frames.iter().position(|f| f.name == map.joints[take_joint]).unwrap();
+    // Bones whose upper joint's first mapped child in the take is the lower joint. The angle
+    // from the vertical is unchanged by the mirror and by the turn about the vertical, so it
+    // must agree between the character and the take at every frame.
+    let bones = [
+        ("LeftUpLeg", "LeftLeg"),
+        ("LeftLeg", "LeftFoot"),
+        ("RightLeg", "RightFoot"),
+        ("LeftArm", "LeftForeArm"),
+        ("LeftForeArm", "LeftHand"),
+        ("RightArm", "RightForeArm"),
+        ("RightForeArm", "RightHand"),
+    ];
+    let mut worst: f64 = 0.0;
+    for k in [0usize, 13, 39] {
+        let w = world_at(&frames, &set, k);
+        let fk = m.skeleton.world_positions(&m.frames[k]);
+        for (a, b) in bones {
+            let c = w[frame(b)].w_axis.truncate() - w[frame(a)].w_axis.truncate();
+            let t = mirror_point(fk[m.skeleton.find(b).unwrap()] - fk[m.skeleton.find(a).unwrap()]);
+            let (ca, ta) = (c.angle_between(DVec3::Y).to_degrees(), t.angle_between(DVec3::Y).to_degrees());
+            worst = worst.max((ca - ta).abs());
+            assert!((ca - ta).abs() < ANGLE_TOLERANCE_DEG, "{a}→{b} key {k}: character {ca}° from up, take {ta}°");
+        }
+    }
+    println!("aligned: worst bone angle-from-vertical difference {worst:.2e}°");
+    // Without alignment the arms keep BCN's hanging bind pose as their start, 80° and more
+    // away from the actor's.
+    let plain = apply(&character, &m, &map, "walk").unwrap();
+    let set = check_preserved(&character, &plain, "walk");
+    let w = world_at(&frames, &set, 0);
+    let fk = m.skeleton.world_positions(&m.frames[0]);
+    let c = w[frame("LeftForeArm")].w_axis.truncate() - w[frame("LeftArm")].w_axis.truncate();
+    let t = mirror_point(fk[m.skeleton.find("LeftForeArm").unwrap()] - fk[m.skeleton.find("LeftArm").unwrap()]);
+    let gap = (c.angle_between(DVec3::Y) - t.angle_between(DVec3::Y)).to_degrees().abs();
+    println!("bind-pose mode: left upper arm {gap:.1}° from the actor's at frame 0");
+    assert!(gap > 20.0, "{gap}");
 }
