@@ -107,9 +107,14 @@ pub const JERK_VARIANCE: f64 = 30.0;
 /// noise and blur.
 pub const MEASUREMENT_VARIANCE: f64 = 1.0;
 /// Gate half-size in standard deviations of the prediction.
-pub const GATE_SIGMAS: f64 = 5.0;
+pub const GATE_SIGMAS: f64 = 3.0;
 /// Extra gate margin in marker radii (a blob's centroid may sit a radius off in blur).
-pub const GATE_RADII: f64 = 3.0;
+pub const GATE_RADII: f64 = 2.0;
+/// The wide gate (full-frame search after a miss in the tight one) is this many tight gates...
+pub const WIDE_GATE_FACTOR: f64 = 3.0;
+/// ...plus this fraction of the marker's longest limb: a sudden change of direction moves a
+/// marker by about its limb's length at most between two frames.
+pub const WIDE_GATE_LIMBS: f64 = 1.0;
 /// Each frame a marker is unseen its gate grows by this factor (the thesis's growing window).
 pub const GATE_GROWTH: f64 = 1.5;
 /// A limb's 2-D length may exceed its init length by this factor (the actor walking toward the
@@ -242,6 +247,16 @@ pub struct Tracker {
     help: Vec<HelpRequest>,
     lost_help: Vec<Option<usize>>,
     last_doubt: Vec<Option<usize>>,
+    stats: SearchStats,
+}
+
+/// Counts of the search paths taken, for tests and benchmarks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SearchStats {
+    /// Frames searched only in windows around the predictions.
+    pub windowed: usize,
+    /// Full-frame detections (a marker missing, a blob cut by a window, or windows disabled).
+    pub full: usize,
 }
 
 impl Tracker {
@@ -291,6 +306,7 @@ impl Tracker {
             help: Vec::new(),
             lost_help: vec![None; n],
             last_doubt: vec![None; n],
+            stats: SearchStats::default(),
             calib: calibration,
             config,
         }
@@ -423,10 +439,18 @@ impl Tracker {
                 }
             }
         }
+        // Two gates: a tight one (the search windows) and, when something is not found in it,
+        // a wide one over the full frame.
         let gate: Vec<f64> = (0..n)
             .map(|i| {
                 let g = GATE_SIGMAS * sigma[i] + GATE_RADII * self.radius + 2.0;
                 g * GATE_GROWTH.powi(self.tracks[i].missed.min(20) as i32)
+            })
+            .collect();
+        let wide_gate: Vec<f64> = (0..n)
+            .map(|i| {
+                let limb = self.neighbours[i].iter().map(|l| l.1).fold(0.0, f64::max);
+                gate[i] * WIDE_GATE_FACTOR + WIDE_GATE_LIMBS * limb
             })
             .collect();
         let reacquire: Vec<bool> = self
@@ -444,66 +468,39 @@ impl Tracker {
                     self.rects.push(r);
                 }
             }
-            merge_rects(&mut self.rects);
             self.blobs.clear();
             for r in &self.rects {
                 self.det
                     .detect_rect(image, *r, self.threshold, self.min_area, &mut self.blobs);
             }
+            // Windows overlap: keep one copy of each blob, drop cut pieces of blobs that some
+            // other window saw whole; a blob no window saw whole needs the full frame.
+            dedupe_blobs(&mut self.blobs);
             if self.blobs.iter().any(|b| b.cut) {
                 full = true;
             }
         }
         if full {
-            self.blobs.clear();
-            self.det.detect_rect(
-                image,
-                Rect::full(image),
-                self.threshold,
-                self.min_area,
-                &mut self.blobs,
-            );
+            self.detect_full(image);
+        } else {
+            self.stats.windowed += 1;
         }
         // Pins claim the blob under them.
         let mut pinned = vec![None; n];
-        for &(m, x, y) in pins {
-            if m < n {
-                pinned[m] = Some([x, y]);
-                if let Some(j) = self
-                    .blobs
-                    .iter()
-                    .position(|b| (b.x - x).hypot(b.y - y) < 2.0 * self.radius + 2.0)
-                {
-                    self.blobs.remove(j);
-                }
-            }
-        }
+        self.claim_pins(pins, &mut pinned);
         let mut result = self.assign(&pred, &sigma, &gate, &reacquire, &pinned);
-        if !full
-            && result
-                .iter()
-                .enumerate()
-                .any(|(i, r)| r.is_none() && pinned[i].is_none())
+        if result
+            .iter()
+            .enumerate()
+            .any(|(i, r)| r.is_none() && pinned[i].is_none())
         {
-            // Something left its window: look at the whole frame before calling it missing.
-            self.blobs.clear();
-            self.det.detect_rect(
-                image,
-                Rect::full(image),
-                self.threshold,
-                self.min_area,
-                &mut self.blobs,
-            );
-            for &(_, x, y) in pins {
-                if let Some(j) = self
-                    .blobs
-                    .iter()
-                    .position(|b| (b.x - x).hypot(b.y - y) < 2.0 * self.radius + 2.0)
-                {
-                    self.blobs.remove(j);
-                }
+            // Something left its window: look at the whole frame, with the wide gates, before
+            // calling it missing.
+            if !full {
+                self.detect_full(image);
+                self.claim_pins(pins, &mut pinned);
             }
-            result = self.assign(&pred, &sigma, &gate, &reacquire, &pinned);
+            result = self.assign(&pred, &sigma, &wide_gate, &reacquire, &pinned);
         }
         // 3. Update.
         let lost_after = self.config.lost_after();
@@ -644,6 +641,41 @@ impl Tracker {
         }
         self.flag_doubts(frame, &result, &pred, &sigma);
         &self.out
+    }
+
+    /// Detects over the whole frame, in the one blob order every path uses.
+    fn detect_full(&mut self, image: &RgbImage) {
+        self.stats.full += 1;
+        self.blobs.clear();
+        self.det.detect_rect(
+            image,
+            Rect::full(image),
+            self.threshold,
+            self.min_area,
+            &mut self.blobs,
+        );
+        sort_blobs(&mut self.blobs);
+    }
+
+    /// Records the pins and removes the blob under each from this frame's candidates.
+    fn claim_pins(&mut self, pins: &[(usize, f64, f64)], pinned: &mut [Option<[f64; 2]>]) {
+        for &(m, x, y) in pins {
+            if m < pinned.len() {
+                pinned[m] = Some([x, y]);
+                if let Some(j) = self
+                    .blobs
+                    .iter()
+                    .position(|b| (b.x - x).hypot(b.y - y) < 2.0 * self.radius + 2.0)
+                {
+                    self.blobs.remove(j);
+                }
+            }
+        }
+    }
+
+    /// How often each search path ran.
+    pub fn stats(&self) -> SearchStats {
+        self.stats
     }
 
     fn assign(
@@ -829,23 +861,36 @@ impl TrackConfig {
     }
 }
 
-/// Merges overlapping rectangles until none overlap, so no pixel is searched twice (a blob
-/// found twice would be two blobs).
-fn merge_rects(rects: &mut Vec<Rect>) {
-    let mut changed = true;
-    while changed {
-        changed = false;
-        'outer: for i in 0..rects.len() {
-            for j in i + 1..rects.len() {
-                if rects[i].overlaps(&rects[j]) {
-                    rects[i] = rects[i].union(&rects[j]);
-                    rects.swap_remove(j);
-                    changed = true;
-                    break 'outer;
-                }
+/// One blob order for every search path, so ties in the assignment break the same way.
+fn sort_blobs(blobs: &mut [Blob]) {
+    blobs.sort_by_key(|b| (b.bbox.y0, b.bbox.x0, b.bbox.y1, b.bbox.x1, b.area));
+}
+
+/// Removes duplicate blobs found by overlapping windows (identical bounding box and area) and
+/// cut pieces lying inside a blob found whole. A blob wholly inside a window has exactly the
+/// full-frame statistics (same pixels, same raster order), so windowed and full-frame search
+/// agree.
+fn dedupe_blobs(blobs: &mut Vec<Blob>) {
+    blobs.sort_by_key(|b| (b.cut, b.bbox.y0, b.bbox.x0, b.bbox.y1, b.bbox.x1, b.area));
+    let mut keep: Vec<Blob> = Vec::with_capacity(blobs.len());
+    for b in blobs.drain(..) {
+        let dup = keep.iter().any(|k| {
+            if b.cut {
+                k.bbox.x0 <= b.bbox.x0
+                    && k.bbox.y0 <= b.bbox.y0
+                    && k.bbox.x1 >= b.bbox.x1
+                    && k.bbox.y1 >= b.bbox.y1
+            } else {
+                k.bbox == b.bbox && k.area == b.area
             }
+        });
+        if !dup {
+            keep.push(b);
         }
     }
+    // Raster order of the first pixel, as full-frame detection returns them.
+    sort_blobs(&mut keep);
+    *blobs = keep;
 }
 
 /// The result of tracking a take.

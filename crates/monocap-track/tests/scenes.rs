@@ -1,0 +1,236 @@
+//! Tracking the renderer's named scenes, asserted against the renderer's ground truth only.
+//!
+//! Heavy: run with `cargo test -p monocap-track --release`. Skipped (with a note) when
+//! ../shared/data/bvh is absent.
+
+use monocap_core::RgbImage;
+use monocap_synth::{FrameTruth, Renderer, SceneConfig, Scratch, scenes};
+use monocap_track::{
+    Calibration, LabelConfig, TrackConfig, TrackPoint, TrackState, Tracker, label_init,
+};
+use std::path::PathBuf;
+
+fn bvh_dir() -> Option<PathBuf> {
+    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/bvh");
+    if d.is_dir() {
+        Some(d)
+    } else {
+        println!("note: {} is absent; scene test skipped", d.display());
+        None
+    }
+}
+
+/// A marker counts as visible for identity checks when this much of its disc is drawn.
+const VISIBLE: f64 = 0.5;
+/// A tracked point this close to its own marker's truth is right whatever else is near.
+const IDENTITY_TOLERANCE_PX: f64 = 4.0;
+
+#[derive(Debug, Default)]
+struct Report {
+    frames: usize,
+    /// Frames x markers where a visible marker's point was nearer another visible marker's
+    /// truth than its own (and more than IDENTITY_TOLERANCE_PX from its own).
+    identity_errors: Vec<(usize, String, f64)>,
+    lost: usize,
+    /// Visible (> VISIBLE) marker-frames not in state tracked.
+    visible_untracked: usize,
+    /// RMSE over isolated, fully visible, tracked marker-frames.
+    clean_rmse: f64,
+    clean_samples: usize,
+    /// Largest error of a tracked point on a visible marker.
+    max_tracked_error: f64,
+    states: [usize; 5],
+    help: usize,
+}
+
+fn render_all(r: &Renderer) -> (Vec<RgbImage>, Vec<FrameTruth>) {
+    let mut scratch = Scratch::default();
+    let cfg = r.config();
+    let mut frames = Vec::new();
+    let mut truths = Vec::new();
+    for i in 0..r.frame_count() {
+        let mut im = RgbImage::new(cfg.width, cfg.height).unwrap();
+        truths.push(r.render_into(i, &mut im, &mut scratch));
+        frames.push(im);
+    }
+    (frames, truths)
+}
+
+fn run(name: &str, set: &str, tweak: impl FnOnce(&mut SceneConfig)) -> Option<Report> {
+    let dir = bvh_dir()?;
+    let scene = scenes::scene(name, set, &dir).expect("scene");
+    let mut cfg = scene.config.clone();
+    tweak(&mut cfg);
+    let r = Renderer::new(&scene.motion, cfg).expect("renderer");
+    let (frames, truths) = render_all(&r);
+    let cal = label_init(&frames[0], 0, r.marker_set(), &LabelConfig::default()).expect("label");
+    check_labels(&cal, &truths[0]);
+    let mut tracker = Tracker::new(
+        cal,
+        TrackConfig {
+            fps: r.config().fps,
+            ..TrackConfig::default()
+        },
+    );
+    let mut out: Vec<Vec<TrackPoint>> = Vec::new();
+    for f in &frames {
+        out.push(tracker.step(f).to_vec());
+    }
+    let rep = score(&out, &truths, r.marker_set(), r.camera().height);
+    let rep = Report {
+        help: tracker.help_requests().len(),
+        ..rep
+    };
+    println!(
+        "{name}/{set}: {} frames, clean RMSE {:.3} px over {} samples, max tracked error {:.2} px, \
+         identity errors {}, lost {}, visible-but-untracked {}, states {:?} (tracked, predicted, \
+         occluded, lost, manual), help requests {}, search {:?}",
+        rep.frames,
+        rep.clean_rmse,
+        rep.clean_samples,
+        rep.max_tracked_error,
+        rep.identity_errors.len(),
+        rep.lost,
+        rep.visible_untracked,
+        rep.states,
+        rep.help,
+        tracker.stats()
+    );
+    for e in rep.identity_errors.iter().take(10) {
+        println!("  identity error: frame {} {} ({:.1} px from own truth)", e.0, e.1, e.2);
+    }
+    Some(rep)
+}
+
+fn check_labels(cal: &Calibration, truth: &FrameTruth) {
+    for (i, p) in cal.init_positions.iter().enumerate() {
+        let t = truth.markers[i];
+        let e = (p[0] - t.x).hypot(p[1] - t.y);
+        assert!(e < 1.0, "init label {}: {e:.2} px from truth", cal.marker_set.markers[i].name);
+    }
+}
+
+fn score(
+    out: &[Vec<TrackPoint>],
+    truths: &[FrameTruth],
+    set: &monocap_core::MarkerSet,
+    _height: u32,
+) -> Report {
+    let mut rep = Report {
+        frames: out.len(),
+        ..Report::default()
+    };
+    let mut se = 0.0;
+    for (f, (pts, tr)) in out.iter().zip(truths).enumerate() {
+        for (m, p) in pts.iter().enumerate() {
+            let k = TrackState::ALL.iter().position(|s| *s == p.state).unwrap();
+            rep.states[k] += 1;
+            if p.state == TrackState::Lost {
+                rep.lost += 1;
+            }
+            let t = tr.markers[m];
+            if t.visible <= VISIBLE {
+                continue;
+            }
+            let own = (p.x - t.x).hypot(p.y - t.y);
+            if p.state != TrackState::Tracked {
+                rep.visible_untracked += 1;
+            } else {
+                rep.max_tracked_error = rep.max_tracked_error.max(own);
+            }
+            let nearest_other = tr
+                .markers
+                .iter()
+                .enumerate()
+                .filter(|(j, o)| *j != m && o.visible > VISIBLE)
+                .map(|(_, o)| (p.x - o.x).hypot(p.y - o.y))
+                .fold(f64::INFINITY, f64::min);
+            if own > IDENTITY_TOLERANCE_PX && nearest_other < own {
+                rep.identity_errors.push((f, set.markers[m].name.clone(), own));
+            }
+            // Clean centroid accuracy: fully visible, tracked, no other marker within 4 radii
+            // (about 30 px at the default camera).
+            let isolated = tr
+                .markers
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != m)
+                .all(|(_, o)| (o.x - t.x).hypot(o.y - t.y) > 30.0);
+            if t.visible >= 0.999 && isolated && p.state == TrackState::Tracked {
+                se += own * own;
+                rep.clean_samples += 1;
+            }
+        }
+    }
+    rep.clean_rmse = (se / rep.clean_samples.max(1) as f64).sqrt();
+    rep
+}
+
+fn assert_clean(rep: &Report, what: &str) {
+    assert!(rep.identity_errors.is_empty(), "{what}: identity errors {:?}", &rep.identity_errors[..rep.identity_errors.len().min(10)]);
+    assert_eq!(rep.lost, 0, "{what}: lost frames");
+}
+
+#[test]
+fn walk_full12_and_upper7() {
+    for set in ["full12", "upper7"] {
+        let Some(rep) = run("walk", set, |_| {}) else { return };
+        assert_clean(&rep, &format!("walk/{set}"));
+        assert!(rep.clean_rmse <= 0.25, "walk/{set}: clean RMSE {}", rep.clean_rmse);
+        assert!(rep.clean_samples > 500);
+    }
+}
+
+fn both_sets(name: &str, extra: impl Fn(&Report, &str)) {
+    for set in ["full12", "upper7"] {
+        let Some(rep) = run(name, set, |_| {}) else { return };
+        let what = format!("{name}/{set}");
+        assert_clean(&rep, &what);
+        extra(&rep, &what);
+    }
+}
+
+#[test]
+fn hop() {
+    both_sets("hop", |_, _| {});
+}
+
+#[test]
+fn arms() {
+    both_sets("arms", |_, _| {});
+}
+
+#[test]
+fn fast_motion() {
+    both_sets("fast", |_, _| {});
+}
+
+#[test]
+fn occlusion() {
+    both_sets("occlusion", |_, _| {});
+}
+
+#[test]
+fn same_colour_hands_crossing() {
+    both_sets("crossing", |_, _| {});
+}
+
+#[test]
+fn dropouts_10_and_25_frames() {
+    both_sets("dropout", |rep, what| {
+        // The forced dropouts must show as unseen frames, not as measurements of something else.
+        assert!(rep.states[2] >= 20, "{what}: occluded count {:?}", rep.states);
+    });
+}
+
+#[test]
+fn distractor_light() {
+    both_sets("distractor", |_, _| {});
+}
+
+#[test]
+fn noise_and_motion_blur() {
+    both_sets("noise_blur", |rep, what| {
+        assert!(rep.clean_rmse < 0.5, "{what}: RMSE {}", rep.clean_rmse);
+    });
+}
