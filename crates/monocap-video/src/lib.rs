@@ -14,16 +14,19 @@
 //! # Ok::<(), monocap_video::VideoError>(())
 //! ```
 
+pub mod avi;
 pub mod error;
 pub mod ffmpeg;
 pub mod imageseq;
 pub mod inspect;
+pub mod mjpeg;
 pub mod sniff;
 pub mod source;
 pub mod threaded;
 pub mod y4m;
 pub mod yuv;
 
+pub use avi::{AviCodec, AviReader, AviWriter};
 pub use error::VideoError;
 pub use ffmpeg::{FfmpegFormat, FfmpegLocation, FfmpegReader, FfmpegWriter};
 pub use imageseq::ImageSequence;
@@ -74,15 +77,25 @@ pub fn open_with(
         Detected::ImageFolder | Detected::ImagePattern | Detected::Image(_) => Ok(Box::new(
             ImageSequence::open(path, opts.image_sequence_fps)?,
         )),
-        other => {
-            let description = other.description();
-            let Some(ffmpeg) = opts.ffmpeg.find() else {
-                return Err(VideoError::NeedsFfmpeg {
-                    path: path.to_path_buf(),
-                    format: description,
-                });
-            };
-            Ok(Box::new(FfmpegReader::open(path, &ffmpeg, &description)?))
-        }
+        Detected::Avi(_) if !opts.prefer_ffmpeg => match avi::AviReader::open(path)? {
+            avi::AviOpen::Reader(r) => Ok(r),
+            avi::AviOpen::NeedsFfmpeg(description) => via_ffmpeg(path, opts, description),
+        },
+        other => via_ffmpeg(path, opts, other.description()),
     }
+}
+
+/// Opens `path` through ffmpeg, or says that ffmpeg is needed for `description`.
+fn via_ffmpeg(
+    path: &Path,
+    opts: &OpenOptions,
+    description: String,
+) -> Result<Box<dyn FrameSource>, VideoError> {
+    let Some(ffmpeg) = opts.ffmpeg.find() else {
+        return Err(VideoError::NeedsFfmpeg {
+            path: path.to_path_buf(),
+            format: description,
+        });
+    };
+    Ok(Box::new(FfmpegReader::open(path, &ffmpeg, &description)?))
 }

@@ -167,20 +167,8 @@ fn without_ffmpeg_the_error_names_the_format() {
         ffmpeg: FfmpegLocation::Disabled,
         ..Default::default()
     };
-    // A minimal AVI header claiming DV video: sniffing must name it without ffmpeg.
-    let mut avi = Vec::new();
-    avi.extend_from_slice(b"RIFF\0\0\0\0AVI LIST\0\0\0\0hdrlavih");
-    avi.extend_from_slice(&56u32.to_le_bytes());
-    avi.extend(std::iter::repeat_n(0u8, 56));
-    avi.extend_from_slice(b"LIST\0\0\0\0strlstrh");
-    avi.extend_from_slice(&56u32.to_le_bytes());
-    avi.extend_from_slice(b"vidsdvsd");
-    avi.extend(std::iter::repeat_n(0u8, 48));
-    avi.extend_from_slice(b"strf");
-    avi.extend_from_slice(&40u32.to_le_bytes());
-    let mut bih = vec![0u8; 40];
-    bih[16..20].copy_from_slice(b"dvsd");
-    avi.extend_from_slice(&bih);
+    // A minimal AVI header claiming DV video: the error must name it without ffmpeg.
+    let avi = minimal_avi(b"dvsd", 720, 576);
     let p = dir.path().join("camcorder.avi");
     std::fs::write(&p, &avi).unwrap();
     let e = open_with(&p, &no_ffmpeg).err().unwrap();

@@ -83,3 +83,40 @@ pub fn bt601(y: u8, u: u8, v: u8, full: bool) -> [u8; 3] {
     let c = |x: f64| x.round().clamp(0.0, 255.0) as u8;
     [c(r), c(g), c(b)]
 }
+
+/// A RIFF chunk.
+pub fn chunk(id: &[u8; 4], data: &[u8]) -> Vec<u8> {
+    let mut v = id.to_vec();
+    v.extend_from_slice(&(data.len() as u32).to_le_bytes());
+    v.extend_from_slice(data);
+    if data.len() % 2 == 1 {
+        v.push(0);
+    }
+    v
+}
+
+/// An AVI with one video stream of codec `fcc` and an empty movi list, built by hand.
+pub fn minimal_avi(fcc: &[u8; 4], w: u32, h: u32) -> Vec<u8> {
+    let mut strh = b"vids".to_vec();
+    strh.extend_from_slice(fcc);
+    strh.extend(std::iter::repeat_n(0u8, 12));
+    strh.extend_from_slice(&1u32.to_le_bytes()); // scale
+    strh.extend_from_slice(&25u32.to_le_bytes()); // rate
+    strh.extend(std::iter::repeat_n(0u8, 24));
+    let mut bih = vec![0u8; 40];
+    bih[0..4].copy_from_slice(&40u32.to_le_bytes());
+    bih[4..8].copy_from_slice(&w.to_le_bytes());
+    bih[8..12].copy_from_slice(&h.to_le_bytes());
+    bih[14..16].copy_from_slice(&24u16.to_le_bytes());
+    bih[16..20].copy_from_slice(fcc);
+    let mut strl = b"strl".to_vec();
+    strl.extend(chunk(b"strh", &strh));
+    strl.extend(chunk(b"strf", &bih));
+    let mut hdrl = b"hdrl".to_vec();
+    hdrl.extend(chunk(b"avih", &[0u8; 56]));
+    hdrl.extend(chunk(b"LIST", &strl));
+    let mut riff = b"AVI ".to_vec();
+    riff.extend(chunk(b"LIST", &hdrl));
+    riff.extend(chunk(b"LIST", b"movi"));
+    chunk(b"RIFF", &riff)
+}

@@ -1,0 +1,316 @@
+//! AVI: uncompressed BGR (exact), MJPEG with and without Huffman tables, OpenDML extension
+//! chunks, dropped frames, and bad input; compared with ffmpeg's decode where it is present.
+
+mod common;
+
+use common::*;
+use monocap_video::mjpeg::strip_huffman_tables;
+use monocap_video::{AviCodec, AviWriter, FfmpegFormat, FfmpegWriter, Rational, VideoError, open};
+use std::path::Path;
+
+const FPS: Rational = Rational::new(25, 1);
+
+fn jpeg(img: &monocap_core::RgbImage) -> Vec<u8> {
+    let mut buf = Vec::new();
+    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut buf, 85)
+        .encode(
+            img.as_bytes(),
+            img.width(),
+            img.height(),
+            image::ExtendedColorType::Rgb8,
+        )
+        .unwrap();
+    buf
+}
+
+fn read_all(path: &Path) -> Vec<monocap_core::RgbImage> {
+    let mut src = open(path).unwrap();
+    let mut v = Vec::new();
+    while let Some(f) = src.next_frame().unwrap() {
+        assert_eq!(f.index, v.len() as u64);
+        v.push(f.image);
+    }
+    v
+}
+
+#[test]
+fn uncompressed_bgr_is_exact_and_matches_ffmpeg() {
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (33u32, 20u32); // odd width: rows are padded to 4 bytes
+    let path = dir.path().join("raw.avi");
+    let frames: Vec<_> = (0..8).map(|i| synthetic_frame(w, h, i)).collect();
+    let mut wr = AviWriter::new(&path, w, h, FPS, AviCodec::Bgr24).unwrap();
+    for f in &frames {
+        wr.write_frame(f).unwrap();
+    }
+    assert_eq!(wr.finish(FPS).unwrap(), 8);
+    let src = open(&path).unwrap();
+    assert_eq!(src.info().container, "AVI");
+    assert_eq!(src.info().frame_count, Some(8));
+    assert_eq!(src.info().codec, "uncompressed BGR24");
+    drop(src);
+    let ours = read_all(&path);
+    assert_eq!(ours, frames);
+    if let Some(ff) = ffmpeg_or_skip("raw AVI vs ffmpeg") {
+        let theirs = ffmpeg_frames(&ff, &path, w, h);
+        assert_eq!(theirs.len(), 8);
+        for (o, t) in ours.iter().zip(&theirs) {
+            assert_eq!(o.as_bytes(), &t[..], "lossless: exact");
+        }
+    }
+}
+
+#[test]
+fn mjpeg_without_huffman_tables_decodes_like_the_original() {
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (48u32, 32u32);
+    let path = dir.path().join("nodht.avi");
+    let frames: Vec<_> = (0..6).map(|i| synthetic_frame(w, h, i)).collect();
+    let mut wr = AviWriter::new(&path, w, h, FPS, AviCodec::Mjpeg).unwrap();
+    let mut originals = Vec::new();
+    for f in &frames {
+        let j = jpeg(f);
+        let stripped = strip_huffman_tables(&j).unwrap();
+        assert!(stripped.len() < j.len() - 400, "DHT really removed");
+        assert!(
+            image::load_from_memory(&stripped).is_err(),
+            "a still decoder refuses it"
+        );
+        wr.write_chunk(&stripped).unwrap();
+        originals.push(image::load_from_memory(&j).unwrap().to_rgb8().into_raw());
+    }
+    wr.finish(FPS).unwrap();
+    let ours = read_all(&path);
+    assert_eq!(ours.len(), 6);
+    for (i, (o, r)) in ours.iter().zip(&originals).enumerate() {
+        assert_eq!(
+            o.as_bytes(),
+            &r[..],
+            "frame {i}: standard tables reinserted exactly"
+        );
+    }
+    if let Some(ff) = ffmpeg_or_skip("DHT-less MJPEG vs ffmpeg") {
+        let theirs = ffmpeg_frames(&ff, &path, w, h);
+        assert_eq!(theirs.len(), 6);
+        for (i, (o, t)) in ours.iter().zip(&theirs).enumerate() {
+            let d = mean_abs_diff(o.as_bytes(), t);
+            assert!(d <= 2.0, "frame {i}: mean diff to ffmpeg {d}");
+        }
+    }
+}
+
+#[test]
+fn ffmpeg_written_mjpeg_matches_ffmpeg_decode() {
+    let Some(ff) = ffmpeg_or_skip("ffmpeg MJPEG AVI") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (96u32, 64u32);
+    let path = dir.path().join("ff.avi");
+    let frames: Vec<_> = (0..12).map(|i| synthetic_frame(w, h, i)).collect();
+    let mut wr =
+        FfmpegWriter::new(&path, w, h, FPS, FfmpegFormat::MjpegAvi { quality: 3 }).unwrap();
+    for f in &frames {
+        wr.write_frame(f).unwrap();
+    }
+    wr.finish().unwrap();
+    let src = open(&path).unwrap();
+    assert!(
+        src.info().decoder.starts_with("built-in AVI"),
+        "{}",
+        src.info().decoder
+    );
+    drop(src);
+    let ours = read_all(&path);
+    let theirs = ffmpeg_frames(&ff, &path, w, h);
+    assert_eq!(ours.len(), 12);
+    assert_eq!(theirs.len(), 12);
+    for (i, (o, t)) in ours.iter().zip(&theirs).enumerate() {
+        let d = mean_abs_diff(o.as_bytes(), t);
+        assert!(d <= 2.0, "frame {i}: mean diff to ffmpeg {d}");
+        // Order: frame i is closest to source frame i.
+        let best = (0..12)
+            .min_by(|&a, &b| {
+                let da = mean_abs_diff(o.as_bytes(), frames[a].as_bytes());
+                let db = mean_abs_diff(o.as_bytes(), frames[b].as_bytes());
+                da.total_cmp(&db)
+            })
+            .unwrap();
+        assert_eq!(best, i);
+    }
+}
+
+/// Appends an OpenDML `RIFF AVIX` with a movi list of more raw frames.
+fn append_avix(path: &Path, frames: &[monocap_core::RgbImage]) {
+    let mut movi = b"movi".to_vec();
+    for f in frames {
+        let (w, h) = (f.width() as usize, f.height() as usize);
+        let stride = (w * 3).div_ceil(4) * 4;
+        let mut buf = vec![0u8; stride * h];
+        for y in 0..h {
+            for x in 0..w {
+                let p = f.get(x as u32, (h - 1 - y) as u32).unwrap();
+                buf[y * stride + x * 3..y * stride + x * 3 + 3]
+                    .copy_from_slice(&[p[2], p[1], p[0]]);
+            }
+        }
+        movi.extend(chunk(b"00db", &buf));
+    }
+    let mut avix = b"AVIX".to_vec();
+    avix.extend(chunk(b"LIST", &movi));
+    let mut bytes = std::fs::read(path).unwrap();
+    bytes.extend(chunk(b"RIFF", &avix));
+    std::fs::write(path, bytes).unwrap();
+}
+
+#[test]
+fn opendml_extension_frames_are_counted_from_the_chunks() {
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (16u32, 8u32);
+    let path = dir.path().join("odml.avi");
+    let frames: Vec<_> = (0..7).map(|i| synthetic_frame(w, h, i)).collect();
+    let mut wr = AviWriter::new(&path, w, h, FPS, AviCodec::Bgr24).unwrap();
+    for f in &frames[..3] {
+        wr.write_frame(f).unwrap();
+    }
+    wr.finish(FPS).unwrap(); // header says 3 frames
+    append_avix(&path, &frames[3..]);
+    let mut src = open(&path).unwrap();
+    assert_eq!(
+        src.info().frame_count,
+        Some(7),
+        "counted from chunks, not the header"
+    );
+    let mut got = Vec::new();
+    while let Some(f) = src.next_frame().unwrap() {
+        got.push(f.image);
+    }
+    assert_eq!(got, frames);
+    src.seek(5).unwrap();
+    assert_eq!(src.next_frame().unwrap().unwrap().image, frames[5]);
+}
+
+#[test]
+fn empty_chunk_repeats_the_previous_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("drop.avi");
+    let a = synthetic_frame(16, 8, 0);
+    let b = synthetic_frame(16, 8, 5);
+    let mut wr = AviWriter::new(&path, 16, 8, FPS, AviCodec::Mjpeg).unwrap();
+    wr.write_chunk(&jpeg(&a)).unwrap();
+    wr.write_chunk(&[]).unwrap();
+    wr.write_chunk(&jpeg(&b)).unwrap();
+    wr.finish(FPS).unwrap();
+    let got = read_all(&path);
+    assert_eq!(got.len(), 3);
+    assert_eq!(got[0], got[1]);
+    assert_ne!(got[1], got[2]);
+    let mut src = open(&path).unwrap();
+    src.seek(1).unwrap();
+    assert_eq!(src.next_frame().unwrap().unwrap().image, got[0]);
+}
+
+#[test]
+fn corrupt_and_truncated_frames_report_their_index() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("c.avi");
+    let mut wr = AviWriter::new(&path, 32, 16, FPS, AviCodec::Mjpeg).unwrap();
+    for i in 0..5 {
+        let mut j = jpeg(&synthetic_frame(32, 16, i));
+        if i == 2 {
+            let n = j.len();
+            j[2..n].fill(0x00); // SOI kept, everything after destroyed
+        }
+        wr.write_chunk(&j).unwrap();
+    }
+    wr.finish(FPS).unwrap();
+    let mut src = open(&path).unwrap();
+    assert_eq!(src.next_frame().unwrap().unwrap().index, 0);
+    assert_eq!(src.next_frame().unwrap().unwrap().index, 1);
+    let e = src.next_frame().unwrap_err();
+    assert!(
+        matches!(e, VideoError::CorruptFrame { index: 2, .. }),
+        "{e:?}"
+    );
+    assert!(
+        e.to_string()
+            .contains("frame 2 is corrupt: expected a JPEG marker at byte 2"),
+        "{e}"
+    );
+
+    // Truncated inside frame 3 of a raw AVI.
+    let path = dir.path().join("t.avi");
+    let mut wr = AviWriter::new(&path, 16, 8, FPS, AviCodec::Bgr24).unwrap();
+    for i in 0..5 {
+        wr.write_frame(&synthetic_frame(16, 8, i)).unwrap();
+    }
+    wr.finish(FPS).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let frame = 8 + 16 * 8 * 3;
+    let cut = dir.path().join("cut.avi");
+    std::fs::write(&cut, &bytes[..224 + 3 * frame + 40]).unwrap();
+    let mut src = open(&cut).unwrap();
+    assert_eq!(src.info().frame_count, Some(4));
+    for i in 0..3 {
+        assert_eq!(src.next_frame().unwrap().unwrap().index, i);
+    }
+    let e = src.next_frame().unwrap_err();
+    assert!(
+        matches!(e, VideoError::TruncatedFrame { index: 3, .. }),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("frame 3 is incomplete"), "{e}");
+}
+
+#[test]
+fn bad_avi_headers() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let p = d.join("huge.avi");
+    std::fs::write(&p, minimal_avi(b"MJPG", 100_000, 70_000)).unwrap();
+    let e = open(&p).err().unwrap();
+    assert!(
+        matches!(
+            e,
+            VideoError::Dimensions {
+                width: 100_000,
+                height: 70_000,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+
+    let mut bytes = minimal_avi(&[0; 4], 16, 16);
+    // biBitCount 16: uncompressed but not a layout we read.
+    let pos = bytes.windows(4).position(|w| w == b"strf").unwrap() + 8 + 14;
+    bytes[pos..pos + 2].copy_from_slice(&16u16.to_le_bytes());
+    let p = d.join("rgb16.avi");
+    std::fs::write(&p, &bytes).unwrap();
+    let e = open(&p).err().unwrap();
+    assert!(matches!(e, VideoError::Unsupported { .. }), "{e:?}");
+    assert!(
+        e.to_string()
+            .contains("uncompressed AVI with 16 bits per pixel"),
+        "{e}"
+    );
+
+    let mut bytes = minimal_avi(b"MJPG", 16, 16);
+    let pos = bytes.windows(4).position(|w| w == b"vids").unwrap();
+    bytes[pos..pos + 4].copy_from_slice(b"auds");
+    let p = d.join("audio.avi");
+    std::fs::write(&p, &bytes).unwrap();
+    let e = open(&p).err().unwrap();
+    assert!(matches!(e, VideoError::NoVideoTrack { .. }), "{e:?}");
+    assert!(
+        e.to_string().contains("1 AVI streams, none of them video"),
+        "{e}"
+    );
+
+    let full = minimal_avi(b"MJPG", 16, 16);
+    let p = d.join("short.avi");
+    std::fs::write(&p, &full[..60]).unwrap();
+    let e = open(&p).err().unwrap();
+    assert!(matches!(e, VideoError::Truncated { .. }), "{e:?}");
+    assert!(e.to_string().contains("AVI header list (hdrl)"), "{e}");
+}
