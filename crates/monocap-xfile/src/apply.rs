@@ -272,11 +272,18 @@ pub struct ApplyOptions {
     /// e.g. BCN_Epileptic is bound with the arms hanging while CMU's rest pose is a T-pose
     /// (80–95° apart, see tests/pose_match.rs).
     pub align_rest_directions: bool,
+    /// Frame indices to key (ascending); None keys every frame (as [`crate::TakeOptions`]).
+    pub key_frames: Option<Vec<usize>>,
 }
 
 /// Adds the take as a new AnimationSet called `take_name` to a copy of `character`, with the
 /// take's rest pose on the character's bind pose ([`ApplyOptions::default`]).
-pub fn apply(character: &XFile, motion: &Motion, map: &JointMap, take_name: &str) -> Result<XFile, XError> {
+pub fn apply(
+    character: &XFile,
+    motion: &Motion,
+    map: &JointMap,
+    take_name: &str,
+) -> Result<XFile, XError> {
     apply_with(character, motion, map, take_name, &ApplyOptions::default())
 }
 
@@ -340,11 +347,14 @@ pub fn apply_with(
             if !options.align_rest_directions {
                 return (f, DQuat::IDENTITY);
             }
-            let child = sk.children(j).find_map(|c| frame_of.get(&c).map(|g| (c, *g)));
+            let child = sk
+                .children(j)
+                .find_map(|c| frame_of.get(&c).map(|g| (c, *g)));
             let q = match child {
                 Some((c, g)) => {
                     let take_dir = turn * mirror_point(rest[c].position - rest[j].position);
-                    let char_dir = bind_world[g].w_axis.truncate() - bind_world[f].w_axis.truncate();
+                    let char_dir =
+                        bind_world[g].w_axis.truncate() - bind_world[f].w_axis.truncate();
                     if take_dir.length() > 0.0 && char_dir.length() > 0.0 {
                         DQuat::from_rotation_arc(char_dir.normalize(), take_dir.normalize())
                     } else {
@@ -359,7 +369,10 @@ pub fn apply_with(
     let first = sk.world_transforms(&motion.frames[0]);
     let mut rot_tracks: HashMap<usize, Vec<DQuat>> = HashMap::new();
     let mut pos_tracks: HashMap<usize, Vec<DVec3>> = HashMap::new();
-    for pose in &motion.frames {
+    let key_frames =
+        crate::take::checked_key_frames(options.key_frames.as_deref(), motion.frames.len())?;
+    for &kf in &key_frames {
+        let pose = &motion.frames[kf];
         let w = sk.world_transforms(pose);
         let mut locals = bind_local.clone();
         let mut world: Vec<DMat4> = Vec::with_capacity(frames.len());
@@ -371,7 +384,8 @@ pub fn apply_with(
                 let delta = turn * delta * turn.inverse();
                 let (_, bind_world_rot, _) = srt(bind_world[i]);
                 let (_, parent_rot, _) = srt(parent_world);
-                let local_rot = (parent_rot.inverse() * delta * correction[&i] * bind_world_rot).normalize();
+                let local_rot =
+                    (parent_rot.inverse() * delta * correction[&i] * bind_world_rot).normalize();
                 let t = if Some((j, i)) == root_pair {
                     let disp = mirror_point(w[j].position - first[j].position);
                     let target = bind_world[i].w_axis.truncate() + turn * (disp * scale);
@@ -394,7 +408,7 @@ pub fn apply_with(
         let rot_keys: Vec<(u32, Vec<f64>)> = rots
             .iter()
             .enumerate()
-            .map(|(k, q)| (tick_of(k), rotation_key_values(*q).to_vec()))
+            .map(|(k, q)| (tick_of(key_frames[k]), rotation_key_values(*q).to_vec()))
             .collect();
         let positions = pos_tracks.remove(&f).unwrap_or_default();
         let moving = Some((j, f)) == root_pair;
@@ -402,10 +416,10 @@ pub fn apply_with(
             .iter()
             .enumerate()
             .take(if moving { positions.len() } else { 1 })
-            .map(|(k, p)| (tick_of(k), vec![p.x, p.y, p.z]))
+            .map(|(k, p)| (tick_of(key_frames[k]), vec![p.x, p.y, p.z]))
             .collect();
         let (s, _, _) = srt(bind_local[f]);
-        let scale_keys = vec![(tick_of(0), vec![s.x, s.y, s.z])];
+        let scale_keys = vec![(tick_of(key_frames[0]), vec![s.x, s.y, s.z])];
         let mut a = DataObject::new("Animation", Some(&format!("{set_name}-{}", frames[f].name)));
         a.children.push(Child::Reference {
             name: frames[f].name.clone(),

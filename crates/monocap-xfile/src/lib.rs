@@ -2,8 +2,19 @@
 //! text and binary), a faithful generic tree with typed views, a text writer, a take writer and
 //! the logic that applies a take onto an existing character.
 //!
-//! Central types: [`XFile`] (the tree), [`TakeOptions`]/[`write_take`] (a motion as a
-//! self-contained .x), [`JointMap`]/[`apply`] (a motion onto a character).
+//! The public API in a few lines:
+//! - [`XFile::read`] / [`XFile::parse`] → the generic tree ([`XFile`] of [`Item`]s:
+//!   [`Template`]s and [`DataObject`]s with [`Value`]s and [`Child`]ren); unknown objects kept.
+//! - Typed views: [`XFile::frames`] ([`FrameInfo`]), [`XFile::meshes`] ([`MeshInfo`] with
+//!   [`SkinWeightsInfo`], indices checked), [`XFile::animation_sets`] ([`AnimationSetInfo`] →
+//!   [`AnimationInfo`] → [`AnimationKeyInfo`] of a [`KeyKind`]), [`XFile::ticks_per_second`].
+//! - [`XFile::to_text`] / [`XFile::write`] (temp file + rename): `xof 0303txt 0032`.
+//! - [`write_take`] / [`take_tree`] with [`TakeOptions`] (`key_frames` from key reduction):
+//!   a [`monocap_core::Motion`] as a skinned, animated .x.
+//! - [`apply`] / [`apply_with`] ([`ApplyOptions`]) with a [`JointMap`] (by name, TOML
+//!   `[joints] take_joint = "Frame"`, or [`JointMap::builtin_for`] for CMU → BCN_Epileptic):
+//!   a new AnimationSet on a copy of a character.
+//! - Errors: one [`XError`]; each names the file and a [`Location`] (line or byte offset).
 //!
 //! ```
 //! use monocap_xfile::XFile;
@@ -14,6 +25,20 @@
 //! assert_eq!(frames[0].local().w_axis.y, 2.0); // translation is in the last row of the file
 //! let again = XFile::parse(x.to_text().as_bytes(), "again.x").unwrap();
 //! assert_eq!(again.items, x.items);
+//!
+//! // A one-joint take, written and applied onto that file's frame by name.
+//! use monocap_core::{glam::{DQuat, DVec3}, Channel, Joint, Motion, Pose, Skeleton};
+//! let skeleton = Skeleton::new(vec![Joint {
+//!     name: "Root".into(), parent: None, offset: DVec3::ZERO,
+//!     channels: vec![Channel::Zrotation, Channel::Xrotation, Channel::Yrotation], end_site: None,
+//! }]).unwrap();
+//! let mut turned = Pose::rest(1);
+//! turned.rotations[0] = DQuat::from_rotation_y(0.5);
+//! let motion = Motion { skeleton, frame_time: 1.0 / 30.0, frames: vec![Pose::rest(1), turned] };
+//! let take = monocap_xfile::write_take(&motion, "turn", &Default::default()).unwrap();
+//! assert!(take.contains("AnimTicksPerSecond"));
+//! let applied = monocap_xfile::apply(&x, &motion, &monocap_xfile::JointMap::by_name(), "turn").unwrap();
+//! assert_eq!(applied.animation_sets().unwrap()[0].animations.len(), 1);
 //! ```
 //!
 //! Conventions (see FORMATS.md): .x is left-handed and y-up, monocap right-handed y-up, so

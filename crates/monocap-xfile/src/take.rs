@@ -187,14 +187,13 @@ fn octahedron(a: DVec3, b: DVec3, width: f64, verts: &mut Vec<DVec3>, faces: &mu
     }
 }
 
-/// The take as a tree (see the module docs for every convention).
-pub fn take_tree(motion: &Motion, name: &str, options: &TakeOptions) -> Result<XFile, XError> {
-    let sk = &motion.skeleton;
-    let n_frames = motion.frames.len();
-    if n_frames == 0 {
-        return Err(XError::Apply("the motion has no frames".into()));
-    }
-    let key_frames: Vec<usize> = match &options.key_frames {
+/// The key frame list to use: the given one after checking it (non-empty, strictly ascending,
+/// inside the motion), or every frame.
+pub(crate) fn checked_key_frames(
+    given: Option<&[usize]>,
+    n_frames: usize,
+) -> Result<Vec<usize>, XError> {
+    match given {
         Some(k) => {
             if k.is_empty() {
                 return Err(XError::Apply("the key frame list is empty".into()));
@@ -202,7 +201,7 @@ pub fn take_tree(motion: &Motion, name: &str, options: &TakeOptions) -> Result<X
             if let Some(bad) = k.iter().find(|&&i| i >= n_frames) {
                 return Err(XError::Apply(format!(
                     "key frame {bad} is past the motion's last frame {}",
-                    n_frames - 1
+                    n_frames.saturating_sub(1)
                 )));
             }
             if k.windows(2).any(|w| w[0] >= w[1]) {
@@ -210,10 +209,20 @@ pub fn take_tree(motion: &Motion, name: &str, options: &TakeOptions) -> Result<X
                     "key frames must be strictly ascending".into(),
                 ));
             }
-            k.clone()
+            Ok(k.to_vec())
         }
-        None => (0..n_frames).collect(),
-    };
+        None => Ok((0..n_frames).collect()),
+    }
+}
+
+/// The take as a tree (see the module docs for every convention).
+pub fn take_tree(motion: &Motion, name: &str, options: &TakeOptions) -> Result<XFile, XError> {
+    let sk = &motion.skeleton;
+    let n_frames = motion.frames.len();
+    if n_frames == 0 {
+        return Err(XError::Apply("the motion has no frames".into()));
+    }
+    let key_frames = checked_key_frames(options.key_frames.as_deref(), n_frames)?;
     let (ticks, per_frame) = ticks_for_fps(motion.fps());
 
     // Unique identifiers for the frames.

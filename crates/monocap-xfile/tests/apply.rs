@@ -7,9 +7,11 @@ mod common;
 use monocap_core::glam::{DMat4, DQuat, DVec3};
 use monocap_core::rotation::angle_between;
 use monocap_core::{Motion, Pose};
-use monocap_xfile::take::rotation_from_key_values;
 use monocap_xfile::take::mirror_point;
-use monocap_xfile::{AnimationSetInfo, ApplyOptions, FrameInfo, Item, JointMap, KeyKind, XFile, apply, apply_with};
+use monocap_xfile::take::rotation_from_key_values;
+use monocap_xfile::{
+    AnimationSetInfo, ApplyOptions, FrameInfo, Item, JointMap, KeyKind, XFile, apply, apply_with,
+};
 
 /// Agreement between the character's bone rotation and the take's: the characters' bind
 /// matrices are orthonormal only to their six decimals (~1e-6 rad ≈ 6e-5°), which the
@@ -180,6 +182,22 @@ fn cmu_walk_onto_testwuson_through_a_user_map() {
     let sets = applied.animation_sets().unwrap();
     let names: Vec<_> = sets.iter().map(|s| s.name.clone().unwrap()).collect();
     assert_eq!(names, ["Wuson_Run", "Wuson_Walk", "Wuson_Bind", "cmu_walk"]);
+    // A key list from key reduction: times are the frames' ticks (4800 / 120 = 40 per frame).
+    let options = ApplyOptions {
+        key_frames: Some(vec![0, 5, 19]),
+        ..Default::default()
+    };
+    let keyed = apply_with(&character, &m, &map, "keyed", &options).unwrap();
+    let set = keyed.animation_sets().unwrap().pop().unwrap();
+    let rot = set.animations[0]
+        .keys
+        .iter()
+        .find(|k| k.kind == KeyKind::Rotation)
+        .unwrap();
+    assert_eq!(
+        rot.keys.iter().map(|k| k.time).collect::<Vec<_>>(),
+        [0, 200, 760]
+    );
     // Writing goes to a new file; the character file is not touched.
     let before = std::fs::read(dir.join("Testwuson.X")).unwrap();
     let tmp = tempfile::tempdir().unwrap();
@@ -293,11 +311,17 @@ fn aligned_rest_directions_make_each_bone_point_like_the_actors() {
     let map = JointMap::builtin_for(&m, &character).unwrap();
     let options = ApplyOptions {
         align_rest_directions: true,
+        ..Default::default()
     };
     let applied = apply_with(&character, &m, &map, "walk", &options).unwrap();
     let set = check_preserved(&character, &applied, "walk");
     let frames = character.frames();
-    let frame = |take_joint: &str| frames.iter().position(|f| f.name == map.joints[take_joint]).unwrap();
+    let frame = |take_joint: &str| {
+        frames
+            .iter()
+            .position(|f| f.name == map.joints[take_joint])
+            .unwrap()
+    };
     // Bones whose upper joint's first mapped child in the take is the lower joint. The angle
     // from the vertical is unchanged by the mirror and by the turn about the vertical, so it
     // must agree between the character and the take at every frame.
@@ -317,9 +341,15 @@ fn aligned_rest_directions_make_each_bone_point_like_the_actors() {
         for (a, b) in bones {
             let c = w[frame(b)].w_axis.truncate() - w[frame(a)].w_axis.truncate();
             let t = mirror_point(fk[m.skeleton.find(b).unwrap()] - fk[m.skeleton.find(a).unwrap()]);
-            let (ca, ta) = (c.angle_between(DVec3::Y).to_degrees(), t.angle_between(DVec3::Y).to_degrees());
+            let (ca, ta) = (
+                c.angle_between(DVec3::Y).to_degrees(),
+                t.angle_between(DVec3::Y).to_degrees(),
+            );
             worst = worst.max((ca - ta).abs());
-            assert!((ca - ta).abs() < ANGLE_TOLERANCE_DEG, "{a}→{b} key {k}: character {ca}° from up, take {ta}°");
+            assert!(
+                (ca - ta).abs() < ANGLE_TOLERANCE_DEG,
+                "{a}→{b} key {k}: character {ca}° from up, take {ta}°"
+            );
         }
     }
     println!("aligned: worst bone angle-from-vertical difference {worst:.2e}°");
@@ -330,8 +360,12 @@ fn aligned_rest_directions_make_each_bone_point_like_the_actors() {
     let w = world_at(&frames, &set, 0);
     let fk = m.skeleton.world_positions(&m.frames[0]);
     let c = w[frame("LeftForeArm")].w_axis.truncate() - w[frame("LeftArm")].w_axis.truncate();
-    let t = mirror_point(fk[m.skeleton.find("LeftForeArm").unwrap()] - fk[m.skeleton.find("LeftArm").unwrap()]);
-    let gap = (c.angle_between(DVec3::Y) - t.angle_between(DVec3::Y)).to_degrees().abs();
+    let t = mirror_point(
+        fk[m.skeleton.find("LeftForeArm").unwrap()] - fk[m.skeleton.find("LeftArm").unwrap()],
+    );
+    let gap = (c.angle_between(DVec3::Y) - t.angle_between(DVec3::Y))
+        .to_degrees()
+        .abs();
     println!("bind-pose mode: left upper arm {gap:.1}° from the actor's at frame 0");
     assert!(gap > 20.0, "{gap}");
 }

@@ -11,7 +11,9 @@ use monocap_xfile::{FrameInfo, JointMap, XFile};
 
 #[test]
 fn bcn_bind_pose_matches_the_cmu_rest_pose() {
-    let (Some(x), Some(b)) = (common::data_dir("x"), common::data_dir("bvh")) else { return };
+    let (Some(x), Some(b)) = (common::data_dir("x"), common::data_dir("bvh")) else {
+        return;
+    };
     let m = common::read_bvh(&b.join("cmu_01_01.bvh"), 1);
     let ch = XFile::read(x.join("BCN_Epileptic.X")).unwrap();
     let map = JointMap::builtin_for(&m, &ch).unwrap();
@@ -21,7 +23,11 @@ fn bcn_bind_pose_matches_the_cmu_rest_pose() {
     for (i, f) in frames.iter().enumerate() {
         world.push(f.parent.map(|p| world[p] * locals[i]).unwrap_or(locals[i]));
     }
-    let pos = |name: &str| world[frames.iter().position(|f| f.name == name).unwrap()].w_axis.truncate();
+    let pos = |name: &str| {
+        world[frames.iter().position(|f| f.name == name).unwrap()]
+            .w_axis
+            .truncate()
+    };
     let rest = m.skeleton.world_positions(&Pose::rest(m.skeleton.len()));
     let tpos = |name: &str| mirror_point(rest[m.skeleton.find(name).unwrap()]);
     // Bones = pairs of mapped joints that are parent and child in the map's sense.
