@@ -1,6 +1,7 @@
 //! `monocap`: the command-line tool. Thin glue over the library crates; every library error is
 //! turned into a message a person can act on, and into an exit code scripts can test.
 
+mod capture;
 mod progress;
 mod synth;
 
@@ -27,6 +28,8 @@ struct Cli {
 enum Command {
     /// Render a marker video with exact ground truth from a BVH motion (the test renderer).
     Synth(synth::SynthArgs),
+    /// Capture a take from a video: tracks, 3-D joints, animation (BVH, .x, glTF, TRC), report.
+    Capture(capture::CaptureArgs),
 }
 
 /// An error with the exit code it maps to.
@@ -51,6 +54,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Synth(args) => synth::run(args, cli.quiet),
+        Command::Capture(args) => capture::run(args, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

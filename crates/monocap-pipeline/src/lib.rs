@@ -1,0 +1,335 @@
+//! The capture pipeline: one video in, one take folder out. Decode → label the init pose →
+//! track → fill gaps → solve → key frames → exports, with a report of what happened and a
+//! manifest that lets the take be re-run (a corrections file re-tracks only from the earliest
+//! corrected frame).
+//!
+//! The central types are [`CaptureConfig`] (what to do), [`Progress`] (how the caller watches)
+//! and [`Report`] (what happened, written as report.json):
+//!
+//! ```no_run
+//! use monocap_pipeline::{capture, CaptureConfig, NoProgress};
+//! let cfg = CaptureConfig::new("walk.y4m".into(), "take".into());
+//! let report = capture(&cfg, &mut NoProgress)?;
+//! println!("{} frames, {} markers", report.frames, report.markers.len());
+//! # Ok::<(), monocap_pipeline::CaptureError>(())
+//! ```
+
+pub mod preview;
+pub mod report;
+pub mod take;
+
+pub use report::{MarkerCounts, Report, StageTime};
+
+use monocap_core::MarkerSet;
+use monocap_track::{Correction, LabelConfig, TrackConfig, Tracks};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// What `capture` should do.
+#[derive(Clone, Debug)]
+pub struct CaptureConfig {
+    /// The input video (never modified).
+    pub video: PathBuf,
+    /// The take folder to write.
+    pub out: PathBuf,
+    /// The markers the actor wears.
+    pub markers: MarkerSet,
+    /// The actor's height in metres (scales the 3-D output).
+    pub height_m: f64,
+    /// Start of the window in seconds (the init pose must be held here).
+    pub start_s: Option<f64>,
+    /// End of the window in seconds (exclusive).
+    pub end_s: Option<f64>,
+    /// A character .x to apply the take onto (written as `character.x`).
+    pub character: Option<PathBuf>,
+    /// A corrections file (marker, frame, x, y) pinning markers; copied into the take.
+    pub corrections: Option<PathBuf>,
+    /// Zero-phase low-pass cut-off in Hz for the tracks before solving; `None` = off.
+    pub smooth_hz: Option<f64>,
+    /// Key-frame reduction tolerance in degrees.
+    pub key_tolerance_deg: f64,
+    /// Overwrite an existing take folder.
+    pub force: bool,
+    /// Longest gap (frames) that gap filling bridges.
+    pub max_gap_frames: usize,
+}
+
+/// Gaps up to a second at 25 fps are bridged by interpolation; longer ones stay predicted.
+pub const DEFAULT_MAX_GAP_FRAMES: usize = 25;
+/// Frames shown in the overlay preview strip.
+pub const PREVIEW_FRAMES: usize = 6;
+
+impl CaptureConfig {
+    /// Defaults for everything but the input and output.
+    pub fn new(video: PathBuf, out: PathBuf) -> Self {
+        CaptureConfig {
+            video,
+            out,
+            markers: MarkerSet::full12(),
+            height_m: 1.75,
+            start_s: None,
+            end_s: None,
+            character: None,
+            corrections: None,
+            smooth_hz: None,
+            key_tolerance_deg: 0.5,
+            force: false,
+            max_gap_frames: DEFAULT_MAX_GAP_FRAMES,
+        }
+    }
+}
+
+/// How a caller watches a long run: one stage after another, each with a frame count.
+pub trait Progress {
+    /// A stage begins; `total` frames if known.
+    fn begin(&mut self, stage: &str, total: Option<u64>);
+    /// `done` frames of the current stage are finished.
+    fn advance(&mut self, done: u64);
+    /// The current stage is over.
+    fn end(&mut self);
+}
+
+/// Watches nothing.
+pub struct NoProgress;
+
+impl Progress for NoProgress {
+    fn begin(&mut self, _: &str, _: Option<u64>) {}
+    fn advance(&mut self, _: u64) {}
+    fn end(&mut self) {}
+}
+
+/// Why a capture stopped, sorted by what the user should do about it.
+#[derive(Debug, thiserror::Error)]
+pub enum CaptureError {
+    /// The input cannot be used as given (bad video, no markers, bad window, ...).
+    #[error("{0}")]
+    Input(String),
+    /// The take was written but the tracker needs help at the frames listed.
+    #[error("{message}")]
+    NeedsCorrection {
+        /// What to correct, most important first.
+        message: String,
+        /// The report that was written.
+        report: Box<Report>,
+    },
+    /// A failure inside monocap (a bug, or the disk).
+    #[error("{0}")]
+    Internal(String),
+}
+
+impl CaptureError {
+    /// The process exit code for this error: 2 bad input, 3 needs correction, 70 internal.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CaptureError::Input(_) => 2,
+            CaptureError::NeedsCorrection { .. } => 3,
+            CaptureError::Internal(_) => 70,
+        }
+    }
+}
+
+fn input(e: impl std::fmt::Display) -> CaptureError {
+    CaptureError::Input(e.to_string())
+}
+
+fn internal(e: impl std::fmt::Display) -> CaptureError {
+    CaptureError::Internal(e.to_string())
+}
+
+/// Decoded frames queued ahead of the tracker: enough to ride out a slow frame, few enough
+/// that memory stays flat (8 PAL frames are 10 MB).
+pub const DECODE_QUEUE_FRAMES: usize = 8;
+
+/// Help requests at or above this importance make a capture end with "needs correction"; the
+/// tracker rates a lost marker 1.0 and doubtful identities lower.
+pub const NEEDS_CORRECTION_IMPORTANCE: f64 = 1.0;
+
+/// Runs the whole pipeline and writes the take folder; see the crate docs.
+pub fn capture(
+    config: &CaptureConfig,
+    progress: &mut dyn Progress,
+) -> Result<Report, CaptureError> {
+    let t_all = Instant::now();
+    let take = take::TakeDir::prepare(&config.out, config.force, config.corrections.is_some())?;
+    let mut times: Vec<StageTime> = Vec::new();
+
+    // Decode: open and find the window.
+    let t = Instant::now();
+    let mut source = monocap_video::open(&config.video).map_err(input)?;
+    let info = source.info().clone();
+    let fps = info.fps.as_f64();
+    if fps <= 0.0 {
+        return Err(input(format!(
+            "{}: the video has no usable frame rate",
+            config.video.display()
+        )));
+    }
+    let window = take::window(&config.video, &info, config.start_s, config.end_s)?;
+    if window.first > 0 {
+        source.seek(window.first).map_err(input)?;
+    }
+    let init = source.next_frame().map_err(input)?.ok_or_else(|| {
+        input(format!(
+            "{}: no frame at {:.3} s",
+            config.video.display(),
+            window.first as f64 / fps
+        ))
+    })?;
+    times.push(StageTime::new("open", t));
+
+    // Label the init pose.
+    let t = Instant::now();
+    let annotated = take.path("init_annotated.png");
+    let calibration = monocap_track::label_init(
+        &init.image,
+        0,
+        &config.markers,
+        &LabelConfig {
+            threshold: None,
+            annotate_on_failure: Some(annotated.clone()),
+        },
+    )
+    .map_err(|e| {
+        input(format!(
+            "{}: frame {} (t = {:.2} s): {e}\n  the init frame with the blobs found is in {}",
+            config.video.display(),
+            window.first,
+            window.first as f64 / fps,
+            annotated.display()
+        ))
+    })?;
+    times.push(StageTime::new("label", t));
+
+    // Corrections: the user's, or the ones the take already keeps.
+    let corrections = take.corrections(config.corrections.as_deref())?;
+    let previous = take.previous_tracks(&config.video, &window)?;
+
+    // Track (decode runs on its own thread ahead of the tracker).
+    let t = Instant::now();
+    let track_cfg = TrackConfig {
+        fps,
+        ..TrackConfig::default()
+    };
+    let total = window.len();
+    let restart = match (&previous, corrections.iter().map(|c| c.frame).min()) {
+        (Some(prev), Some(first)) if first < prev.frames.len() => Some(first),
+        _ => None,
+    };
+    progress.begin("track", total);
+    let mut preview = preview::Collector::new(total.unwrap_or(0), PREVIEW_FRAMES);
+    let run = {
+        let start_index = restart.unwrap_or(0) as u64;
+        let mut first_frame = Some(init);
+        if start_index > 0 {
+            // Re-tracking from a correction: decode from that frame, the earlier ones are kept.
+            source.seek(window.first + start_index).map_err(input)?;
+            first_frame = None;
+        }
+        let decoder = monocap_video::spawn_decoder(source, DECODE_QUEUE_FRAMES);
+        let mut decode_error: Option<monocap_video::VideoError> = None;
+        let limit = window.len().map(|l| l - start_index);
+        let frames = first_frame
+            .into_iter()
+            .map(Ok)
+            .chain(decoder)
+            .map_while(|r| match r {
+                Ok(f) => Some(f),
+                Err(e) => {
+                    decode_error = Some(e);
+                    None
+                }
+            })
+            .take(limit.map_or(usize::MAX, |l| l as usize))
+            .map(|f| {
+                let i = f.index.saturating_sub(window.first) as usize;
+                preview.offer(i, &f.image);
+                progress.advance(i as u64 + 1);
+                f.image
+            });
+        let run = match (&previous, restart) {
+            (Some(prev), Some(_)) => {
+                monocap_track::retrack(prev, frames, &calibration, &track_cfg, &corrections)
+            }
+            _ => monocap_track::track_all(frames, &calibration, &track_cfg, &corrections),
+        }
+        .map_err(input)?;
+        if let Some(e) = decode_error {
+            // Frames before the corrupt one were tracked; say where the video broke.
+            return Err(input(format!(
+                "{e} (after {} good frames of the window; the take was not written)",
+                run.tracks.frames.len()
+            )));
+        }
+        run
+    };
+    progress.end();
+    times.push(StageTime::new("track", t));
+    let mut tracks: Tracks = run.tracks;
+    if tracks.frames.is_empty() {
+        return Err(input(format!(
+            "{}: the window holds no frames",
+            config.video.display()
+        )));
+    }
+
+    // Fill gaps.
+    let t = Instant::now();
+    let filled = monocap_track::fill_gaps(&mut tracks, &config.markers, config.max_gap_frames);
+    times.push(StageTime::new("fill", t));
+
+    // Write the tracking outputs.
+    let t = Instant::now();
+    take.write(
+        "tracks.csv",
+        monocap_track::io::tracks_to_csv(&tracks).as_bytes(),
+    )?;
+    take.write(
+        "preview.png",
+        &preview.strip(&config.markers, &tracks).map_err(internal)?,
+    )?;
+    times.push(StageTime::new("write", t));
+
+    let help: Vec<report::Help> = run
+        .help
+        .iter()
+        .map(|h| report::Help {
+            frame: h.frame,
+            marker: h.marker.clone(),
+            reason: h.reason.clone(),
+            importance: h.importance,
+        })
+        .collect();
+    let mut report = Report::new(&config.video, &info, &window, &tracks, filled, help);
+    report.stage_times = times;
+    report.total_s = t_all.elapsed().as_secs_f64();
+    take.write_json("report.json", &report)?;
+    take.write_manifest(config, &info, &window)?;
+
+    let urgent: Vec<&report::Help> = report
+        .corrections_needed
+        .iter()
+        .filter(|h| h.importance >= NEEDS_CORRECTION_IMPORTANCE)
+        .collect();
+    if !urgent.is_empty() {
+        let list: Vec<String> = urgent
+            .iter()
+            .take(10)
+            .map(|h| format!("  frame {}: {} ({})", h.frame, h.marker, h.reason))
+            .collect();
+        return Err(CaptureError::NeedsCorrection {
+            message: format!(
+                "the take in {} needs correction at {} place(s); add lines `marker,frame,x,y` to a corrections file and re-run with --corrections:\n{}",
+                config.out.display(),
+                urgent.len(),
+                list.join("\n")
+            ),
+            report: Box::new(report),
+        });
+    }
+    Ok(report)
+}
+
+/// Reads a corrections file.
+pub fn read_corrections(path: &Path) -> Result<Vec<Correction>, CaptureError> {
+    monocap_track::read_corrections(path).map_err(input)
+}

@@ -1,0 +1,218 @@
+//! `monocap capture`: a video in, a take folder out.
+
+use crate::{Failure, progress};
+use clap::{Args, ValueEnum};
+use monocap_pipeline::{CaptureConfig, CaptureError, Progress, Report};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// How progress and the summary are printed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum LogFormat {
+    /// Progress bars and a one-line summary for a person.
+    Text,
+    /// One JSON object per line on stderr, for scripts.
+    Json,
+}
+
+/// Options of `monocap capture`.
+#[derive(Args, Debug)]
+pub struct CaptureArgs {
+    /// The video (MP4/MOV H.264 or HEVC, AVI MJPEG, Y4M, an image folder or `frame_%05d.png`,
+    /// anything ffmpeg reads when it is installed).
+    pub video: PathBuf,
+    /// The take folder to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Marker set: full12, upper7, or a .toml file.
+    #[arg(long, default_value = "full12")]
+    pub markers: String,
+    /// The actor's height in metres (scales the 3-D output).
+    #[arg(long, default_value_t = 1.75)]
+    pub height: f64,
+    /// Start of the take in seconds: the actor holds the T-pose here.
+    #[arg(long)]
+    pub start: Option<f64>,
+    /// End of the take in seconds.
+    #[arg(long)]
+    pub end: Option<f64>,
+    /// A character (.x) to apply the take onto.
+    #[arg(long)]
+    pub character: Option<PathBuf>,
+    /// A corrections file (`marker,frame,x,y` lines); the take keeps a copy.
+    #[arg(long)]
+    pub corrections: Option<PathBuf>,
+    /// Smooth the tracks before solving: a cut-off in Hz, or `off`.
+    #[arg(long, value_name = "HZ|off")]
+    pub smooth: Option<String>,
+    /// Key-frame tolerance in degrees.
+    #[arg(long, default_value_t = 0.5)]
+    pub key_tolerance: f64,
+    /// Overwrite an existing take folder (its corrections.csv is kept).
+    #[arg(long)]
+    pub force: bool,
+    /// Progress and summary format.
+    #[arg(long, value_enum, default_value_t = LogFormat::Text)]
+    pub log_format: LogFormat,
+}
+
+/// Progress as indicatif bars, JSON lines, or nothing.
+pub struct CliProgress {
+    format: LogFormat,
+    quiet: bool,
+    bar: Option<indicatif::ProgressBar>,
+    stage: String,
+    started: Instant,
+    last_json: Instant,
+    total: Option<u64>,
+}
+
+impl CliProgress {
+    /// A progress reporter in `format`, silent when `quiet`.
+    pub fn new(format: LogFormat, quiet: bool) -> Self {
+        CliProgress {
+            format,
+            quiet,
+            bar: None,
+            stage: String::new(),
+            started: Instant::now(),
+            last_json: Instant::now(),
+            total: None,
+        }
+    }
+
+    fn json(&self, event: &str, done: u64) {
+        let secs = self.started.elapsed().as_secs_f64();
+        let fps = if secs > 0.0 { done as f64 / secs } else { 0.0 };
+        let line = serde_json::json!({
+            "event": event, "stage": self.stage, "done": done, "total": self.total,
+            "fps": (fps * 10.0).round() / 10.0, "elapsed_s": (secs * 1000.0).round() / 1000.0,
+        });
+        eprintln!("{line}");
+    }
+}
+
+impl Progress for CliProgress {
+    fn begin(&mut self, stage: &str, total: Option<u64>) {
+        self.stage = stage.to_string();
+        self.total = total;
+        self.started = Instant::now();
+        match self.format {
+            LogFormat::Text => {
+                self.bar = Some(progress::frames_bar(stage, total.unwrap_or(0), self.quiet));
+            }
+            LogFormat::Json => self.json("begin", 0),
+        }
+    }
+
+    fn advance(&mut self, done: u64) {
+        match self.format {
+            LogFormat::Text => {
+                if let Some(b) = &self.bar {
+                    b.set_position(done);
+                }
+            }
+            LogFormat::Json => {
+                // At most a few lines a second: scripts want progress, not a flood.
+                if self.last_json.elapsed().as_millis() >= 500 {
+                    self.last_json = Instant::now();
+                    self.json("progress", done);
+                }
+            }
+        }
+    }
+
+    fn end(&mut self) {
+        if let Some(b) = self.bar.take() {
+            b.finish_and_clear();
+        }
+        if self.format == LogFormat::Json {
+            self.json("end", self.total.unwrap_or(0));
+        }
+    }
+}
+
+/// Parses `--smooth`: a positive cut-off in Hz or `off`.
+fn parse_smooth(s: Option<&str>) -> Result<Option<f64>, Failure> {
+    match s {
+        None | Some("off") => Ok(None),
+        Some(v) => match v.parse::<f64>() {
+            Ok(hz) if hz > 0.0 && hz.is_finite() => Ok(Some(hz)),
+            _ => Err(Failure::input(format!(
+                "--smooth {v:?}: expected a cut-off in Hz (e.g. 6) or off"
+            ))),
+        },
+    }
+}
+
+/// Turns a pipeline error into a message and exit code.
+pub fn failure(e: CaptureError) -> Failure {
+    Failure {
+        code: e.exit_code(),
+        message: e.to_string(),
+    }
+}
+
+/// The one-line summary printed at the end.
+pub fn summary_line(r: &Report, out: &std::path::Path) -> String {
+    let lost: usize = r.markers.iter().map(|m| m.lost).sum();
+    let predicted: usize = r.markers.iter().map(|m| m.predicted + m.occluded).sum();
+    format!(
+        "captured {} frames ({} markers) in {:.1} s ({:.0} frames/s): {} predicted/occluded, {} lost marker-frames, {} corrections needed → {}",
+        r.frames,
+        r.markers.len(),
+        r.total_s,
+        r.frames_per_second(),
+        predicted,
+        lost,
+        r.corrections_needed.len(),
+        out.display()
+    )
+}
+
+/// Builds the pipeline configuration from the command line.
+pub fn config(a: &CaptureArgs) -> Result<CaptureConfig, Failure> {
+    if !(a.height > 0.5 && a.height < 3.0) {
+        return Err(Failure::input(format!(
+            "--height {}: expected the actor's height in metres (0.5 to 3)",
+            a.height
+        )));
+    }
+    let mut c = CaptureConfig::new(a.video.clone(), a.out.clone());
+    c.markers = crate::synth::load_marker_set(&a.markers)?;
+    c.height_m = a.height;
+    c.start_s = a.start;
+    c.end_s = a.end;
+    c.character = a.character.clone();
+    c.corrections = a.corrections.clone();
+    c.smooth_hz = parse_smooth(a.smooth.as_deref())?;
+    c.key_tolerance_deg = a.key_tolerance;
+    c.force = a.force;
+    Ok(c)
+}
+
+/// Runs `monocap capture`.
+pub fn run(a: CaptureArgs, quiet: bool) -> Result<(), Failure> {
+    let cfg = config(&a)?;
+    let mut progress = CliProgress::new(a.log_format, quiet);
+    let result = monocap_pipeline::capture(&cfg, &mut progress);
+    match result {
+        Ok(report) => {
+            match a.log_format {
+                LogFormat::Json => eprintln!(
+                    "{}",
+                    serde_json::json!({"event": "done", "frames": report.frames, "fps": report.frames_per_second(), "out": a.out})
+                ),
+                LogFormat::Text if !quiet => println!("{}", summary_line(&report, &a.out)),
+                LogFormat::Text => {}
+            }
+            Ok(())
+        }
+        Err(e) => {
+            if let (CaptureError::NeedsCorrection { report, .. }, false) = (&e, quiet) {
+                println!("{}", summary_line(report, &a.out));
+            }
+            Err(failure(e))
+        }
+    }
+}
