@@ -58,15 +58,13 @@ pub fn window(
     if last.is_none() {
         last = info.frame_count;
     }
-    if let Some(l) = last {
-        if l <= first {
-            return Err(input(format!(
-                "the window --start {:.3} s to --end {:.3} s of {} holds no frames ({dur_text})",
-                first as f64 / fps,
-                l as f64 / fps,
-                video.display()
-            )));
-        }
+    if let Some(l) = last.filter(|l| *l <= first) {
+        return Err(input(format!(
+            "the window --start {:.3} s to --end {:.3} s of {} holds no frames ({dur_text})",
+            first as f64 / fps,
+            l as f64 / fps,
+            video.display()
+        )));
     }
     if let Some(n) = info.frame_count.filter(|n| first >= *n) {
         return Err(input(format!(
