@@ -7,8 +7,8 @@ mod common;
 use monocap_core::glam::{DMat4, DQuat, DVec3};
 use monocap_core::rotation::angle_between;
 use monocap_core::{Motion, Pose};
-use monocap_xfile::take::mirror_point;
 use monocap_xfile::take::rotation_from_key_values;
+use monocap_xfile::take::{mirror_point, mirror_rotation};
 use monocap_xfile::{
     AnimationSetInfo, ApplyOptions, FrameInfo, Item, JointMap, KeyKind, XFile, apply, apply_with,
 };
@@ -21,6 +21,10 @@ const ANGLE_TOLERANCE_DEG: f64 = 1e-3;
 /// keys (scale, rotation, translation) cannot carry that residue, so the rest pose matches
 /// the bind matrices to this much.
 const BIND_TOLERANCE: f64 = 1e-5;
+/// Agreement asked of assimp's reading (it works in f32 and prints six decimals).
+const ASSIMP_DEGREES: f64 = 0.5;
+/// Positional agreement with assimp, as a fraction of the character's largest bone offset.
+const ASSIMP_POSITION: f64 = 1e-3;
 
 fn inputs(frames: usize) -> Option<(std::path::PathBuf, Motion)> {
     let x = common::data_dir("x")?;
@@ -301,6 +305,37 @@ fn assimp_loads_the_applied_characters_with_the_originals_meshes_and_bones() {
         assert_eq!(name, "take");
         // 24 frames at 120 fps in 4800 ticks per second: the last key is at 23 × 40 ticks.
         assert_eq!((*duration, *tps), (920.0, 4800.0), "{file}");
+        // assimp's world transforms of the driven frames (right-handed, from its own reading
+        // of the matrices and keys) against ours (left-handed, mirrored back).
+        let frames = character.frames();
+        let set = applied.animation_sets().unwrap().pop().unwrap();
+        let anim = dump.animations.len() - 1;
+        let size = frames
+            .iter()
+            .map(|f| f.local().w_axis.truncate().length())
+            .fold(0.0, f64::max);
+        let (mut worst_deg, mut worst_pos): (f64, f64) = (0.0, 0.0);
+        for k in [0usize, 9, 23] {
+            let ours = world_at(&frames, &set, k);
+            let theirs = dump.world_at(anim, k);
+            for frame in map.joints.values() {
+                let f = frames.iter().position(|fr| &fr.name == frame).unwrap();
+                let a = theirs[dump.node(frame)];
+                let deg =
+                    angle_between(rotation(a), mirror_rotation(rotation(ours[f]))).to_degrees();
+                let pos = (a.w_axis.truncate() - mirror_point(ours[f].w_axis.truncate())).length();
+                worst_deg = worst_deg.max(deg);
+                worst_pos = worst_pos.max(pos / size);
+                assert!(deg < ASSIMP_DEGREES, "{file} {frame} key {k}: {deg}°");
+                assert!(
+                    pos < ASSIMP_POSITION * size,
+                    "{file} {frame} key {k}: {pos}"
+                );
+            }
+        }
+        println!(
+            "{file}: assimp vs monocap world transforms: worst {worst_deg:.4}°, {worst_pos:.2e} of the largest offset"
+        );
     }
 }
 

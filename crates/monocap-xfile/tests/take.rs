@@ -220,7 +220,7 @@ fn assimp_sees_the_take_as_monocap_does() {
         let fk = m.skeleton.world_transforms(&m.frames[f]);
         let mut world: Vec<DQuat> = Vec::new();
         for (j, joint) in m.skeleton.joints().iter().enumerate() {
-            let ch = &dump.channels[&joint.name];
+            let ch = &dump.channels[0][&joint.name];
             let (t, [x, y, z, w]) = ch.rotations[f];
             assert_eq!(t, f as f64);
             let local = DQuat::from_xyzw(x, y, z, w).normalize();
@@ -238,7 +238,7 @@ fn assimp_sees_the_take_as_monocap_does() {
             );
         }
         // The root's position track, back in right-handed space.
-        let (_, p) = dump.channels[&m.skeleton.joint(0).name].positions[f];
+        let (_, p) = dump.channels[0][&m.skeleton.joint(0).name].positions[f];
         assert!((DVec3::from_array(p) - fk[0].position).length() < 1e-3);
     }
     println!("assimp vs monocap FK: worst world-rotation difference {worst:.4}°");

@@ -159,17 +159,30 @@ pub struct DumpChannel {
     pub positions: Vec<(f64, [f64; 3])>,
     /// (time, [x, y, z, w]) as assxml prints them.
     pub rotations: Vec<(f64, [f64; 4])>,
+    /// (time, x, y, z)
+    pub scalings: Vec<(f64, [f64; 3])>,
+}
+
+/// One node of the dumped hierarchy.
+#[derive(Debug)]
+pub struct DumpNode {
+    /// Node name.
+    pub name: String,
+    /// Index of the parent node.
+    pub parent: Option<usize>,
+    /// The node's transform (assimp's column-vector matrix, printed row by row).
+    pub matrix: monocap_core::glam::DMat4,
 }
 
 /// An assimp XML dump reduced to what the tests compare.
 #[derive(Debug, Default)]
 pub struct Dump {
-    /// Node names in document order.
-    pub nodes: Vec<String>,
+    /// Nodes in document order (parents first).
+    pub nodes: Vec<DumpNode>,
     /// (name, duration in ticks, ticks per second) per animation.
     pub animations: Vec<(String, f64, f64)>,
-    /// Channels of the first animation by node name.
-    pub channels: std::collections::HashMap<String, DumpChannel>,
+    /// Per animation, its channels by node name.
+    pub channels: Vec<std::collections::HashMap<String, DumpChannel>>,
 }
 
 fn attr(line: &str, key: &str) -> Option<String> {
@@ -196,38 +209,53 @@ pub fn assimp_dump(file: &std::path::Path) -> Dump {
     let mut dump = Dump::default();
     let mut lines = text.lines();
     let mut current: Option<String> = None;
-    let mut anim_index = 0usize;
+    let mut stack: Vec<usize> = Vec::new();
     let nums = |l: &str| -> Vec<f64> { l.split_whitespace().map(|v| v.parse().unwrap()).collect() };
     while let Some(line) = lines.next() {
         let l = line.trim();
         if l.starts_with("<Node name=") {
-            dump.nodes.push(attr(l, "name").unwrap());
+            let name = attr(l, "name").unwrap();
+            let parent = stack.last().copied();
+            assert_eq!(lines.next().unwrap().trim(), "<Matrix4>");
+            let mut rows = Vec::new();
+            for _ in 0..4 {
+                rows.extend(nums(lines.next().unwrap()));
+            }
+            // Printed row by row: transpose into glam's columns.
+            let matrix =
+                monocap_core::glam::DMat4::from_cols_array(&<[f64; 16]>::try_from(rows).unwrap())
+                    .transpose();
+            dump.nodes.push(DumpNode {
+                name,
+                parent,
+                matrix,
+            });
+            stack.push(dump.nodes.len() - 1);
+        } else if l == "</Node>" {
+            stack.pop();
         } else if l.starts_with("<Animation name=") {
-            anim_index += 1;
             dump.animations.push((
                 attr(l, "name").unwrap(),
                 attr(l, "duration").unwrap().parse().unwrap(),
                 attr(l, "tick_cnt").unwrap().parse().unwrap(),
             ));
+            dump.channels.push(Default::default());
         } else if l.starts_with("<NodeAnim node=") {
-            current = if anim_index == 1 {
-                attr(l, "node")
-            } else {
-                None
-            };
-        } else if let Some(node) = &current {
-            if l.starts_with("<PositionKey time=") {
+            current = attr(l, "node");
+        } else if let (Some(node), Some(chans)) = (&current, dump.channels.last_mut()) {
+            if l.starts_with("<PositionKey time=") || l.starts_with("<ScalingKey time=") {
                 let t: f64 = attr(l, "time").unwrap().parse().unwrap();
                 let v = nums(lines.next().unwrap());
-                dump.channels
-                    .entry(node.clone())
-                    .or_default()
-                    .positions
-                    .push((t, [v[0], v[1], v[2]]));
+                let c = chans.entry(node.clone()).or_default();
+                if l.starts_with("<Pos") {
+                    c.positions.push((t, [v[0], v[1], v[2]]));
+                } else {
+                    c.scalings.push((t, [v[0], v[1], v[2]]));
+                }
             } else if l.starts_with("<RotationKey time=") {
                 let t: f64 = attr(l, "time").unwrap().parse().unwrap();
                 let v = nums(lines.next().unwrap());
-                dump.channels
+                chans
                     .entry(node.clone())
                     .or_default()
                     .rotations
@@ -236,4 +264,46 @@ pub fn assimp_dump(file: &std::path::Path) -> Dump {
         }
     }
     dump
+}
+
+impl Dump {
+    /// World matrices of every node at key `k` of animation `anim` (a channel's key k, or its
+    /// last key when it has fewer; nodes without a channel keep their matrix).
+    pub fn world_at(&self, anim: usize, k: usize) -> Vec<monocap_core::glam::DMat4> {
+        use monocap_core::glam::{DMat4, DQuat, DVec3};
+        let mut world: Vec<DMat4> = Vec::new();
+        for n in &self.nodes {
+            let local = match self.channels[anim].get(&n.name) {
+                Some(c) => {
+                    let (mut s, mut r, mut t) = n.matrix.to_scale_rotation_translation();
+                    if let Some((_, p)) =
+                        c.positions.get(k.min(c.positions.len().saturating_sub(1)))
+                    {
+                        t = DVec3::from_array(*p);
+                    }
+                    if let Some((_, q)) =
+                        c.rotations.get(k.min(c.rotations.len().saturating_sub(1)))
+                    {
+                        r = DQuat::from_xyzw(q[0], q[1], q[2], q[3]).normalize();
+                    }
+                    if let Some((_, v)) = c.scalings.get(k.min(c.scalings.len().saturating_sub(1)))
+                    {
+                        s = DVec3::from_array(*v);
+                    }
+                    DMat4::from_scale_rotation_translation(s, r, t)
+                }
+                None => n.matrix,
+            };
+            world.push(n.parent.map(|p| world[p] * local).unwrap_or(local));
+        }
+        world
+    }
+
+    /// Index of the node called `name`.
+    pub fn node(&self, name: &str) -> usize {
+        self.nodes
+            .iter()
+            .position(|n| n.name == name)
+            .unwrap_or_else(|| panic!("no node {name}"))
+    }
 }
