@@ -66,6 +66,16 @@ fn parse_number(text: &str) -> Option<Value> {
     text.parse::<f64>().ok().map(Value::Float)
 }
 
+/// Bytes that may continue a name: anything but white space, control bytes and delimiters.
+fn is_name_byte(b: u8) -> bool {
+    b > b' '
+        && b != 0x7f
+        && !matches!(
+            b,
+            b'{' | b'}' | b';' | b',' | b'[' | b']' | b'<' | b'>' | b'"'
+        )
+}
+
 fn lex(src: &[u8], start_line: u32, file: &str) -> Result<Vec<(Tok, u32)>, XError> {
     let mut out = Vec::new();
     let mut i = 0;
@@ -152,11 +162,8 @@ fn lex(src: &[u8], start_line: u32, file: &str) -> Result<Vec<(Tok, u32)>, XErro
             }
             b'0'..=b'9' | b'-' | b'+' | b'.' => {
                 let s = i;
-                // Letters and '#' belong to the number: `-1.#IND00`, `1e-05`.
-                while i < src.len()
-                    && (src[i].is_ascii_alphanumeric()
-                        || matches!(src[i], b'.' | b'-' | b'+' | b'#'))
-                {
+                // The whole run up to a delimiter: `-1.#IND00`, `1e-05`, or a name like `1_Bone`.
+                while i < src.len() && is_name_byte(src[i]) {
                     i += 1;
                 }
                 let text = String::from_utf8_lossy(&src[s..i]).into_owned();
@@ -166,16 +173,15 @@ fn lex(src: &[u8], start_line: u32, file: &str) -> Result<Vec<(Tok, u32)>, XErro
                 }
                 match parse_number(&text) {
                     Some(v) => out.push((Tok::Num(v), line)),
-                    None => return Err(err(line, format!("{text:?} is not a number"))),
+                    // Names may start with a digit (`1_Bone`); where a value was due, the
+                    // parser reports it as a bad number.
+                    None => out.push((Tok::Ident(text), line)),
                 }
             }
-            c if c.is_ascii_alphabetic() || c == b'_' || c >= 0x80 => {
+            c if c > b' ' && c != 0x7f => {
+                // Like assimp, a name is any run of bytes up to white space or a delimiter.
                 let s = i;
-                while i < src.len()
-                    && (src[i].is_ascii_alphanumeric()
-                        || matches!(src[i], b'_' | b'-' | b'.' | b'|' | b':')
-                        || src[i] >= 0x80)
-                {
+                while i < src.len() && is_name_byte(src[i]) {
                     i += 1;
                 }
                 out.push((
@@ -184,7 +190,7 @@ fn lex(src: &[u8], start_line: u32, file: &str) -> Result<Vec<(Tok, u32)>, XErro
                 ));
             }
             _ => {
-                return Err(err(line, format!("unexpected character {:?}", c as char)));
+                return Err(err(line, format!("unexpected byte 0x{c:02x}")));
             }
         }
     }
@@ -422,6 +428,15 @@ impl Parser<'_> {
                     }
                     obj.children.push(Child::Reference { name, guid });
                 }
+                Tok::Ident(t)
+                    if t.starts_with(|c: char| c.is_ascii_digit() || "+-.".contains(c)) =>
+                {
+                    return Err(XError::parse(
+                        self.file,
+                        Location::Line(line),
+                        format!("{t:?} is not a number"),
+                    ));
+                }
                 Tok::Ident(t) => {
                     let child = self.object(t, line, depth + 1)?;
                     obj.children.push(Child::Object(child));
@@ -481,6 +496,17 @@ mod tests {
         );
         assert_eq!(o.references().collect::<Vec<_>>(), vec!["b"]);
         assert_eq!(o.child("Sub").unwrap().values, vec![Value::Str("s".into())]);
+    }
+
+    #[test]
+    fn names_may_hold_any_non_delimiter() {
+        let src = b"Frame 1_Bone$(x)#2 { Mesh m~1 { 0;0; } }";
+        let items = parse_body(src, 1, "t").unwrap();
+        let Item::Object(o) = &items[0] else { panic!() };
+        assert_eq!(o.name.as_deref(), Some("1_Bone$(x)#2"));
+        assert_eq!(o.child("Mesh").unwrap().name.as_deref(), Some("m~1"));
+        let e = parse_body(b"Frame a {\n\x01 }", 1, "f.x").unwrap_err();
+        assert_eq!(e.to_string(), "f.x: line 2: unexpected byte 0x01");
     }
 
     #[test]
