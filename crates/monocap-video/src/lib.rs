@@ -20,6 +20,7 @@ pub mod ffmpeg;
 pub mod imageseq;
 pub mod inspect;
 pub mod mjpeg;
+pub mod mp4;
 pub mod sniff;
 pub mod source;
 pub mod threaded;
@@ -31,6 +32,7 @@ pub use error::VideoError;
 pub use ffmpeg::{FfmpegFormat, FfmpegLocation, FfmpegReader, FfmpegWriter};
 pub use imageseq::ImageSequence;
 pub use inspect::{InspectReport, inspect, inspect_with};
+pub use mp4::Mp4Reader;
 pub use sniff::{Detected, detect};
 pub use source::{DecodeSummary, Frame, FrameSource, Rational, VideoInfo, decode_all};
 pub use threaded::{DecoderThread, spawn_decoder};
@@ -80,6 +82,10 @@ pub fn open_with(
         Detected::Avi(_) if !opts.prefer_ffmpeg => match avi::AviReader::open(path)? {
             avi::AviOpen::Reader(r) => Ok(r),
             avi::AviOpen::NeedsFfmpeg(description) => via_ffmpeg(path, opts, description),
+        },
+        Detected::Mp4 if !opts.prefer_ffmpeg => match mp4::Mp4Reader::open(path)? {
+            mp4::Mp4Open::Reader(r) => Ok(r),
+            mp4::Mp4Open::NeedsFfmpeg(description) => via_ffmpeg(path, opts, description),
         },
         other => via_ffmpeg(path, opts, other.description()),
     }

@@ -1,0 +1,800 @@
+//! MP4/MOV with H.264 or HEVC, pure Rust: `re_mp4` demuxes (plain, faststart, fragmented, .mov),
+//! `rusty_h264-decoder` / `rusty_h265` decode. Frames come out in display order: each decoded
+//! picture is keyed by its sample's rank in composition-time order and held in a small reorder
+//! buffer until every earlier picture has gone out. Rotation metadata (the track matrix) is
+//! applied. Interlaced (MBAFF) H.264 and other codecs go to the ffmpeg route.
+
+use crate::VideoError;
+use crate::source::{Frame, FrameSource, Rational, VideoInfo};
+use crate::yuv::{Chroma, Matrix, Planes};
+use monocap_core::image::MAX_DIMENSION;
+use monocap_core::{Image, LumaImage, RgbImage};
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufReader, Read, Seek, SeekFrom};
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::{Path, PathBuf};
+
+/// Largest single compressed sample accepted (a 16K intra frame fits easily).
+const MAX_SAMPLE_BYTES: u64 = 256 << 20;
+/// Most decoded pictures held while waiting for an earlier one; H.264 allows 16 reference
+/// frames, so a larger backlog means the stream lost a picture and we should move on.
+const MAX_REORDER: usize = 34;
+
+/// Which pure-Rust decoder a track needs.
+enum Codec {
+    H264 {
+        nal_len: usize,
+        params: Vec<Vec<u8>>,
+        dec: Box<rusty_h264_decoder::Decoder>,
+    },
+    Hevc {
+        nal_len: usize,
+        params: Vec<Vec<u8>>,
+        dec: Box<rusty_h265::Decoder>,
+    },
+}
+
+/// The result of opening an MP4: a built-in reader, or what needs ffmpeg (and why).
+pub enum Mp4Open {
+    /// H.264 or HEVC decoded here.
+    Reader(Box<Mp4Reader>),
+    /// Another codec or an interlaced stream; the description names it.
+    NeedsFfmpeg(String),
+}
+
+#[derive(Debug, Clone, Copy)]
+struct SampleRef {
+    offset: u64,
+    size: u64,
+    is_sync: bool,
+}
+
+/// A decoded picture waiting in the reorder buffer.
+struct Picture {
+    image: RgbImage,
+    luma: LumaImage,
+}
+
+/// Streams display-ordered frames from an MP4/MOV H.264 or HEVC track.
+pub struct Mp4Reader {
+    path: PathBuf,
+    file: BufReader<File>,
+    info: VideoInfo,
+    codec: Codec,
+    /// Samples in decode order.
+    samples: Vec<SampleRef>,
+    /// Display rank of each sample (decode index -> display index).
+    rank: Vec<usize>,
+    /// For each display index d, the smallest decode index among displays >= d.
+    suffix_min_decode: Vec<usize>,
+    next_decode: usize,
+    next_display: usize,
+    /// Display indices below this are decoded only as references and dropped.
+    skip_below: usize,
+    pending: BTreeMap<usize, Result<Picture, String>>,
+    flushed: bool,
+    buf: Vec<u8>,
+}
+
+/// Removes emulation-prevention bytes (00 00 03 -> 00 00) from a NAL payload.
+fn unescape(nal: &[u8]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(nal.len());
+    let mut zeros = 0;
+    for &b in nal {
+        if zeros >= 2 && b == 3 {
+            zeros = 0;
+            continue;
+        }
+        zeros = if b == 0 { zeros + 1 } else { 0 };
+        out.push(b);
+    }
+    out
+}
+
+/// Splits a length-prefixed MP4 sample into NAL units.
+fn split_nals(data: &[u8], nal_len: usize) -> Result<Vec<&[u8]>, String> {
+    let mut out = Vec::new();
+    let mut pos = 0;
+    while pos < data.len() {
+        if pos + nal_len > data.len() {
+            return Err(format!("NAL length field cut off at byte {pos}"));
+        }
+        let mut n = 0usize;
+        for &b in &data[pos..pos + nal_len] {
+            n = (n << 8) | usize::from(b);
+        }
+        pos += nal_len;
+        if n > data.len() - pos {
+            return Err(format!(
+                "NAL of {n} bytes at byte {pos} runs past the sample end"
+            ));
+        }
+        out.push(&data[pos..pos + n]);
+        pos += n;
+    }
+    Ok(out)
+}
+
+/// Rotates an image clockwise by 0, 90, 180 or 270 degrees.
+pub fn rotate<const C: usize>(img: Image<C>, degrees_cw: u32) -> Image<C> {
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let src = img.as_bytes();
+    let (nw, nh) = if degrees_cw % 180 == 90 {
+        (h, w)
+    } else {
+        (w, h)
+    };
+    let mut out = vec![0u8; src.len()];
+    match degrees_cw {
+        90 => {
+            for y in 0..h {
+                for x in 0..w {
+                    let (nx, ny) = (h - 1 - y, x);
+                    out[(ny * nw + nx) * C..][..C].copy_from_slice(&src[(y * w + x) * C..][..C]);
+                }
+            }
+        }
+        180 => {
+            for y in 0..h {
+                for x in 0..w {
+                    let (nx, ny) = (w - 1 - x, h - 1 - y);
+                    out[(ny * nw + nx) * C..][..C].copy_from_slice(&src[(y * w + x) * C..][..C]);
+                }
+            }
+        }
+        270 => {
+            for y in 0..h {
+                for x in 0..w {
+                    let (nx, ny) = (y, w - 1 - x);
+                    out[(ny * nw + nx) * C..][..C].copy_from_slice(&src[(y * w + x) * C..][..C]);
+                }
+            }
+        }
+        _ => return img,
+    }
+    Image::from_vec(nw as u32, nh as u32, out).unwrap_or(img)
+}
+
+/// Clockwise rotation in degrees from a track matrix (16.16 fixed point a, b).
+fn matrix_rotation(a: i32, b: i32) -> u32 {
+    if a == 0 && b == 0 {
+        return 0;
+    }
+    let deg = f64::from(b).atan2(f64::from(a)).to_degrees();
+    let q = ((deg / 90.0).round() as i64).rem_euclid(4);
+    (q * 90) as u32
+}
+
+fn h264_profile(idc: u8) -> &'static str {
+    match idc {
+        66 => "Baseline",
+        77 => "Main",
+        88 => "Extended",
+        100 => "High",
+        110 => "High 10",
+        122 => "High 4:2:2",
+        244 => "High 4:4:4",
+        _ => "unknown profile",
+    }
+}
+
+impl Mp4Reader {
+    /// Opens `path`, reads the movie header (sample tables only; media data stays on disk).
+    pub fn open(path: impl AsRef<Path>) -> Result<Mp4Open, VideoError> {
+        let path = path.as_ref().to_path_buf();
+        let f = File::open(&path).map_err(|e| VideoError::io(&path, "open", e))?;
+        let file_len = f
+            .metadata()
+            .map_err(|e| VideoError::io(&path, "stat", e))?
+            .len();
+        if file_len == 0 {
+            return Err(VideoError::Empty { path });
+        }
+        let mut file = BufReader::with_capacity(1 << 16, f);
+        let mut parsed = catch_unwind(AssertUnwindSafe(|| re_mp4::Mp4::read(&mut file, file_len)));
+        if !matches!(parsed, Ok(Ok(_)))
+            && let Some(header) = salvage_header(&mut file, file_len)
+        {
+            // A recording cut short (camera died) still has a usable index when `moov` came
+            // first; sample offsets are absolute, so parsing ftyp+moov alone is enough.
+            parsed = catch_unwind(AssertUnwindSafe(|| re_mp4::Mp4::read_bytes(&header)));
+        }
+        let mp4 = match parsed {
+            Ok(Ok(m)) => m,
+            Ok(Err(e)) => {
+                return Err(VideoError::BadHeader {
+                    path,
+                    offset: 0,
+                    message: format!("MP4 structure: {e}"),
+                });
+            }
+            Err(_) => {
+                return Err(VideoError::BadHeader {
+                    path,
+                    offset: 0,
+                    message: "MP4 structure: the demuxer failed on malformed boxes".into(),
+                });
+            }
+        };
+        let tracks = mp4.tracks();
+        let Some(track) = tracks
+            .values()
+            .find(|t| t.kind == Some(re_mp4::TrackKind::Video))
+        else {
+            let kinds: Vec<String> = tracks
+                .values()
+                .map(|t| {
+                    t.kind
+                        .map_or("unknown".into(), |k| k.to_string().to_lowercase())
+                })
+                .collect();
+            return Err(VideoError::NoVideoTrack {
+                path,
+                detail: if kinds.is_empty() {
+                    "the MP4 has no tracks".into()
+                } else {
+                    format!("tracks found: {}", kinds.join(", "))
+                },
+            });
+        };
+        let trak = track.trak(&mp4);
+        let rotation = matrix_rotation(trak.tkhd.matrix.a, trak.tkhd.matrix.b);
+        let stsd = &trak.mdia.minf.stbl.stsd.contents;
+        let container = if mp4.ftyp.major_brand.to_string().trim() == "qt" {
+            "MOV".to_string()
+        } else {
+            "MP4".to_string()
+        };
+        let (codec, codec_name, w, h) = match stsd {
+            re_mp4::StsdBoxContent::Avc1(avc) => {
+                let c = &avc.avcc.contents;
+                let mut params: Vec<Vec<u8>> = Vec::new();
+                for sps in &c.sequence_parameter_sets {
+                    if sps.bytes.len() > 1 {
+                        match rusty_h264_decoder::Sps::parse(&unescape(&sps.bytes[1..])) {
+                            Ok(s) if s.chroma_format_idc != 1 => {
+                                return Ok(Mp4Open::NeedsFfmpeg(format!(
+                                    "{container} with H.264 {} (chroma format {}), which the built-in decoder does not read",
+                                    h264_profile(c.avc_profile_indication),
+                                    s.chroma_format_idc
+                                )));
+                            }
+                            Ok(_) => {}
+                            Err(rusty_h264_decoder::DecodeError::Unsupported(what))
+                                if what.contains("interlace") =>
+                            {
+                                return Ok(Mp4Open::NeedsFfmpeg(format!(
+                                    "{container} with interlaced (MBAFF) H.264, which the built-in decoder does not read"
+                                )));
+                            }
+                            Err(e) => {
+                                return Err(VideoError::BadHeader {
+                                    path,
+                                    offset: 0,
+                                    message: format!("H.264 sequence parameter set: {e}"),
+                                });
+                            }
+                        }
+                    }
+                    params.push(sps.bytes.clone());
+                }
+                params.extend(c.picture_parameter_sets.iter().map(|p| p.bytes.clone()));
+                (
+                    Codec::H264 {
+                        nal_len: usize::from(c.length_size_minus_one & 3) + 1,
+                        params,
+                        dec: Box::new(rusty_h264_decoder::Decoder::new()),
+                    },
+                    format!("H.264 {}", h264_profile(c.avc_profile_indication)),
+                    u32::from(avc.width),
+                    u32::from(avc.height),
+                )
+            }
+            re_mp4::StsdBoxContent::Hvc1(hv) | re_mp4::StsdBoxContent::Hev1(hv) => {
+                let c = &hv.hvcc.contents;
+                if c.chroma_format_idc > 1 {
+                    return Ok(Mp4Open::NeedsFfmpeg(format!(
+                        "{container} with HEVC in chroma format {}",
+                        c.chroma_format_idc
+                    )));
+                }
+                let params = c
+                    .arrays
+                    .iter()
+                    .flat_map(|a| a.nalus.iter().map(|n| n.data.clone()))
+                    .collect();
+                (
+                    Codec::Hevc {
+                        nal_len: usize::from(c.length_size_minus_one & 3) + 1,
+                        params,
+                        dec: Box::new(rusty_h265::Decoder::new()),
+                    },
+                    format!(
+                        "HEVC {}{}",
+                        match c.general_profile_idc {
+                            1 => "Main",
+                            2 => "Main 10",
+                            3 => "Main Still Picture",
+                            _ => "other profile",
+                        },
+                        if c.bit_depth_luma_minus8 > 0 {
+                            format!(" {}-bit", 8 + c.bit_depth_luma_minus8)
+                        } else {
+                            String::new()
+                        }
+                    ),
+                    u32::from(hv.width),
+                    u32::from(hv.height),
+                )
+            }
+            other => {
+                let name = other
+                    .codec_string()
+                    .unwrap_or_else(|| "an unknown codec".to_string());
+                return Ok(Mp4Open::NeedsFfmpeg(format!(
+                    "{container} with {name} video"
+                )));
+            }
+        };
+        if w == 0 || h == 0 || w > MAX_DIMENSION || h > MAX_DIMENSION {
+            return Err(VideoError::Dimensions {
+                path,
+                width: w.into(),
+                height: h.into(),
+            });
+        }
+        if track.samples.is_empty() {
+            return Err(VideoError::NoVideoTrack {
+                path,
+                detail: "the video track has no samples".into(),
+            });
+        }
+        let samples: Vec<SampleRef> = track
+            .samples
+            .iter()
+            .map(|s| SampleRef {
+                offset: s.offset,
+                size: s.size,
+                is_sync: s.is_sync,
+            })
+            .collect();
+        // Display order = order of composition timestamps (ties keep decode order).
+        let mut by_cts: Vec<usize> = (0..samples.len()).collect();
+        by_cts.sort_by_key(|&i| (track.samples[i].composition_timestamp, i));
+        let mut rank = vec![0usize; samples.len()];
+        for (d, &i) in by_cts.iter().enumerate() {
+            rank[i] = d;
+        }
+        let mut suffix_min_decode = vec![usize::MAX; samples.len() + 1];
+        for d in (0..samples.len()).rev() {
+            suffix_min_decode[d] = suffix_min_decode[d + 1].min(by_cts[d]);
+        }
+        // Frame rate from the most common sample duration.
+        let mut counts: BTreeMap<u64, usize> = BTreeMap::new();
+        for s in &track.samples {
+            *counts.entry(s.duration).or_default() += 1;
+        }
+        let dur = counts
+            .iter()
+            .max_by_key(|(_, n)| **n)
+            .map(|(d, _)| *d)
+            .unwrap_or(0);
+        let fps = match (u32::try_from(track.timescale), u32::try_from(dur)) {
+            (Ok(ts), Ok(d)) if ts > 0 && d > 0 => Rational::new(ts, d).reduced(),
+            _ => Rational::new(25, 1),
+        };
+        let (dw, dh) = if rotation % 180 == 90 { (h, w) } else { (w, h) };
+        let decoder = match &codec {
+            Codec::H264 { .. } => "built-in (re_mp4 + rusty_h264-decoder)",
+            Codec::Hevc { .. } => "built-in (re_mp4 + rusty_h265)",
+        };
+        let info = VideoInfo {
+            width: dw,
+            height: dh,
+            fps,
+            frame_count: Some(samples.len() as u64),
+            container,
+            codec: codec_name,
+            decoder: decoder.into(),
+            rotation,
+        };
+        let mut r = Mp4Reader {
+            path,
+            file,
+            info,
+            codec,
+            samples,
+            rank,
+            suffix_min_decode,
+            next_decode: 0,
+            next_display: 0,
+            skip_below: 0,
+            pending: BTreeMap::new(),
+            flushed: false,
+            buf: Vec::new(),
+        };
+        r.reset_decoder()?;
+        Ok(Mp4Open::Reader(Box::new(r)))
+    }
+
+    /// A fresh decoder primed with the parameter sets from the sample description.
+    fn reset_decoder(&mut self) -> Result<(), VideoError> {
+        let bad = |e: String| VideoError::BadHeader {
+            path: self.path.clone(),
+            offset: 0,
+            message: format!("decoder configuration: {e}"),
+        };
+        match &mut self.codec {
+            Codec::H264 { params, dec, .. } => {
+                **dec = rusty_h264_decoder::Decoder::new();
+                let mut annexb = Vec::new();
+                for p in params.iter() {
+                    annexb.extend_from_slice(&[0, 0, 0, 1]);
+                    annexb.extend_from_slice(p);
+                }
+                let res = catch_unwind(AssertUnwindSafe(|| dec.decode(&annexb)));
+                match res {
+                    Ok(Ok(_)) => {}
+                    Ok(Err(e)) => return Err(bad(e.to_string())),
+                    Err(_) => return Err(bad("the decoder failed on the parameter sets".into())),
+                }
+            }
+            Codec::Hevc { params, dec, .. } => {
+                **dec = rusty_h265::Decoder::new();
+                for p in params.iter() {
+                    let res = catch_unwind(AssertUnwindSafe(|| dec.push_nal(p, None)));
+                    match res {
+                        Ok(Ok(())) => {}
+                        Ok(Err(e)) => return Err(bad(format!("{e:?}"))),
+                        Err(_) => {
+                            return Err(bad("the decoder failed on the parameter sets".into()));
+                        }
+                    }
+                }
+            }
+        }
+        self.pending.clear();
+        self.flushed = false;
+        Ok(())
+    }
+
+    /// Reads sample `i` into `self.buf`.
+    fn read_sample(&mut self, i: usize) -> Result<(), String> {
+        let s = self.samples[i];
+        if s.size > MAX_SAMPLE_BYTES {
+            return Err(format!("sample of {} bytes is implausible", s.size));
+        }
+        self.buf.resize(s.size as usize, 0);
+        self.file
+            .seek(SeekFrom::Start(s.offset))
+            .and_then(|_| self.file.read_exact(&mut self.buf))
+            .map_err(|e| format!("cannot read {} bytes at byte {}: {e}", s.size, s.offset))
+    }
+
+    /// Decodes the next sample in decode order, adding what comes out to the reorder buffer.
+    fn decode_next(&mut self) {
+        let i = self.next_decode;
+        self.next_decode += 1;
+        let d = self.rank[i];
+        if let Err(e) = self.read_sample(i) {
+            self.pending.entry(d).or_insert(Err(e));
+            return;
+        }
+        let (w, h, rot) = (self.info.width, self.info.height, self.info.rotation);
+        let buf = std::mem::take(&mut self.buf);
+        match &mut self.codec {
+            Codec::H264 { nal_len, dec, .. } => {
+                let result = split_nals(&buf, *nal_len).and_then(|nals| {
+                    let mut annexb = Vec::with_capacity(buf.len() + 4 * nals.len());
+                    for n in nals {
+                        annexb.extend_from_slice(&[0, 0, 0, 1]);
+                        annexb.extend_from_slice(n);
+                    }
+                    match catch_unwind(AssertUnwindSafe(|| dec.decode(&annexb))) {
+                        Ok(Ok(Some(f))) => {
+                            let planes = Planes {
+                                y: &f.y,
+                                y_stride: f.width,
+                                u: &f.u,
+                                v: &f.v,
+                                c_stride: f.width / 2,
+                                width: f.width as u32,
+                                height: f.height as u32,
+                                chroma: Chroma::C420,
+                                full_range: false,
+                                matrix: Matrix::Bt601,
+                            };
+                            to_picture(&planes, w, h, rot).map(Some)
+                        }
+                        Ok(Ok(None)) => Ok(None),
+                        Ok(Err(e)) => Err(format!("H.264 decoder: {e}")),
+                        Err(_) => Err("H.264 decoder failed on this sample".into()),
+                    }
+                });
+                match result {
+                    Ok(Some(p)) => {
+                        if d >= self.skip_below {
+                            self.pending.entry(d).or_insert(Ok(p));
+                        }
+                    }
+                    Ok(None) => {}
+                    Err(e) => {
+                        if d >= self.skip_below {
+                            self.pending.entry(d).or_insert(Err(e));
+                        }
+                    }
+                }
+            }
+            Codec::Hevc { nal_len, dec, .. } => {
+                let mut err = None;
+                match split_nals(&buf, *nal_len) {
+                    Ok(nals) => {
+                        let mut pts = Some(d as i64);
+                        for n in nals {
+                            match catch_unwind(AssertUnwindSafe(|| dec.push_nal(n, pts.take()))) {
+                                Ok(Ok(())) => {}
+                                Ok(Err(e)) => {
+                                    err.get_or_insert(format!("HEVC decoder: {e:?}"));
+                                }
+                                Err(_) => {
+                                    err.get_or_insert("HEVC decoder failed on this sample".into());
+                                }
+                            }
+                        }
+                    }
+                    Err(e) => err = Some(e),
+                }
+                if let Some(e) = err
+                    && d >= self.skip_below
+                {
+                    self.pending.entry(d).or_insert(Err(e));
+                }
+                self.drain_hevc();
+            }
+        }
+        self.buf = buf;
+    }
+
+    /// Moves every picture the HEVC decoder has output into the reorder buffer.
+    fn drain_hevc(&mut self) {
+        let (w, h, rot) = (self.info.width, self.info.height, self.info.rotation);
+        let Codec::Hevc { dec, .. } = &mut self.codec else {
+            return;
+        };
+        while let Ok(f) = dec.next_frame() {
+            let Some(d) = f.pts.and_then(|p| usize::try_from(p).ok()) else {
+                continue;
+            };
+            if d < self.skip_below {
+                continue;
+            }
+            let pic = hevc_picture(&f).and_then(|(planes_buf, pw, ph)| {
+                let (cw, ch) = Chroma::C420.plane_size(pw, ph);
+                let ylen = (pw * ph) as usize;
+                let clen = (cw * ch) as usize;
+                let planes = Planes {
+                    y: &planes_buf[..ylen],
+                    y_stride: pw as usize,
+                    u: &planes_buf[ylen..ylen + clen],
+                    v: &planes_buf[ylen + clen..],
+                    c_stride: cw as usize,
+                    width: pw,
+                    height: ph,
+                    chroma: Chroma::C420,
+                    full_range: false,
+                    matrix: Matrix::Bt601,
+                };
+                to_picture(&planes, w, h, rot)
+            });
+            self.pending.entry(d).or_insert(pic);
+        }
+    }
+}
+
+/// Largest `moov` box read into memory by the salvage path.
+const MAX_MOOV_BYTES: u64 = 256 << 20;
+
+/// The complete `ftyp` and `moov` boxes of a file whose later boxes run past its end.
+fn salvage_header(file: &mut BufReader<File>, file_len: u64) -> Option<Vec<u8>> {
+    let mut pos = 0u64;
+    let mut out = Vec::new();
+    let mut have_moov = false;
+    for _ in 0..1024 {
+        if pos + 8 > file_len {
+            break;
+        }
+        file.seek(SeekFrom::Start(pos)).ok()?;
+        let mut h = [0u8; 16];
+        file.read_exact(&mut h[..8]).ok()?;
+        let mut size = u64::from(u32::from_be_bytes([h[0], h[1], h[2], h[3]]));
+        if size == 1 {
+            file.read_exact(&mut h[8..16]).ok()?;
+            size = u64::from_be_bytes(h[8..16].try_into().ok()?);
+        } else if size == 0 {
+            size = file_len - pos;
+        }
+        if size < 8 {
+            return None;
+        }
+        let kind = &h[4..8];
+        if kind == b"ftyp" || kind == b"moov" {
+            if pos + size > file_len || size > MAX_MOOV_BYTES {
+                return None;
+            }
+            let mut b = vec![0u8; size as usize];
+            file.seek(SeekFrom::Start(pos)).ok()?;
+            file.read_exact(&mut b).ok()?;
+            out.extend_from_slice(&b);
+            have_moov |= kind == b"moov";
+        }
+        pos = pos.checked_add(size)?;
+    }
+    have_moov.then_some(out)
+}
+
+/// Crops and narrows an HEVC picture to packed 8-bit 4:2:0 planes.
+fn hevc_picture(f: &rusty_h265::Frame) -> Result<(Vec<u8>, u32, u32), String> {
+    let p = &f.picture;
+    if p.chroma_format_idc != 1 {
+        return Err(format!(
+            "HEVC chroma format {} is not 4:2:0",
+            p.chroma_format_idc
+        ));
+    }
+    let shift = u32::from(p.bit_depth_luma.saturating_sub(8));
+    let (cx, cy, cw, ch) = p.crop;
+    let mut out = Vec::with_capacity(cw * ch * 3 / 2);
+    let mut put = |plane: &rusty_h265::Plane, x0: usize, y0: usize, w: usize, h: usize| {
+        for y in y0..y0 + h {
+            let start = y * plane.stride + x0;
+            let Some(row) = plane.data.get(start..start + w) else {
+                return Err("HEVC plane smaller than its crop window".to_string());
+            };
+            if shift == 0 {
+                out.extend(row.iter().map(|&v| v as u8));
+            } else {
+                let round = 1u16 << (shift - 1);
+                out.extend(
+                    row.iter()
+                        .map(|&v| (v.saturating_add(round) >> shift).min(255) as u8),
+                );
+            }
+        }
+        Ok(())
+    };
+    put(&p.planes[0], cx, cy, cw, ch)?;
+    let (ccw, cch) = (cw.div_ceil(2), ch.div_ceil(2));
+    put(&p.planes[1], cx / 2, cy / 2, ccw, cch)?;
+    put(&p.planes[2], cx / 2, cy / 2, ccw, cch)?;
+    Ok((out, cw as u32, ch as u32))
+}
+
+/// Converts decoded planes to an RGB picture (rotated as the track says) and checks its size.
+fn to_picture(planes: &Planes<'_>, w: u32, h: u32, rot: u32) -> Result<Picture, String> {
+    let image = rotate(planes.to_rgb()?, rot);
+    let luma = rotate(planes.luma()?, rot);
+    if (image.width(), image.height()) != (w, h) {
+        return Err(format!(
+            "decoded picture is {}x{}, the track says {w}x{h}",
+            image.width(),
+            image.height()
+        ));
+    }
+    Ok(Picture { image, luma })
+}
+
+impl FrameSource for Mp4Reader {
+    fn info(&self) -> &VideoInfo {
+        &self.info
+    }
+
+    fn next_frame(&mut self) -> Result<Option<Frame>, VideoError> {
+        let n = self.samples.len();
+        loop {
+            if self.next_display >= n {
+                return Ok(None);
+            }
+            if let Some(p) = self.pending.remove(&self.next_display) {
+                let index = self.next_display as u64;
+                self.next_display += 1;
+                return match p {
+                    Ok(pic) => Ok(Some(Frame {
+                        index,
+                        time_s: self.info.time_of(index),
+                        image: pic.image,
+                        luma: Some(pic.luma),
+                    })),
+                    Err(message) => Err(VideoError::CorruptFrame {
+                        path: self.path.clone(),
+                        index,
+                        message,
+                    }),
+                };
+            }
+            let stuck = self.pending.len() > MAX_REORDER;
+            if self.next_decode < n && !stuck {
+                self.decode_next();
+                continue;
+            }
+            if let Codec::Hevc { dec, .. } = &mut self.codec
+                && !self.flushed
+                && !stuck
+            {
+                dec.flush();
+                self.flushed = true;
+                self.drain_hevc();
+                continue;
+            }
+            // Everything is fed and this picture never came out: report it and move on.
+            let index = self.next_display as u64;
+            self.next_display += 1;
+            return Err(VideoError::CorruptFrame {
+                path: self.path.clone(),
+                index,
+                message: "the decoder produced no picture for this frame".into(),
+            });
+        }
+    }
+
+    fn seek(&mut self, index: u64) -> Result<(), VideoError> {
+        let n = self.samples.len();
+        if index > n as u64 {
+            return Err(VideoError::SeekOutOfRange {
+                path: self.path.clone(),
+                index,
+                count: n as u64,
+            });
+        }
+        let d = index as usize;
+        self.next_display = d;
+        self.skip_below = d;
+        if d == n {
+            self.pending.clear();
+            self.next_decode = n;
+            return Ok(());
+        }
+        // Start at the last sync sample before every sample that is shown from `d` on.
+        let need = self.suffix_min_decode[d];
+        let start = (0..=need.min(n - 1))
+            .rev()
+            .find(|&i| self.samples[i].is_sync)
+            .unwrap_or(0);
+        self.reset_decoder()?;
+        self.next_decode = start;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matrix_angles() {
+        assert_eq!(matrix_rotation(0x10000, 0), 0);
+        assert_eq!(matrix_rotation(0, 0x10000), 90);
+        assert_eq!(matrix_rotation(-0x10000, 0), 180);
+        assert_eq!(matrix_rotation(0, -0x10000), 270);
+    }
+
+    #[test]
+    fn rotation_moves_pixels_clockwise() {
+        // 2x1 image [A B] rotated 90 cw is 1x2 with A on top.
+        let img = LumaImage::from_vec(2, 1, vec![1, 2]).unwrap();
+        let r = rotate(img.clone(), 90);
+        assert_eq!((r.width(), r.height(), r.as_bytes()), (1, 2, &[1u8, 2][..]));
+        let r = rotate(img.clone(), 270);
+        assert_eq!(r.as_bytes(), &[2, 1]);
+        let r = rotate(img, 180);
+        assert_eq!(r.as_bytes(), &[2, 1]);
+    }
+
+    #[test]
+    fn unescape_and_split() {
+        assert_eq!(unescape(&[0, 0, 3, 1, 0, 0, 3]), vec![0, 0, 1, 0, 0]);
+        let s = [0, 0, 0, 2, 9, 9, 0, 0, 0, 1, 7];
+        assert_eq!(split_nals(&s, 4).unwrap(), vec![&[9u8, 9][..], &[7][..]]);
+        assert!(split_nals(&[0, 0, 0, 9, 1], 4).is_err());
+    }
+}
