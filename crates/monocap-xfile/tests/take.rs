@@ -243,3 +243,72 @@ fn assimp_sees_the_take_as_monocap_does() {
     }
     println!("assimp vs monocap FK: worst world-rotation difference {worst:.4}°");
 }
+
+#[test]
+fn assimp_sees_outward_faces() {
+    let Some(m) = cmu(2) else { return };
+    if common::assimp().is_none() {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("take.x");
+    std::fs::write(
+        &path,
+        write_take(&m, "take", &TakeOptions::default()).unwrap(),
+    )
+    .unwrap();
+    let obj = tmp.path().join("take.obj");
+    let out = std::process::Command::new("assimp")
+        .arg("export")
+        .arg(&path)
+        .arg(&obj)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // The signed volume of closed counter-clockwise-outward meshes is positive; each
+    // octahedron of length L and half-width wL encloses 2(wL)²L/3.
+    let text = std::fs::read_to_string(&obj).unwrap();
+    let mut v: Vec<DVec3> = Vec::new();
+    let mut volume = 0.0;
+    for line in text.lines() {
+        let p: Vec<&str> = line.split_whitespace().collect();
+        match p.first() {
+            Some(&"v") => v.push(DVec3::new(
+                p[1].parse().unwrap(),
+                p[2].parse().unwrap(),
+                p[3].parse().unwrap(),
+            )),
+            Some(&"f") => {
+                let i: Vec<usize> = p[1..]
+                    .iter()
+                    .map(|t| t.split('/').next().unwrap().parse::<usize>().unwrap() - 1)
+                    .collect();
+                volume += v[i[0]].dot(v[i[1]].cross(v[i[2]])) / 6.0;
+            }
+            _ => {}
+        }
+    }
+    let rest = m.skeleton.world_positions(&Pose::rest(m.skeleton.len()));
+    let w = monocap_xfile::take::DEFAULT_BONE_WIDTH;
+    let mut expected = 0.0;
+    for (i, j) in m.skeleton.joints().iter().enumerate() {
+        let mut lengths = Vec::new();
+        if let Some(p) = j.parent {
+            lengths.push((rest[i] - rest[p]).length());
+        }
+        if let Some(e) = j.end_site {
+            lengths.push(e.length());
+        }
+        for l in lengths.into_iter().filter(|l| *l > 1e-6) {
+            expected += 2.0 * (w * l).powi(2) * l / 3.0;
+        }
+    }
+    assert!(
+        (volume - expected).abs() < 1e-3 * expected,
+        "signed volume {volume}, expected {expected}"
+    );
+}
