@@ -11,7 +11,7 @@
 //! - [`XFile::to_text`] / [`XFile::write`] (temp file + rename): `xof 0303txt 0032`.
 //! - [`write_take`] / [`take_tree`] with [`TakeOptions`] (`key_frames` from key reduction):
 //!   a [`monocap_core::Motion`] as a skinned, animated .x.
-//! - [`apply`] / [`apply_with`] ([`ApplyOptions`]) with a [`JointMap`] (by name, TOML
+//! - [`apply()`] / [`apply_with`] ([`ApplyOptions`]) with a [`JointMap`] (by name, TOML
 //!   `[joints] take_joint = "Frame"`, or [`JointMap::builtin_for`] for CMU → BCN_Epileptic):
 //!   a new AnimationSet on a copy of a character.
 //! - Errors: one [`XError`]; each names the file and a [`Location`] (line or byte offset).

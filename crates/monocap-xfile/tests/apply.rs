@@ -404,3 +404,21 @@ fn aligned_rest_directions_make_each_bone_point_like_the_actors() {
     println!("bind-pose mode: left upper arm {gap:.1}° from the actor's at frame 0");
     assert!(gap > 20.0, "{gap}");
 }
+
+#[test]
+fn the_max_friendly_cmu_rig_has_its_own_built_in_map() {
+    let (Some(x), Some(b)) = (common::data_dir("x"), common::data_dir("bvh")) else {
+        return;
+    };
+    let m = common::read_bvh(&b.join("cmu_131_01.bvh"), 10);
+    let character = XFile::read(x.join("BCN_Epileptic.X")).unwrap();
+    let map = JointMap::builtin_for(&m, &character).unwrap();
+    assert_eq!(map.name, "cmu-max-bcn");
+    let applied = apply(&character, &m, &map, "hop").unwrap();
+    let set = check_preserved(&character, &applied, "hop");
+    assert_eq!(set.animations.len(), map.joints.len());
+    // Neither built-in map fits a character without BCN's frames.
+    let wuson = XFile::read(x.join("Testwuson.X")).unwrap();
+    assert!(JointMap::builtin_for(&m, &wuson).is_none());
+    assert!(JointMap::builtin_named("cmu-bcn").is_some());
+}
