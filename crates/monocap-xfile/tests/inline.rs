@@ -112,3 +112,31 @@ fn binary_with_64_bit_floats() {
         matches!(back.objects().next().unwrap().objects().next().unwrap().values[13], Value::Float(v) if v == 0.1)
     );
 }
+
+#[test]
+fn exporter_quirks_from_the_notes() {
+    // Blender's `-1.#IND00`/`1.#QNAN0`, doubled semicolons, a missing separator between
+    // vertices, and a trailing separator after the last face.
+    let src = "xof 0303txt 0032
+Mesh quirky {
+ 3;
+ 0.0; 0.0; 0.0;;,
+ 1.0; -1.#IND00; 0.0;;
+ 0.0 1.#QNAN0 0.0;;;
+ 1;
+ 3; 0, 1, 2;;,
+}
+";
+    let x = XFile::parse(src.as_bytes(), "quirky.x").unwrap();
+    let m = &x.meshes().unwrap()[0];
+    assert_eq!(m.vertices.len(), 3);
+    assert!(m.vertices[1].y.is_nan() && m.vertices[2].y.is_nan());
+    assert_eq!(m.faces, vec![vec![0, 1, 2]]);
+    // NaN is written back in the MSVC spelling and compares equal after the round trip.
+    let text = x.to_text();
+    assert!(text.contains("-1.#IND00"), "{text}");
+    assert_eq!(
+        XFile::parse(text.as_bytes(), "again.x").unwrap().items,
+        x.items
+    );
+}
