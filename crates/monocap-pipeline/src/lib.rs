@@ -14,6 +14,7 @@
 //! # Ok::<(), monocap_pipeline::CaptureError>(())
 //! ```
 
+pub mod evaluate;
 pub mod preview;
 pub mod report;
 pub mod take;

@@ -2,6 +2,7 @@
 //! turned into a message a person can act on, and into an exit code scripts can test.
 
 mod capture;
+mod demo;
 mod progress;
 mod synth;
 
@@ -28,6 +29,8 @@ struct Cli {
 enum Command {
     /// Render a marker video with exact ground truth from a BVH motion (the test renderer).
     Synth(synth::SynthArgs),
+    /// Render the bundled CMU walk, capture it and print the accuracy against the ground truth.
+    Demo(demo::DemoArgs),
     /// Capture a take from a video: tracks, 3-D joints, animation (BVH, .x, glTF, TRC), report.
     Capture(capture::CaptureArgs),
 }
@@ -55,6 +58,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Synth(args) => synth::run(args, cli.quiet),
         Command::Capture(args) => capture::run(args, cli.quiet),
+        Command::Demo(args) => demo::run(args, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
