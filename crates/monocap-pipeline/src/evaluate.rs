@@ -144,8 +144,11 @@ pub struct AngleScore {
 /// Depth signs are scored only where the limb is clearly out of the image plane.
 pub const SIGN_MIN_DEPTH_DEG: f64 = 15.0;
 
+/// Angles by (frame, limb): (in-plane, depth) in degrees.
+pub type AngleTable = HashMap<(usize, usize), (f64, f64)>;
+
 /// Reads an angles CSV (`frame,limb,parent,child,in_plane_deg,depth_deg`) into (frame, limb) → (in-plane, depth).
-pub fn read_angles(path: &Path) -> Result<HashMap<(usize, usize), (f64, f64)>, CaptureError> {
+pub fn read_angles(path: &Path) -> Result<AngleTable, CaptureError> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| CaptureError::Input(format!("{}: {e}", path.display())))?;
     let mut out = HashMap::new();
@@ -169,8 +172,8 @@ pub fn read_angles(path: &Path) -> Result<HashMap<(usize, usize), (f64, f64)>, C
 
 /// Scores solved angles against the truth, skipping the init second (`skip_frames`).
 pub fn score_angles(
-    solved: &HashMap<(usize, usize), (f64, f64)>,
-    truth: &HashMap<(usize, usize), (f64, f64)>,
+    solved: &AngleTable,
+    truth: &AngleTable,
     skip_frames: usize,
 ) -> AngleScore {
     let mut s = AngleScore::default();
