@@ -152,6 +152,12 @@ impl JointMap {
         })
     }
 
+    /// The map to use when the user gave none: a fitting built-in map, else names alone
+    /// (what `monocap apply` without `--map` does).
+    pub fn default_for(motion: &Motion, character: &XFile) -> JointMap {
+        JointMap::builtin_for(motion, character).unwrap_or_else(JointMap::by_name)
+    }
+
     /// Parses a map file (see the module docs for the layout).
     pub fn from_toml_str(text: &str, source_name: &str) -> Result<JointMap, XError> {
         let f: MapFile = toml::from_str(text).map_err(|e| XError::Map {

@@ -421,4 +421,6 @@ fn the_max_friendly_cmu_rig_has_its_own_built_in_map() {
     let wuson = XFile::read(x.join("Testwuson.X")).unwrap();
     assert!(JointMap::builtin_for(&m, &wuson).is_none());
     assert!(JointMap::builtin_named("cmu-bcn").is_some());
+    assert_eq!(JointMap::default_for(&m, &character).name, "cmu-max-bcn");
+    assert_eq!(JointMap::default_for(&m, &wuson), JointMap::by_name());
 }
