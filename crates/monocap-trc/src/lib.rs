@@ -309,11 +309,12 @@ pub fn parse(text: &str, source: &str) -> Result<TrcData, TrcError> {
         }
         c
     };
-    let mut lines = text.split('\n').enumerate().map(|(i, l)| (i + 1, l));
+    let end_line = text.lines().count() + 1;
+    let mut lines = text.lines().enumerate().map(|(i, l)| (i + 1, l));
     let mut next = |what: &str| {
         lines
             .next()
-            .ok_or_else(|| err(0, format!("the file ends before the {what} line")))
+            .ok_or_else(|| err(end_line, format!("the file ends before the {what} line")))
     };
     let (ln, first) = next("PathFileType")?;
     if !first.starts_with("PathFileType") {
