@@ -43,8 +43,19 @@ fn make_clip(
     Some(out)
 }
 
+/// MJPEG against ffmpeg at full resolution: the image crate's JPEG decoder (zune-jpeg)
+/// upsamples chroma with libjpeg's smooth "fancy" filter, ffmpeg's rgb24 path replicates
+/// samples, so on the test pattern's sharp colour edges they differ by ~5 levels on average
+/// (block means still agree within LOSSY_TOLERANCE; smooth content agrees within it too).
+const MJPEG_FULL_RES_TOLERANCE: f64 = 6.0;
+
 /// Decodes `path` with monocap and with ffmpeg, checking count, order and pixels.
 fn compare_with_ffmpeg(ff: &Path, path: &Path, expect_decoder: &str) {
+    let tolerance = if expect_decoder.contains("AVI") {
+        MJPEG_FULL_RES_TOLERANCE
+    } else {
+        LOSSY_TOLERANCE
+    };
     let mut src = open(path).unwrap();
     let info = src.info().clone();
     assert!(
@@ -65,7 +76,7 @@ fn compare_with_ffmpeg(ff: &Path, path: &Path, expect_decoder: &str) {
         assert_eq!(i, n, "display order");
         let d = mean_abs_diff(f.image.as_bytes(), &theirs[i]);
         assert!(
-            d <= LOSSY_TOLERANCE,
+            d <= tolerance,
             "{} frame {i}: mean diff to ffmpeg {d}",
             path.display()
         );
@@ -333,6 +344,81 @@ fn fixture_h264_high_b_frames() {
 #[test]
 fn fixture_hevc_main() {
     check_fixture("hevc_main.mp4", "hevc_main.blocks", "rusty_h265");
+}
+
+#[test]
+fn fixture_mjpeg_avi_without_huffman_tables() {
+    check_fixture("mjpeg_nodht.avi", "mjpeg_nodht.blocks", "built-in AVI");
+}
+
+#[test]
+fn interlaced_h264_goes_to_ffmpeg_with_a_clear_message() {
+    let p = fixture("h264_mbaff.mp4");
+    let no_ff = OpenOptions {
+        ffmpeg: monocap_video::FfmpegLocation::Disabled,
+        ..Default::default()
+    };
+    let e = open_with(&p, &no_ff).err().unwrap();
+    assert!(matches!(e, VideoError::NeedsFfmpeg { .. }), "{e:?}");
+    let msg = e.to_string();
+    assert!(
+        msg.contains(
+            "found MP4 with interlaced (MBAFF) H.264, which the built-in decoder does not read"
+        ),
+        "{msg}"
+    );
+    assert!(msg.contains("installing ffmpeg"), "{msg}");
+    let Some(ff) = ffmpeg_or_skip("MBAFF through ffmpeg") else {
+        return;
+    };
+    let mut src = open(&p).unwrap();
+    assert!(
+        src.info().decoder.starts_with("ffmpeg"),
+        "{}",
+        src.info().decoder
+    );
+    let theirs = ffmpeg_frames(&ff, &p, 160, 96);
+    let mut n = 0;
+    while let Some(f) = src.next_frame().unwrap() {
+        assert_eq!(f.image.as_bytes(), &theirs[n][..]);
+        n += 1;
+    }
+    assert_eq!(n, 6);
+}
+
+#[test]
+fn absurd_mp4_dimensions_are_refused() {
+    let mut bytes = std::fs::read(fixture("h264_high_bframes.mp4")).unwrap();
+    // avc1 sample entry: 6 reserved + 2 data-ref + 16 predefined, then width and height (u16).
+    let stsd = bytes.windows(4).position(|w| w == b"stsd").unwrap();
+    let avc1 = stsd + bytes[stsd..].windows(4).position(|w| w == b"avc1").unwrap();
+    let at = avc1 + 4 + 24;
+    assert_eq!(
+        u16::from_be_bytes([bytes[at], bytes[at + 1]]),
+        160,
+        "found the width field"
+    );
+    bytes[at..at + 4].copy_from_slice(&[0xFF, 0xFF, 0xFF, 0xFF]);
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("huge.mp4");
+    std::fs::write(&p, &bytes).unwrap();
+    let e = open(&p).err().unwrap();
+    assert!(
+        matches!(
+            e,
+            VideoError::Dimensions {
+                width: 65535,
+                height: 65535,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert!(
+        e.to_string()
+            .contains("frame size 65535x65535 is not usable"),
+        "{e}"
+    );
 }
 
 #[test]
