@@ -122,25 +122,11 @@ impl XFile {
     }
 }
 
-/// Writes `text` to `path` via a temporary name and a rename.
+/// Writes `text` to `path` via a temporary name and a rename (monocap-core's
+/// [`monocap_core::fsutil::write_atomic`], the project's one safe-output helper).
 pub fn write_text_atomically(path: &Path, text: &str) -> Result<(), XError> {
-    let name = path.display().to_string();
-    let io = |source| XError::Io {
-        file: name.clone(),
+    monocap_core::fsutil::write_atomic(path, text.as_bytes()).map_err(|source| XError::Io {
+        file: path.display().to_string(),
         source,
-    };
-    let file_name = path
-        .file_name()
-        .ok_or_else(|| XError::Io {
-            file: name.clone(),
-            source: std::io::Error::new(std::io::ErrorKind::InvalidInput, "no file name"),
-        })?
-        .to_string_lossy()
-        .into_owned();
-    let tmp = path.with_file_name(format!(".{file_name}.tmp{}", std::process::id()));
-    std::fs::write(&tmp, text).map_err(io)?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io(e)
     })
 }
