@@ -10,8 +10,8 @@ fn bench(c: &mut Criterion) {
     for set in ["full12", "upper7"] {
         let cfg = SceneConfig {
             marker_set: monocap_core::MarkerSet::builtin_by_name(set).unwrap(),
-            start_s: 1.0,
-            duration_s: Some(4.0),
+            start_s: 0.2,
+            duration_s: Some(3.5),
             ..SceneConfig::default()
         };
         let r = Renderer::new(&motion, cfg).unwrap();

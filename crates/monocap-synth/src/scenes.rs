@@ -53,7 +53,8 @@ pub fn scene(name: &str, markers: &str, bvh_dir: &Path) -> Result<Scene, SynthEr
         "hop" => (
             read(HOP_FILE)?,
             SceneConfig {
-                start_s: 2.0,
+                // Two forward jumps of CMU subject 1.
+                start_s: 1.2,
                 duration_s: Some(3.0),
                 ..base
             },
@@ -165,7 +166,7 @@ pub fn scene(name: &str, markers: &str, bvh_dir: &Path) -> Result<Scene, SynthEr
         "noise_blur" => (
             read(HOP_FILE)?,
             SceneConfig {
-                start_s: 2.0,
+                start_s: 1.2,
                 duration_s: Some(3.0),
                 noise_sigma: 6.0,
                 blur_subframes: 5,
@@ -181,9 +182,10 @@ pub fn scene(name: &str, markers: &str, bvh_dir: &Path) -> Result<Scene, SynthEr
     })
 }
 
+/// The walking part of the CMU walk (it starts with a dance-like turn and a crouch).
 fn walk_config(base: SceneConfig) -> SceneConfig {
     SceneConfig {
-        start_s: 1.5,
+        start_s: 4.2,
         duration_s: Some(3.0),
         ..base
     }

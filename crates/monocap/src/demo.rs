@@ -11,7 +11,7 @@ use monocap_synth::output::{OutputOptions, write_render};
 use monocap_synth::{Renderer, SceneConfig};
 use std::path::PathBuf;
 
-/// The bundled clip: 6 s of CMU subject 131 walking (assets/README.md says where it is from).
+/// The bundled clip: 4.2 s of CMU subject 131 walking and stopping (assets/README.md says where it is from).
 const SAMPLE_BVH: &str = include_str!("../../../assets/sample_walk.bvh");
 
 /// Options of `monocap demo`.
@@ -39,7 +39,7 @@ pub fn run(a: DemoArgs, quiet: bool) -> Result<(), Failure> {
     let set = crate::synth::load_marker_set(&a.markers)?;
     let cfg = SceneConfig {
         marker_set: set.clone(),
-        start_s: 1.0,
+        start_s: 0.2,
         duration_s: Some(a.duration),
         ..SceneConfig::default()
     };
