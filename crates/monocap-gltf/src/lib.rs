@@ -44,6 +44,9 @@ use std::collections::{BTreeMap, HashMap};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
+/// Permissions of written files on Unix: rw-r--r--, like any file a user saves.
+#[cfg(unix)]
+const OUTPUT_FILE_MODE: u32 = 0o644;
 /// GLB magic "glTF" as a little-endian u32 (glTF 2.0 spec, section "GLB File Format").
 const GLB_MAGIC: u32 = 0x4654_6C67;
 /// GLB container version.
@@ -147,6 +150,15 @@ pub fn write_glb_to(
         .map_err(io("create a temporary file beside"))?;
     tmp.write_all(&bytes).map_err(io("write"))?;
     tmp.as_file().sync_all().map_err(io("write"))?;
+    // Temporary files are created owner-only; the result is an ordinary user file.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt as _;
+        let mode = std::fs::Permissions::from_mode(OUTPUT_FILE_MODE);
+        tmp.as_file()
+            .set_permissions(mode)
+            .map_err(io("set permissions on"))?;
+    }
     tmp.persist(path)
         .map_err(|e| io("rename into place")(e.error))?;
     Ok(())

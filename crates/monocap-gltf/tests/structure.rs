@@ -404,6 +404,15 @@ fn write_glb_to_replaces_the_file_whole() {
         bytes,
         write_glb(&m, "take", &GlbOptions::default()).unwrap()
     );
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt as _;
+        let mode = std::fs::metadata(&path).unwrap().permissions().mode() & 0o777;
+        assert_eq!(
+            mode, 0o644,
+            "an ordinary file, not the temporary file's 0600"
+        );
+    }
     // No temporary file is left beside it.
     let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
     assert_eq!(names.len(), 1);

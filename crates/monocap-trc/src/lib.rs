@@ -43,6 +43,9 @@ use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
+/// Permissions of written files on Unix: rw-r--r--, like any file a user saves.
+#[cfg(unix)]
+const OUTPUT_FILE_MODE: u32 = 0o644;
 /// Decimals written for positions in metres: 1 µm, far below any camera's accuracy.
 pub const METRE_DECIMALS: usize = 6;
 /// Decimals written for positions in millimetres: also 1 µm.
@@ -276,6 +279,15 @@ pub fn write_to(path: &Path, data: &TrcData) -> Result<(), TrcError> {
         .map_err(io("create a temporary file beside"))?;
     tmp.write_all(text.as_bytes()).map_err(io("write"))?;
     tmp.as_file().sync_all().map_err(io("write"))?;
+    // Temporary files are created owner-only; the result is an ordinary user file.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt as _;
+        let mode = std::fs::Permissions::from_mode(OUTPUT_FILE_MODE);
+        tmp.as_file()
+            .set_permissions(mode)
+            .map_err(io("set permissions on"))?;
+    }
     tmp.persist(path)
         .map_err(|e| io("rename into place")(e.error))?;
     Ok(())

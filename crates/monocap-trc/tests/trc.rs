@@ -285,6 +285,15 @@ fn write_to_and_read_use_the_file_name() {
     let text = std::fs::read_to_string(&path).unwrap();
     assert!(text.starts_with("PathFileType\t4\t(X/Y/Z)\tjoints.trc\n"));
     assert_eq!(read(&path).unwrap(), parse(&text, "x").unwrap());
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt as _;
+        let mode = std::fs::metadata(&path).unwrap().permissions().mode() & 0o777;
+        assert_eq!(
+            mode, 0o644,
+            "an ordinary file, not the temporary file's 0600"
+        );
+    }
     let err = read(&dir.path().join("absent.trc"))
         .unwrap_err()
         .to_string();
