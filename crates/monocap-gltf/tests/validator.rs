@@ -145,3 +145,38 @@ fn validator_catches_a_broken_file() {
         "{text}"
     );
 }
+
+#[test]
+fn validator_accepts_edge_cases() {
+    // A single frame (one key per sampler) and a skeleton that is a lone root joint (no bone:
+    // the writer draws a small marker so the mesh is never empty).
+    let mut one_frame = common::hand_made();
+    one_frame.frames.truncate(1);
+    let lone = monocap_core::Motion {
+        skeleton: monocap_core::Skeleton::new(vec![monocap_core::Joint {
+            name: "root".into(),
+            parent: None,
+            offset: monocap_core::glam::DVec3::new(0.0, 1.0, 0.0),
+            channels: vec![monocap_core::Channel::Yrotation],
+            end_site: None,
+        }])
+        .unwrap(),
+        frame_time: 0.04,
+        frames: (0..3)
+            .map(|f| {
+                let mut p = monocap_core::Pose::rest(1);
+                p.rotations[0] = monocap_core::glam::DQuat::from_rotation_y(f as f64);
+                p
+            })
+            .collect(),
+    };
+    let dir = common::temp_dir();
+    for (name, m) in [("one_frame.glb", one_frame), ("lone_joint.glb", lone)] {
+        let file = dir.path().join(name);
+        write_glb_to(&file, &m, "edge", &GlbOptions::default()).unwrap();
+        let Some(report) = validate(&file) else {
+            return;
+        };
+        assert_clean(&report, name);
+    }
+}
