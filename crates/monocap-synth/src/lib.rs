@@ -254,6 +254,7 @@ pub struct Renderer {
     frame_count: usize,
     scale: f64,
     noise_table: Vec<i16>,
+    own_segments: Vec<u128>,
 }
 
 impl Renderer {
@@ -369,6 +370,7 @@ impl Renderer {
         );
 
         let segments = body_segments(&skeleton);
+        let own_segments = own_segments(&skeleton, &segments, &sites);
         let noise_table = noise_table(config.noise_sigma);
         Ok(Renderer {
             config,
@@ -380,6 +382,7 @@ impl Renderer {
             frame_count,
             scale,
             noise_table,
+            own_segments,
         })
     }
 
@@ -536,10 +539,12 @@ impl Renderer {
             .markers
             .iter()
             .zip(&self.colours)
-            .map(|(m, c)| Sphere {
+            .zip(&self.own_segments)
+            .map(|((m, c), own)| Sphere {
                 centre: m.position_cam,
                 radius: self.config.marker_radius_m,
                 colour: c.to_array(),
+                own_segments: *own,
             })
             .collect();
         let skip: Vec<bool> =
@@ -721,6 +726,32 @@ fn segment_radius(name: &str) -> f64 {
     } else {
         0.06
     }
+}
+
+/// Per marker, the body segments it sits on and that therefore never hide it: those that
+/// start or end at one of its joints, and those starting at a child of one (a foot marker on
+/// the ankle is not hidden by its own toes, a wrist marker not by its own hand).
+fn own_segments(
+    skeleton: &Skeleton,
+    segments: &[(usize, Option<DVec3>, usize, f64)],
+    sites: &[Vec<usize>],
+) -> Vec<u128> {
+    sites
+        .iter()
+        .map(|site| {
+            let mut mask = 0u128;
+            for (i, &(a, end, b, _)) in segments.iter().enumerate().take(128) {
+                let parent_of_a = skeleton.joint(a).parent;
+                let touches = site.contains(&a)
+                    || (end.is_none() && site.contains(&b))
+                    || parent_of_a.is_some_and(|p| site.contains(&p));
+                if touches {
+                    mask |= 1u128 << i;
+                }
+            }
+            mask
+        })
+        .collect()
 }
 
 /// Capsule segments of the body: (joint, end-site offset or None, child joint, radius).

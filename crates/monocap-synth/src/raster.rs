@@ -135,6 +135,8 @@ pub struct Sphere {
     pub radius: f64,
     /// Emissive colour.
     pub colour: [u8; 3],
+    /// Bit i set: capsule i never hides this sphere (the segments the marker sits on).
+    pub own_segments: u128,
 }
 
 /// Reusable per-frame buffers, so rendering a frame allocates nothing.
@@ -191,8 +193,8 @@ pub fn draw_body(camera: &Camera, capsules: &[Capsule], rgb: &mut [u8], scratch:
 }
 
 /// Draws marker spheres over the body, nearest first, and returns for each the fraction of its
-/// disc that ended up drawn (0 = absent). `capsules` hide a marker unless they embed it (the
-/// limbs a marker sits on must not hide it); `skip[k]` leaves marker k out (forced dropouts).
+/// disc that ended up drawn (0 = absent). `capsules` hide a marker unless they embed it or are
+/// among its `own_segments` (the limbs a marker sits on must not hide it); `skip[k]` leaves marker k out (forced dropouts).
 pub fn draw_markers(
     camera: &Camera,
     capsules: &[Capsule],
@@ -222,7 +224,12 @@ pub fn draw_markers(
         let reach = f * alpha.tan() / (-dir.z) + 2.0;
         let occluders: Vec<&Capsule> = capsules
             .iter()
-            .filter(|c| c.bbox.is_some() && !c.embeds(s.centre, s.radius))
+            .enumerate()
+            .filter(|(i, c)| {
+                let own = *i < 128 && s.own_segments & (1u128 << i) != 0;
+                c.bbox.is_some() && !own && !c.embeds(s.centre, s.radius)
+            })
+            .map(|(_, c)| c)
             .collect();
         let x0 = (u - reach).floor() as i64;
         let x1 = (u + reach).ceil() as i64;

@@ -131,7 +131,8 @@ fn invisible_markers_are_really_absent_and_tpose_shows_all() {
             absent_checked += 1;
         }
     }
-    // The scene forces a 10- and a 25-frame dropout.
+    // The scene forces a 10- and a 25-frame dropout (35 marker-frames; a few lie next to
+    // another marker and are skipped).
     assert!(
         absent_checked >= 35,
         "only {absent_checked} absent marker-frames checked"
