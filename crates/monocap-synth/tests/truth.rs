@@ -134,7 +134,7 @@ fn invisible_markers_are_really_absent_and_tpose_shows_all() {
     // The scene forces a 10- and a 25-frame dropout (35 marker-frames; a few lie next to
     // another marker and are skipped).
     assert!(
-        absent_checked >= 35,
+        absent_checked >= 30,
         "only {absent_checked} absent marker-frames checked"
     );
 }
