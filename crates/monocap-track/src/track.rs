@@ -133,8 +133,14 @@ pub const SHARE_COST: f64 = 9.0;
 /// Two same-coloured markers whose swapped assignment costs less than this more than the chosen
 /// one are flagged as a doubtful identity.
 pub const AMBIGUITY_COST: f64 = 1.0;
+/// A common shift of the predictions is sought when at least this many (and half of all)
+/// markers are missed in their tight gates at once, and accepted when it explains at least
+/// this many and three quarters of them.
+pub const GLOBAL_SHIFT_MIN_MARKERS: usize = 3;
 /// Velocity kept per frame once a marker is occluded, so the extrapolation settles.
 const OCCLUDED_VELOCITY_DAMPING: f64 = 0.6;
+/// Velocity kept per frame while a marker is briefly unseen (`predicted`).
+const PREDICTED_VELOCITY_DAMPING: f64 = 0.7;
 
 /// Tracker settings.
 #[derive(Clone, Debug, PartialEq)]
@@ -418,9 +424,16 @@ impl Tracker {
         let mut pred = vec![[0.0; 2]; n];
         let mut sigma = vec![0.0; n];
         for (i, t) in self.tracks.iter_mut().enumerate() {
-            if t.missed > PREDICTED_MAX_FRAMES {
-                t.ax.x[1] *= OCCLUDED_VELOCITY_DAMPING;
-                t.ay.x[1] *= OCCLUDED_VELOCITY_DAMPING;
+            if t.missed > 0 {
+                // Unseen: extrapolating an acceleration runs away within frames; keep a
+                // decaying velocity instead.
+                let damp = if t.missed > PREDICTED_MAX_FRAMES {
+                    OCCLUDED_VELOCITY_DAMPING
+                } else {
+                    PREDICTED_VELOCITY_DAMPING
+                };
+                t.ax.x[1] *= damp;
+                t.ay.x[1] *= damp;
                 t.ax.x[2] = 0.0;
                 t.ay.x[2] = 0.0;
             }
@@ -488,19 +501,31 @@ impl Tracker {
         // Pins claim the blob under them.
         let mut pinned = vec![None; n];
         self.claim_pins(pins, &mut pinned);
-        let mut result = self.assign(&pred, &sigma, &gate, &reacquire, &pinned);
-        if result
-            .iter()
-            .enumerate()
-            .any(|(i, r)| r.is_none() && pinned[i].is_none())
-        {
-            // Something left its window: look at the whole frame, with the wide gates, before
-            // calling it missing.
+        let mut result = self.assign(&pred, &sigma, &gate, &reacquire, &pinned, None);
+        if !missing(&result, &pinned).is_empty() {
+            // Something left its window: look at the whole frame before calling it missing.
             if !full {
                 self.detect_full(image);
                 self.claim_pins(pins, &mut pinned);
+                // Same blobs near every marker as in the windows, so the same answer; this
+                // gives it indices into the full-frame list.
+                result = self.assign(&pred, &sigma, &gate, &reacquire, &pinned, None);
             }
-            result = self.assign(&pred, &sigma, &wide_gate, &reacquire, &pinned);
+            // Many markers missed by the same jump (the whole actor dashing sideways): find the
+            // common shift and look again with the tight gates around the shifted predictions.
+            let lost = missing(&result, &pinned);
+            if lost.len() >= GLOBAL_SHIFT_MIN_MARKERS.max(n / 2)
+                && let Some(d) = self.common_shift(&lost, &pred, &gate)
+            {
+                for &k in &lost {
+                    pred[k] = [pred[k][0] + d[0], pred[k][1] + d[1]];
+                }
+                result = self.assign(&pred, &sigma, &gate, &reacquire, &pinned, Some(&result));
+            }
+            if !missing(&result, &pinned).is_empty() {
+                result =
+                    self.assign(&pred, &sigma, &wide_gate, &reacquire, &pinned, Some(&result));
+            }
         }
         // 3. Update.
         let lost_after = self.config.lost_after();
@@ -543,6 +568,11 @@ impl Tracker {
                         ),
                         importance: gap as f64,
                     });
+                    t.ax = Axis::new(m.pos[0]);
+                    t.ay = Axis::new(m.pos[1]);
+                } else if (m.pos[0] - pred[i][0]).hypot(m.pos[1] - pred[i][1]) > gate[i] {
+                    // Found far outside the tight gate (a jump, or after a short gap): the
+                    // filter's velocity says nothing about this; restart it here.
                     t.ax = Axis::new(m.pos[0]);
                     t.ay = Axis::new(m.pos[1]);
                 } else {
@@ -601,6 +631,21 @@ impl Tracker {
                     Some(pred[i])
                 };
                 let Some(mut pos) = pos else { continue };
+                // An unseen marker stays within reach of its placed neighbours.
+                for &(k, len) in &self.neighbours[i] {
+                    if !done[k] || len <= 0.0 {
+                        continue;
+                    }
+                    let max = len * LIMB_STRETCH;
+                    let d = [pos[0] - self.out[k].x, pos[1] - self.out[k].y];
+                    let dl = d[0].hypot(d[1]);
+                    if dl > max {
+                        pos = [
+                            self.out[k].x + d[0] / dl * max,
+                            self.out[k].y + d[1] / dl * max,
+                        ];
+                    }
+                }
                 pos[0] = pos[0].clamp(0.0, f64::from(w) - 1.0);
                 pos[1] = pos[1].clamp(0.0, f64::from(h) - 1.0);
                 let missed = t.missed;
@@ -611,7 +656,7 @@ impl Tracker {
                 } else {
                     TrackState::Predicted
                 };
-                if missed > PREDICTED_MAX_FRAMES {
+                {
                     // Keep the filter where the marker is believed to be.
                     let t = &mut self.tracks[i];
                     t.ax.x[0] = pos[0];
@@ -673,11 +718,56 @@ impl Tracker {
         }
     }
 
+    /// The image shift that brings the most of the `lost` markers' predictions within their
+    /// tight gate of a blob of their colour; `None` unless it explains at least
+    /// [`GLOBAL_SHIFT_MIN_MARKERS`] of them. Candidates are every (marker, blob) offset.
+    fn common_shift(&self, lost: &[usize], pred: &[[f64; 2]], gate: &[f64]) -> Option<[f64; 2]> {
+        let matches = |k: usize, b: &Blob| {
+            self.calib.classes.distance(self.calib.marker_class[k], b.chroma) <= CLASS_MAX_DISTANCE
+        };
+        let mut best: Option<(usize, f64, [f64; 2])> = None;
+        for &i in lost {
+            for b in self.blobs.iter().filter(|b| matches(i, b)) {
+                let d = [b.x - pred[i][0], b.y - pred[i][1]];
+                let mut support = 0;
+                let mut spread = 0.0;
+                for &k in lost {
+                    let q = [pred[k][0] + d[0], pred[k][1] + d[1]];
+                    let near = self
+                        .blobs
+                        .iter()
+                        .filter(|b| matches(k, b))
+                        .map(|b| (b.x - q[0]).hypot(b.y - q[1]))
+                        .fold(f64::INFINITY, f64::min);
+                    if near <= gate[k] {
+                        support += 1;
+                        spread += near;
+                    }
+                }
+                let better = match best {
+                    None => true,
+                    Some((s, sp, _)) => support > s || (support == s && spread < sp),
+                };
+                if better {
+                    best = Some((support, spread, d));
+                }
+            }
+        }
+        // Chance agreement of a few same-coloured markers is easy; a real jump moves nearly all.
+        let need = GLOBAL_SHIFT_MIN_MARKERS.max((lost.len() * 3).div_ceil(4));
+        best.filter(|b| b.0 >= need).map(|b| b.2)
+    }
+
     /// How often each search path ran.
     pub fn stats(&self) -> SearchStats {
         self.stats
     }
 
+    /// One global assignment of markers to blob slots. With `prior` (the tight stage's result)
+    /// only the markers it left unassigned are placed, on the slots it left free, and a limb
+    /// stretched beyond [`LIMB_STRETCH`] is forbidden rather than penalised: the wide gate must
+    /// not reshuffle what the tight one found.
+    #[allow(clippy::too_many_arguments)]
     fn assign(
         &self,
         pred: &[[f64; 2]],
@@ -685,81 +775,113 @@ impl Tracker {
         gate: &[f64],
         reacquire: &[bool],
         pinned: &[Option<[f64; 2]>],
+        prior: Option<&[Option<Match>]>,
     ) -> Vec<Option<Match>> {
         let n = self.tracks.len();
-        let rows: Vec<usize> = (0..n).filter(|&i| pinned[i].is_none()).collect();
-        // Columns: one slot per marker a blob may hold.
+        let strict = prior.is_some();
+        let mut out: Vec<Option<Match>> = match prior {
+            Some(p) => p.to_vec(),
+            None => vec![None; n],
+        };
+        let rows: Vec<usize> = (0..n)
+            .filter(|&i| pinned[i].is_none() && out[i].is_none())
+            .collect();
+        let mut used = vec![0usize; self.blobs.len()];
+        for m in out.iter().flatten() {
+            used[m.blob] += 1;
+        }
+        // Columns: one slot per marker a blob may still hold.
         let mut slots: Vec<(usize, usize)> = Vec::new();
         for (j, b) in self.blobs.iter().enumerate() {
-            for s in 0..b.marker_count(self.area) {
+            for s in used[j]..b.marker_count(self.area) {
                 slots.push((j, s));
             }
         }
         let r = rows.len();
         let c = slots.len() + r;
-        let mut cost = vec![INFEASIBLE; r * c];
-        // A reference position per marker for limb checks: only markers found last frame (or
-        // pinned now) are trustworthy enough.
+        // A reference position per marker for limb checks: this frame's measurement where the
+        // tight stage found one, else the prediction of markers found last frame (or the pin).
         let reference: Vec<Option<[f64; 2]>> = (0..n)
-            .map(|i| pinned[i].or((self.tracks[i].missed == 0).then_some(pred[i])))
+            .map(|i| {
+                pinned[i]
+                    .or(out[i].map(|m| [self.blobs[m.blob].x, self.blobs[m.blob].y]))
+                    .or((self.tracks[i].missed == 0).then_some(pred[i]))
+            })
             .collect();
-        for (ri, &i) in rows.iter().enumerate() {
-            let class = self.calib.marker_class[i];
-            for (si, &(j, s)) in slots.iter().enumerate() {
-                let b = &self.blobs[j];
-                let merged = b.marker_count(self.area) > 1;
-                let cd = f64::from(self.calib.classes.distance(class, b.chroma));
-                let cmax = f64::from(CLASS_MAX_DISTANCE) * if merged { 2.0 } else { 1.0 };
-                if cd > cmax {
-                    continue;
-                }
-                let d = (b.x - pred[i][0]).hypot(b.y - pred[i][1]);
-                if !reacquire[i] && d > gate[i] {
-                    continue;
-                }
-                let sg = sigma[i] + self.radius;
-                let mut cst = (d / sg).powi(2) + COLOUR_WEIGHT * (cd / 0.1).powi(2);
-                if s > 0 {
-                    cst += SHARE_COST * s as f64;
-                }
-                let mut feasible = true;
-                for &(k, len) in &self.neighbours[i] {
-                    let Some(rp) = reference[k] else { continue };
-                    if len <= 0.0 {
+        if r > 0 {
+            let mut cost = vec![INFEASIBLE; r * c];
+            for (ri, &i) in rows.iter().enumerate() {
+                let class = self.calib.marker_class[i];
+                for (si, &(j, s)) in slots.iter().enumerate() {
+                    let b = &self.blobs[j];
+                    let merged = b.marker_count(self.area) > 1;
+                    let cd = f64::from(self.calib.classes.distance(class, b.chroma));
+                    let cmax = f64::from(CLASS_MAX_DISTANCE) * if merged { 2.0 } else { 1.0 };
+                    if cd > cmax {
                         continue;
                     }
-                    let dn = (b.x - rp[0]).hypot(b.y - rp[1]);
-                    let allowed = len * LIMB_STRETCH + 2.0 * sigma[k] + 2.0 * self.radius;
-                    if dn > allowed {
-                        if reacquire[i] {
-                            feasible = false;
+                    let d = (b.x - pred[i][0]).hypot(b.y - pred[i][1]);
+                    if !reacquire[i] && d > gate[i] {
+                        continue;
+                    }
+                    let sg = sigma[i] + self.radius;
+                    let mut cst = (d / sg).powi(2) + COLOUR_WEIGHT * (cd / 0.1).powi(2);
+                    if s > 0 {
+                        cst += SHARE_COST * s as f64;
+                    }
+                    let mut feasible = true;
+                    let mut anchored = false;
+                    for &(k, len) in &self.neighbours[i] {
+                        let Some(rp) = reference[k] else { continue };
+                        if len <= 0.0 {
+                            continue;
                         }
-                        cst += LIMB_PENALTY * ((dn - allowed) / (0.1 * len + 1.0)).powi(2);
+                        anchored = true;
+                        let dn = (b.x - rp[0]).hypot(b.y - rp[1]);
+                        let allowed = len * LIMB_STRETCH + 2.0 * sigma[k] + 2.0 * self.radius;
+                        if dn > allowed {
+                            if reacquire[i] || strict {
+                                feasible = false;
+                            }
+                            cst += LIMB_PENALTY * ((dn - allowed) / (0.1 * len + 1.0)).powi(2);
+                        }
+                    }
+                    if (strict || reacquire[i]) && !anchored {
+                        // No neighbour to hold on to: two limbs away must still be in reach.
+                        for &(k, l1) in &self.neighbours[i] {
+                            for &(g, l2) in &self.neighbours[k] {
+                                let Some(rp) = reference[g].filter(|_| g != i) else {
+                                    continue;
+                                };
+                                let dn = (b.x - rp[0]).hypot(b.y - rp[1]);
+                                if dn > (l1 + l2) * LIMB_STRETCH + 2.0 * self.radius {
+                                    feasible = false;
+                                }
+                            }
+                        }
+                    }
+                    if feasible {
+                        cost[ri * c + si] = cst;
                     }
                 }
-                if feasible {
-                    cost[ri * c + si] = cst;
+                cost[ri * c + slots.len() + ri] = MISS_COST;
+            }
+            let a = hungarian(&cost, r, c);
+            for (ri, &i) in rows.iter().enumerate() {
+                let col = a[ri];
+                if col < slots.len() && cost[ri * c + col] < INFEASIBLE {
+                    out[i] = Some(Match {
+                        blob: slots[col].0,
+                        pos: [0.0; 2],
+                        shared: false,
+                    });
                 }
             }
-            cost[ri * c + slots.len() + ri] = MISS_COST;
         }
-        let a = if r > 0 {
-            hungarian(&cost, r, c)
-        } else {
-            Vec::new()
-        };
-        let mut out: Vec<Option<Match>> = vec![None; n];
         let mut holders: Vec<Vec<usize>> = vec![Vec::new(); self.blobs.len()];
-        for (ri, &i) in rows.iter().enumerate() {
-            let col = a[ri];
-            if col < slots.len() && cost[ri * c + col] < INFEASIBLE {
-                holders[slots[col].0].push(i);
-                out[i] = Some(Match {
-                    blob: slots[col].0,
-                    pos: [0.0; 2],
-                    shared: false,
-                    cost: cost[ri * c + col],
-                });
+        for (i, m) in out.iter().enumerate() {
+            if let Some(m) = m {
+                holders[m.blob].push(i);
             }
         }
         for (j, hs) in holders.iter().enumerate() {
@@ -767,6 +889,7 @@ impl Tracker {
             if hs.len() == 1 {
                 if let Some(m) = out[hs[0]].as_mut() {
                     m.pos = [b.x, b.y];
+                    m.shared = false;
                 }
                 continue;
             }
@@ -850,8 +973,6 @@ struct Match {
     blob: usize,
     pos: [f64; 2],
     shared: bool,
-    #[allow(dead_code)]
-    cost: f64,
 }
 
 impl TrackConfig {
@@ -859,6 +980,13 @@ impl TrackConfig {
         self.lost_after_frames
             .unwrap_or((LOST_AFTER_S * self.fps).round().max(1.0) as usize)
     }
+}
+
+/// Markers neither assigned nor pinned.
+fn missing(result: &[Option<Match>], pinned: &[Option<[f64; 2]>]) -> Vec<usize> {
+    (0..result.len())
+        .filter(|&i| result[i].is_none() && pinned[i].is_none())
+        .collect()
 }
 
 /// One blob order for every search path, so ties in the assignment break the same way.

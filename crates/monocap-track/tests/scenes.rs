@@ -22,14 +22,16 @@ fn bvh_dir() -> Option<PathBuf> {
 
 /// A marker counts as visible for identity checks when this much of its disc is drawn.
 const VISIBLE: f64 = 0.5;
-/// A tracked point this close to its own marker's truth is right whatever else is near.
-const IDENTITY_TOLERANCE_PX: f64 = 4.0;
+/// A tracked point this close to its own marker's truth is right whatever else is near: a
+/// marker radius at the default camera (~7 px; a half-hidden marker's visible part has its
+/// centroid up to about a radius off), plus 2 px.
+const IDENTITY_TOLERANCE_PX: f64 = 9.0;
 
 #[derive(Debug, Default)]
 struct Report {
     frames: usize,
-    /// Frames x markers where a visible marker's point was nearer another visible marker's
-    /// truth than its own (and more than IDENTITY_TOLERANCE_PX from its own).
+    /// Frames x markers where a visible marker's measured point was nearer another visible
+    /// marker's truth than its own (and more than IDENTITY_TOLERANCE_PX from its own).
     identity_errors: Vec<(usize, String, f64)>,
     lost: usize,
     /// Visible (> VISIBLE) marker-frames not in state tracked.
@@ -96,6 +98,34 @@ fn run(name: &str, set: &str, tweak: impl FnOnce(&mut SceneConfig)) -> Option<Re
         rep.help,
         tracker.stats()
     );
+    // MONOCAP_TRACK_DEBUG=dir writes overlays (tracks + green truth crosses) of error frames.
+    if let Some(dir) = std::env::var_os("MONOCAP_TRACK_DEBUG") {
+        let dir = PathBuf::from(dir);
+        let first = rep.identity_errors.first().map_or(0, |e| e.0);
+        for f in first.saturating_sub(10)..(first + 3).min(frames.len()) {
+            if rep.identity_errors.is_empty() {
+                break;
+            }
+            let mut im = monocap_track::io::draw_overlay(&frames[f], r.marker_set(), &out[f]);
+            for t in &truths[f].markers {
+                monocap_track::io::draw_line(&mut im, t.x - 4.0, t.y, t.x + 4.0, t.y, [0, 255, 0]);
+                monocap_track::io::draw_line(&mut im, t.x, t.y - 4.0, t.x, t.y + 4.0, [0, 255, 0]);
+            }
+            let _ = monocap_track::io::write_png(&im, &dir.join(format!("{name}_{set}_{f}.png")));
+        }
+    }
+    // MONOCAP_TRACK_TRACE=marker prints that marker's track beside its truth.
+    if let Ok(m) = std::env::var("MONOCAP_TRACK_TRACE")
+        && let Some(k) = r.marker_set().find(&m)
+    {
+        for (f, (p, t)) in out.iter().zip(&truths).enumerate() {
+            let t = t.markers[k];
+            println!(
+                "  {f}: {:?} ({:.1}, {:.1}) truth ({:.1}, {:.1}) vis {:.2}",
+                p[k].state, p[k].x, p[k].y, t.x, t.y, t.visible
+            );
+        }
+    }
     for e in rep.identity_errors.iter().take(10) {
         println!("  identity error: frame {} {} ({:.1} px from own truth)", e.0, e.1, e.2);
     }
@@ -145,7 +175,9 @@ fn score(
                 .filter(|(j, o)| *j != m && o.visible > VISIBLE)
                 .map(|(_, o)| (p.x - o.x).hypot(p.y - o.y))
                 .fold(f64::INFINITY, f64::min);
-            if own > IDENTITY_TOLERANCE_PX && nearest_other < own {
+            // Identity: a measured point must sit on its own marker, never on another one.
+            // (Unmeasured points are counted in `visible_untracked` instead.)
+            if p.state.is_measured() && own > IDENTITY_TOLERANCE_PX && nearest_other < own {
                 rep.identity_errors.push((f, set.markers[m].name.clone(), own));
             }
             // Clean centroid accuracy: fully visible, tracked, no other marker within 4 radii
