@@ -1,8 +1,10 @@
 //! `monocap`: the command-line tool. Thin glue over the library crates; every library error is
 //! turned into a message a person can act on, and into an exit code scripts can test.
 
+mod apply;
 mod capture;
 mod demo;
+mod inspect;
 mod progress;
 mod synth;
 
@@ -29,6 +31,10 @@ struct Cli {
 enum Command {
     /// Render a marker video with exact ground truth from a BVH motion (the test renderer).
     Synth(synth::SynthArgs),
+    /// Show a video's container, codec, size, fps, frame count and the decoder monocap uses.
+    Inspect(inspect::InspectArgs),
+    /// Apply a take onto a DirectX .x character as a new animation set.
+    Apply(apply::ApplyArgs),
     /// Render the bundled CMU walk, capture it and print the accuracy against the ground truth.
     Demo(demo::DemoArgs),
     /// Capture a take from a video: tracks, 3-D joints, animation (BVH, .x, glTF, TRC), report.
@@ -59,6 +65,8 @@ fn main() -> ExitCode {
         Command::Synth(args) => synth::run(args, cli.quiet),
         Command::Capture(args) => capture::run(args, cli.quiet),
         Command::Demo(args) => demo::run(args, cli.quiet),
+        Command::Apply(args) => apply::run(args, cli.quiet),
+        Command::Inspect(args) => inspect::run(args, cli.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
