@@ -124,10 +124,9 @@ pub fn run(a: DemoArgs, quiet: bool) -> Result<(), Failure> {
             100.0 * s.sign_correct
         );
     }
-    if let Some(k) = report.stages.get("keys") {
-        if let Some(kept) = k.get("kept_fraction").and_then(|v| v.as_f64()) {
-            println!("  {:<34} {:>9.1}%", "key frames kept", 100.0 * kept);
-        }
+    let kept = report.stages.get("keys").and_then(|k| k.get("kept_fraction"));
+    if let Some(kept) = kept.and_then(|v| v.as_f64()) {
+        println!("  {:<34} {:>9.1}%", "key frames kept", 100.0 * kept);
     }
     println!();
     println!(

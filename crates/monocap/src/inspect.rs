@@ -25,7 +25,8 @@ pub fn run(a: InspectArgs, quiet: bool) -> Result<(), Failure> {
         ..OpenOptions::default()
     };
     let report = monocap_video::inspect_with(&a.video, &opts, false).map_err(Failure::input)?;
-    print!("{report}");
+    let text = report.to_string();
+    println!("{}", text.trim_end());
     if a.decode_all {
         let mut src = monocap_video::open_with(&a.video, &opts).map_err(Failure::input)?;
         let bar = progress::frames_bar("decode", report.frame_count.unwrap_or(0), quiet);
