@@ -75,6 +75,8 @@ pub struct Mp4Reader {
     pending: BTreeMap<usize, Result<Picture, String>>,
     flushed: bool,
     buf: Vec<u8>,
+    /// Colour matrix and full-range flag from the sequence parameter set's VUI.
+    colour: (Matrix, bool),
 }
 
 /// Removes emulation-prevention bytes (00 00 03 -> 00 00) from a NAL payload.
@@ -90,6 +92,162 @@ fn unescape(nal: &[u8]) -> Vec<u8> {
         out.push(b);
     }
     out
+}
+
+/// An Exp-Golomb bit reader over an RBSP, for the few SPS fields we need ourselves.
+struct Bits<'a> {
+    data: &'a [u8],
+    pos: usize,
+}
+
+impl Bits<'_> {
+    fn bit(&mut self) -> Option<u32> {
+        let byte = *self.data.get(self.pos / 8)?;
+        let b = (byte >> (7 - self.pos % 8)) & 1;
+        self.pos += 1;
+        Some(u32::from(b))
+    }
+    fn bits(&mut self, n: u32) -> Option<u32> {
+        let mut v = 0;
+        for _ in 0..n {
+            v = (v << 1) | self.bit()?;
+        }
+        Some(v)
+    }
+    fn ue(&mut self) -> Option<u32> {
+        let mut zeros = 0;
+        while self.bit()? == 0 {
+            zeros += 1;
+            if zeros > 31 {
+                return None;
+            }
+        }
+        Some(((1u64 << zeros) - 1 + u64::from(self.bits(zeros)?)) as u32)
+    }
+    fn se(&mut self) -> Option<i32> {
+        let k = self.ue()?;
+        Some(if k % 2 == 1 {
+            k.div_ceil(2) as i32
+        } else {
+            -((k / 2) as i32)
+        })
+    }
+}
+
+/// Colour matrix and range signalled in an H.264 SPS's VUI (`sps` is the NAL with its header
+/// byte); BT.601 limited when absent. rusty_h264's own SPS parser stops before the VUI.
+fn h264_colour(sps: &[u8]) -> (Matrix, bool) {
+    let default = (Matrix::Bt601, false);
+    let Some(body) = sps.get(1..) else {
+        return default;
+    };
+    let rbsp = unescape(body);
+    let mut r = Bits {
+        data: &rbsp,
+        pos: 0,
+    };
+    let parse = |r: &mut Bits<'_>| -> Option<(Matrix, bool)> {
+        let profile = r.bits(8)?;
+        r.bits(16)?; // constraint flags, level
+        r.ue()?;
+        if matches!(
+            profile,
+            100 | 110 | 122 | 244 | 44 | 83 | 86 | 118 | 128 | 138 | 139 | 134 | 135
+        ) {
+            let chroma = r.ue()?;
+            if chroma == 3 {
+                r.bit()?;
+            }
+            r.ue()?;
+            r.ue()?;
+            r.bit()?;
+            if r.bit()? == 1 {
+                let lists = if chroma == 3 { 12 } else { 8 };
+                for i in 0..lists {
+                    if r.bit()? == 1 {
+                        let size = if i < 6 { 16 } else { 64 };
+                        let (mut last, mut next) = (8i32, 8i32);
+                        for _ in 0..size {
+                            if next != 0 {
+                                next = (last + r.se()? + 256).rem_euclid(256);
+                            }
+                            if next != 0 {
+                                last = next;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        r.ue()?; // log2_max_frame_num_minus4
+        match r.ue()? {
+            0 => {
+                r.ue()?;
+            }
+            1 => {
+                r.bit()?;
+                r.se()?;
+                r.se()?;
+                let n = r.ue()?;
+                if n > 255 {
+                    return None;
+                }
+                for _ in 0..n {
+                    r.se()?;
+                }
+            }
+            _ => {}
+        }
+        r.ue()?;
+        r.bit()?;
+        r.ue()?;
+        r.ue()?;
+        if r.bit()? == 0 {
+            r.bit()?; // mb_adaptive_frame_field_flag
+        }
+        r.bit()?;
+        if r.bit()? == 1 {
+            for _ in 0..4 {
+                r.ue()?;
+            }
+        }
+        if r.bit()? == 0 {
+            return Some((Matrix::Bt601, false));
+        }
+        if r.bit()? == 1 && r.bits(8)? == 255 {
+            r.bits(32)?;
+        }
+        if r.bit()? == 1 {
+            r.bit()?;
+        }
+        if r.bit()? == 0 {
+            return Some((Matrix::Bt601, false));
+        }
+        r.bits(3)?;
+        let full = r.bit()? == 1;
+        let matrix = if r.bit()? == 1 {
+            r.bits(16)?; // primaries, transfer
+            Matrix::from_code(r.bits(8)? as u8)
+        } else {
+            Matrix::Bt601
+        };
+        Some((matrix, full))
+    };
+    parse(&mut r).unwrap_or(default)
+}
+
+/// Colour matrix and range from an HEVC SPS NAL (with its two header bytes), via rusty_h265.
+fn hevc_colour(sps: &[u8]) -> (Matrix, bool) {
+    let Some(body) = sps.get(2..) else {
+        return (Matrix::Bt601, false);
+    };
+    let rbsp = unescape(body);
+    match catch_unwind(AssertUnwindSafe(|| rusty_h265::ps::parse_sps(&rbsp))) {
+        Ok(Ok(s)) => s.vui.map_or((Matrix::Bt601, false), |v| {
+            (Matrix::from_code(v.matrix_coeffs), v.video_full_range_flag)
+        }),
+        _ => (Matrix::Bt601, false),
+    }
 }
 
 /// Splits a length-prefixed MP4 sample into NAL units.
@@ -384,6 +542,23 @@ impl Mp4Reader {
             (Ok(ts), Ok(d)) if ts > 0 && d > 0 => Rational::new(ts, d).reduced(),
             _ => Rational::new(25, 1),
         };
+        let colour = match &codec {
+            Codec::H264 { params, .. } => params
+                .iter()
+                .find(|p| p.first().map(|b| b & 0x1F) == Some(7))
+                .map_or((Matrix::Bt601, false), |p| h264_colour(p)),
+            Codec::Hevc { params, .. } => params
+                .iter()
+                .find(|p| p.first().map(|b| (b >> 1) & 0x3F) == Some(33))
+                .map_or((Matrix::Bt601, false), |p| hevc_colour(p)),
+        };
+        let codec_name = match colour {
+            (Matrix::Bt601, false) => codec_name,
+            (m, full) => format!(
+                "{codec_name} ({m:?}{})",
+                if full { ", full range" } else { "" }
+            ),
+        };
         let (dw, dh) = if rotation % 180 == 90 { (h, w) } else { (w, h) };
         let decoder = match &codec {
             Codec::H264 { .. } => "built-in (re_mp4 + rusty_h264-decoder)",
@@ -413,6 +588,7 @@ impl Mp4Reader {
             pending: BTreeMap::new(),
             flushed: false,
             buf: Vec::new(),
+            colour,
         };
         r.reset_decoder()?;
         Ok(Mp4Open::Reader(Box::new(r)))
@@ -482,6 +658,7 @@ impl Mp4Reader {
             return;
         }
         let (w, h, rot) = (self.info.width, self.info.height, self.info.rotation);
+        let (matrix, full_range) = self.colour;
         let buf = std::mem::take(&mut self.buf);
         match &mut self.codec {
             Codec::H264 { nal_len, dec, .. } => {
@@ -502,8 +679,8 @@ impl Mp4Reader {
                                 width: f.width as u32,
                                 height: f.height as u32,
                                 chroma: Chroma::C420,
-                                full_range: false,
-                                matrix: Matrix::Bt601,
+                                full_range,
+                                matrix,
                             };
                             to_picture(&planes, w, h, rot).map(Some)
                         }
@@ -559,6 +736,7 @@ impl Mp4Reader {
     /// Moves every picture the HEVC decoder has output into the reorder buffer.
     fn drain_hevc(&mut self) {
         let (w, h, rot) = (self.info.width, self.info.height, self.info.rotation);
+        let (matrix, full_range) = self.colour;
         let Codec::Hevc { dec, .. } = &mut self.codec else {
             return;
         };
@@ -582,8 +760,8 @@ impl Mp4Reader {
                     width: pw,
                     height: ph,
                     chroma: Chroma::C420,
-                    full_range: false,
-                    matrix: Matrix::Bt601,
+                    full_range,
+                    matrix,
                 };
                 to_picture(&planes, w, h, rot)
             });

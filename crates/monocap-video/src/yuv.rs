@@ -44,6 +44,20 @@ pub enum Matrix {
     Bt601,
     /// ITU-R BT.709 (HD video).
     Bt709,
+    /// ITU-R BT.2020 non-constant luminance (UHD/HDR video).
+    Bt2020,
+}
+
+impl Matrix {
+    /// From an H.264/HEVC VUI `matrix_coefficients` code (ISO/IEC 23091-2); unspecified and
+    /// unknown codes fall back to BT.601, as ffmpeg's conversion does.
+    pub fn from_code(code: u8) -> Self {
+        match code {
+            1 => Matrix::Bt709,
+            9 | 10 => Matrix::Bt2020,
+            _ => Matrix::Bt601,
+        }
+    }
 }
 
 impl Matrix {
@@ -51,6 +65,7 @@ impl Matrix {
         match self {
             Matrix::Bt601 => YuvStandardMatrix::Bt601,
             Matrix::Bt709 => YuvStandardMatrix::Bt709,
+            Matrix::Bt2020 => YuvStandardMatrix::Bt2020,
         }
     }
 }

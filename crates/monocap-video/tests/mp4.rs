@@ -177,6 +177,65 @@ fn hevc_matches_ffmpeg() {
 }
 
 #[test]
+fn signalled_colour_matrix_and_range_match_ffmpeg() {
+    let Some(ff) = ffmpeg_or_skip("colour tags") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let tag709 = [
+        "-colorspace",
+        "bt709",
+        "-color_primaries",
+        "bt709",
+        "-color_trc",
+        "bt709",
+    ];
+    let cases: [(&str, Vec<&str>, &str); 3] = [
+        (
+            "h709.mp4",
+            [&["-c:v", "libx264", "-pix_fmt", "yuv420p"][..], &tag709].concat(),
+            "rusty_h264",
+        ),
+        (
+            "hfull.mp4",
+            vec!["-c:v", "libx264", "-pix_fmt", "yuvj420p"],
+            "rusty_h264",
+        ),
+        (
+            "x709.mp4",
+            [
+                &[
+                    "-c:v",
+                    "libx265",
+                    "-x265-params",
+                    "log-level=error",
+                    "-pix_fmt",
+                    "yuv420p",
+                    "-tag:v",
+                    "hvc1",
+                ][..],
+                &tag709,
+            ]
+            .concat(),
+            "rusty_h265",
+        ),
+    ];
+    for (name, args, dec) in cases {
+        let Some(p) = make_clip(&ff, dir.path(), name, &args, "160x96", 8) else {
+            return;
+        };
+        let src = open(&p).unwrap();
+        let codec = src.info().codec.clone();
+        assert!(
+            codec.contains("Bt709") || codec.contains("full range"),
+            "{name}: {codec}"
+        );
+        drop(src);
+        compare_with_ffmpeg(&ff, &p, dec);
+    }
+}
+
+#[test]
 fn rotation_metadata_is_applied_like_ffmpeg() {
     let Some(ff) = ffmpeg_or_skip("rotation") else {
         return;
