@@ -23,7 +23,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     while let Some(f) = src.next_frame()? {
         std::hint::black_box(&f.image);
         n += 1;
-        if n.is_multiple_of(1500) {
+        if n.is_multiple_of(500) {
             println!(
                 "  {n} frames, {:.1} frames/s, peak RSS {} MiB",
                 n as f64 / start.elapsed().as_secs_f64(),

@@ -407,6 +407,14 @@ impl Mp4Reader {
         let (codec, codec_name, w, h) = match stsd {
             re_mp4::StsdBoxContent::Avc1(avc) => {
                 let c = &avc.avcc.contents;
+                // High 10 / 4:2:2 / 4:4:4 carry more than 8-bit 4:2:0, which the built-in
+                // decoder does not reconstruct.
+                if matches!(c.avc_profile_indication, 110 | 122 | 244 | 44) {
+                    return Ok(Mp4Open::NeedsFfmpeg(format!(
+                        "{container} with H.264 {}, which the built-in decoder does not read",
+                        h264_profile(c.avc_profile_indication)
+                    )));
+                }
                 let mut params: Vec<Vec<u8>> = Vec::new();
                 for sps in &c.sequence_parameter_sets {
                     if sps.bytes.len() > 1 {

@@ -49,13 +49,22 @@ fn make_clip(
 /// (block means still agree within LOSSY_TOLERANCE; smooth content agrees within it too).
 const MJPEG_FULL_RES_TOLERANCE: f64 = 6.0;
 
+/// 10-bit HEVC: monocap rounds samples to 8 bits before converting, ffmpeg converts from
+/// 10 bits through its generic scaler (interpolated chroma), which differs by ~2.6 levels on
+/// the test pattern's sharp edges.
+const TEN_BIT_TOLERANCE: f64 = 3.0;
+
 /// Decodes `path` with monocap and with ffmpeg, checking count, order and pixels.
 fn compare_with_ffmpeg(ff: &Path, path: &Path, expect_decoder: &str) {
-    let tolerance = if expect_decoder.contains("AVI") {
+    compare_with_ffmpeg_tol(ff, path, expect_decoder, None)
+}
+
+fn compare_with_ffmpeg_tol(ff: &Path, path: &Path, expect_decoder: &str, tol: Option<f64>) {
+    let tolerance = tol.unwrap_or(if expect_decoder.contains("AVI") {
         MJPEG_FULL_RES_TOLERANCE
     } else {
         LOSSY_TOLERANCE
-    };
+    });
     let mut src = open(path).unwrap();
     let info = src.info().clone();
     assert!(
@@ -232,6 +241,42 @@ fn signalled_colour_matrix_and_range_match_ffmpeg() {
         );
         drop(src);
         compare_with_ffmpeg(&ff, &p, dec);
+    }
+}
+
+#[test]
+fn hevc_main10_and_h264_high10_paths() {
+    let Some(ff) = ffmpeg_or_skip("10-bit") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let x265 = [
+        "-c:v",
+        "libx265",
+        "-x265-params",
+        "log-level=error",
+        "-pix_fmt",
+        "yuv420p10le",
+        "-tag:v",
+        "hvc1",
+    ];
+    if let Some(p) = make_clip(&ff, dir.path(), "m10.mp4", &x265, "160x96", 8) {
+        assert!(open(&p).unwrap().info().codec.contains("Main 10"));
+        compare_with_ffmpeg_tol(&ff, &p, "rusty_h265", Some(TEN_BIT_TOLERANCE));
+    }
+    let x264 = ["-c:v", "libx264", "-pix_fmt", "yuv420p10le"];
+    if let Some(p) = make_clip(&ff, dir.path(), "h10.mp4", &x264, "160x96", 8) {
+        let no_ff = OpenOptions {
+            ffmpeg: monocap_video::FfmpegLocation::Disabled,
+            ..Default::default()
+        };
+        let e = open_with(&p, &no_ff).err().unwrap();
+        assert!(
+            e.to_string()
+                .contains("found MP4 with H.264 High 10, which the built-in decoder does not read"),
+            "{e}"
+        );
+        compare_with_ffmpeg(&ff, &p, "ffmpeg");
     }
 }
 
