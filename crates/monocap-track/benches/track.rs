@@ -27,7 +27,11 @@ fn frame(set: &MarkerSet, f: usize) -> RgbImage {
     let tpl = template_for(set).unwrap();
     let ph = f as f64 / CYCLE as f64 * std::f64::consts::TAU;
     for (i, (p, c)) in tpl.iter().zip(set.colours()).enumerate() {
-        let amp = if f == usize::MAX { 0.0 } else { 12.0 + 2.0 * i as f64 };
+        let amp = if f == usize::MAX {
+            0.0
+        } else {
+            12.0 + 2.0 * i as f64
+        };
         let x = 360.0 + 380.0 * p[0] + amp * (ph + i as f64).sin();
         let y = 300.0 + 250.0 * p[1] + amp * (ph + 0.5 * i as f64).cos();
         draw_disc(&mut im, x, y, 6.0, c.to_array());
@@ -62,7 +66,13 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("track_12_markers");
     g.throughput(Throughput::Elements(1));
     for windowed in [true, false] {
-        let mut tracker = Tracker::new(cal.clone(), TrackConfig { windowed, ..TrackConfig::default() });
+        let mut tracker = Tracker::new(
+            cal.clone(),
+            TrackConfig {
+                windowed,
+                ..TrackConfig::default()
+            },
+        );
         let mut i = 0usize;
         let name = if windowed { "windowed" } else { "full_frame" };
         g.bench_function(name, |b| {
@@ -104,7 +114,11 @@ fn opencv_baseline(frame: &RgbImage) {
         .arg(frame.height().to_string())
         .output()
     {
-        Ok(o) => print!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr)),
+        Ok(o) => print!(
+            "{}{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        ),
         Err(e) => println!("opencv baseline: could not run python3: {e}"),
     }
     let _ = std::fs::remove_dir_all(&dir);

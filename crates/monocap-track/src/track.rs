@@ -523,8 +523,14 @@ impl Tracker {
                 result = self.assign(&pred, &sigma, &gate, &reacquire, &pinned, Some(&result));
             }
             if !missing(&result, &pinned).is_empty() {
-                result =
-                    self.assign(&pred, &sigma, &wide_gate, &reacquire, &pinned, Some(&result));
+                result = self.assign(
+                    &pred,
+                    &sigma,
+                    &wide_gate,
+                    &reacquire,
+                    &pinned,
+                    Some(&result),
+                );
             }
         }
         // 3. Update.
@@ -570,9 +576,11 @@ impl Tracker {
                     });
                     t.ax = Axis::new(m.pos[0]);
                     t.ay = Axis::new(m.pos[1]);
-                } else if (m.pos[0] - pred[i][0]).hypot(m.pos[1] - pred[i][1]) > gate[i] {
-                    // Found far outside the tight gate (a jump, or after a short gap): the
-                    // filter's velocity says nothing about this; restart it here.
+                } else if t.missed > 0
+                    || (m.pos[0] - pred[i][0]).hypot(m.pos[1] - pred[i][1]) > gate[i]
+                {
+                    // Found again after a miss, or far outside the tight gate (a jump, a sudden
+                    // stop): the filter's velocity says nothing about this; restart it here.
                     t.ax = Axis::new(m.pos[0]);
                     t.ay = Axis::new(m.pos[1]);
                 } else {
@@ -723,7 +731,10 @@ impl Tracker {
     /// [`GLOBAL_SHIFT_MIN_MARKERS`] of them. Candidates are every (marker, blob) offset.
     fn common_shift(&self, lost: &[usize], pred: &[[f64; 2]], gate: &[f64]) -> Option<[f64; 2]> {
         let matches = |k: usize, b: &Blob| {
-            self.calib.classes.distance(self.calib.marker_class[k], b.chroma) <= CLASS_MAX_DISTANCE
+            self.calib
+                .classes
+                .distance(self.calib.marker_class[k], b.chroma)
+                <= CLASS_MAX_DISTANCE
         };
         let mut best: Option<(usize, f64, [f64; 2])> = None;
         for &i in lost {
@@ -829,6 +840,9 @@ impl Tracker {
                     if s > 0 {
                         cst += SHARE_COST * s as f64;
                     }
+                    // Limb reach is a hard rule for the wide stage and for markers already
+                    // unseen (their gates have grown); a soft cost for markers tracked last frame.
+                    let strict = strict || reacquire[i] || self.tracks[i].missed > 0;
                     let mut feasible = true;
                     let mut anchored = false;
                     for &(k, len) in &self.neighbours[i] {
@@ -840,13 +854,13 @@ impl Tracker {
                         let dn = (b.x - rp[0]).hypot(b.y - rp[1]);
                         let allowed = len * LIMB_STRETCH + 2.0 * sigma[k] + 2.0 * self.radius;
                         if dn > allowed {
-                            if reacquire[i] || strict {
+                            if strict {
                                 feasible = false;
                             }
                             cst += LIMB_PENALTY * ((dn - allowed) / (0.1 * len + 1.0)).powi(2);
                         }
                     }
-                    if (strict || reacquire[i]) && !anchored {
+                    if strict && !anchored {
                         // No neighbour to hold on to: two limbs away must still be in reach.
                         for &(k, l1) in &self.neighbours[i] {
                             for &(g, l2) in &self.neighbours[k] {
