@@ -34,6 +34,15 @@ pub enum VideoError {
         magic: String,
     },
 
+    /// A folder or pattern named no image files.
+    #[error("{path}: no image files found ({detail})")]
+    NoImages {
+        /// The folder or pattern.
+        path: PathBuf,
+        /// What was looked for.
+        detail: String,
+    },
+
     /// The format was recognised but only the ffmpeg route decodes it, and ffmpeg is absent.
     #[error(
         "{path}: found {format}, which monocap decodes through ffmpeg, but no ffmpeg executable \

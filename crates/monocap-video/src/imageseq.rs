@@ -81,9 +81,13 @@ impl ImageSequence {
             vec![path.clone()]
         };
         let Some(first) = files.first() else {
-            return Err(VideoError::UnknownFormat {
+            return Err(VideoError::NoImages {
+                detail: if path.is_dir() {
+                    "the folder has no .png/.jpg/.jpeg/.bmp/.tif/.tiff files".into()
+                } else {
+                    format!("no file matches the pattern for numbers 0..{PATTERN_START_TRIES}")
+                },
                 path: path.clone(),
-                magic: "no image files found".into(),
             });
         };
         let (width, height) =

@@ -2,8 +2,17 @@
 //! writers for tests and the renderer.
 //!
 //! [`open`] looks at a file's content (never its extension) and picks a reader:
-//! Y4M (built in), image sequences (a folder or a printf pattern such as `frame_%05d.png`),
-//! and anything else through an `ffmpeg` child process when one is on PATH.
+//!
+//! | input | reader |
+//! | --- | --- |
+//! | Y4M (4:2:0 any siting, 4:2:2, 4:4:4, mono) | built in ([`Y4mReader`]) |
+//! | PNG/JPEG/BMP/TIFF: a folder, a printf pattern (`frame_%05d.png`) or one still | built in ([`ImageSequence`]) |
+//! | AVI with MJPEG (Huffman tables inserted when missing) or uncompressed BGR | built in ([`AviReader`]) |
+//! | MP4/MOV with H.264 (8-bit 4:2:0, incl. High/CABAC/B-frames) or HEVC Main/Main 10 | built in ([`Mp4Reader`]: re_mp4 + rusty_h264-decoder / rusty_h265) |
+//! | anything else (DV, interlaced H.264, VP9, AV1, MKV, MPEG-TS, ...) | an `ffmpeg` child process ([`FfmpegReader`]) when ffmpeg is on PATH, else [`VideoError::NeedsFfmpeg`] naming the format |
+//!
+//! Frames come in display order as RGB8 with the source's luma plane where it has one;
+//! [`spawn_decoder`] runs any source on its own thread behind a bounded queue.
 //!
 //! ```no_run
 //! let mut src = monocap_video::open("clip.y4m")?;

@@ -339,6 +339,40 @@ fn seek_in_b_frame_stream_matches_streaming() {
     assert!(src.next_frame().unwrap().is_none());
 }
 
+#[test]
+fn seek_in_open_gop_hevc_matches_streaming() {
+    let Some(ff) = ffmpeg_or_skip("HEVC seek") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    // x265 uses open GOPs (CRA pictures with leading RASL pictures) by default.
+    let args = [
+        "-c:v",
+        "libx265",
+        "-x265-params",
+        "log-level=error:keyint=10:min-keyint=10",
+        "-pix_fmt",
+        "yuv420p",
+        "-tag:v",
+        "hvc1",
+    ];
+    let Some(p) = make_clip(&ff, dir.path(), "gop.mp4", &args, "160x96", 36) else {
+        return;
+    };
+    let mut src = open(&p).unwrap();
+    let mut all = Vec::new();
+    while let Some(f) = src.next_frame().unwrap() {
+        all.push(f.image);
+    }
+    assert_eq!(all.len(), 36);
+    for target in [21u64, 9, 10, 11, 35, 0] {
+        src.seek(target).unwrap();
+        let f = src.next_frame().unwrap().unwrap();
+        assert_eq!(f.index, target);
+        assert_eq!(f.image, all[target as usize], "seek to {target}");
+    }
+}
+
 /// Reference for a committed fixture: per frame, the 8x8 block means of ffmpeg's rgb24 decode
 /// (extracted with ffmpeg when the fixture was made; see the file's header lines).
 pub struct Blocks {

@@ -73,7 +73,14 @@ fn printf_pattern_bmp_tiff_and_jpeg() {
 fn sequence_errors() {
     let dir = tempfile::tempdir().unwrap();
     let e = open(dir.path().join("none_%04d.png")).err().unwrap();
-    assert!(e.to_string().contains("no image files found"), "{e}");
+    assert!(matches!(e, VideoError::NoImages { .. }), "{e:?}");
+    assert!(
+        e.to_string()
+            .contains("no image files found (no file matches the pattern"),
+        "{e}"
+    );
+    let e = open(dir.path()).err().unwrap();
+    assert!(e.to_string().contains("the folder has no .png/.jpg"), "{e}");
     save(&synthetic_frame(20, 10, 0), &dir.path().join("a1.png"));
     save(&synthetic_frame(21, 10, 0), &dir.path().join("a2.png"));
     std::fs::write(dir.path().join("a3.png"), b"\x89PNG\r\n\x1a\n garbage").unwrap();
