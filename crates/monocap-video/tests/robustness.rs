@@ -47,7 +47,7 @@ fn exercise(original: &[u8], dir: &Path, name: &str, seed: u64) {
             1 => {
                 // Flip a few bytes, biased to the first 4 KB where headers live.
                 for _ in 0..4 {
-                    let span = if rng.next() % 2 == 0 {
+                    let span = if rng.next().is_multiple_of(2) {
                         bytes.len().min(4096)
                     } else {
                         bytes.len()
