@@ -306,6 +306,19 @@ fn rotation_metadata_is_applied_like_ffmpeg() {
     assert_eq!((src.info().width, src.info().height), (96, 160));
     drop(src);
     compare_with_ffmpeg(&ff, &p, "rusty_h264");
+    // The ffmpeg route reports the rotated size too (ffmpeg rotates while decoding).
+    let opts = OpenOptions {
+        prefer_ffmpeg: true,
+        ..Default::default()
+    };
+    let mut via = open_with(&p, &opts).unwrap();
+    assert_eq!(
+        (via.info().width, via.info().height, via.info().rotation),
+        (96, 160, 90)
+    );
+    let theirs = ffmpeg_frames(&ff, &p, 96, 160);
+    let first = via.next_frame().unwrap().unwrap();
+    assert_eq!(first.image.as_bytes(), &theirs[0][..]);
 }
 
 #[test]
