@@ -227,7 +227,7 @@ fn label_detection(
         .collect();
     // Initial fit: match the spread of the n biggest blobs to the template's spread.
     let mut biggest = blobs.clone();
-    biggest.sort_by(|a, b| b.area.cmp(&a.area));
+    biggest.sort_by_key(|b| std::cmp::Reverse(b.area));
     biggest.truncate(n);
     let (bm, bs) = centre_spread(biggest.iter().map(|b| [b.x, b.y]));
     let (tm, ts) = centre_spread(template.iter().copied());

@@ -27,6 +27,9 @@
 //! assert!((pts[lh].x - (160.0 + 150.0 * 0.72 + 2.0)).abs() < 0.1);
 //! ```
 
+// Index loops mirror the matrix and histogram formulas they implement; iterator chains would hide them.
+#![allow(clippy::needless_range_loop)]
+
 pub mod assign;
 pub mod colour;
 pub mod correct;

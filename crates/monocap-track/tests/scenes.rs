@@ -383,9 +383,16 @@ fn correction_pins_and_retracks_forward() {
     assert_eq!(&again.tracks.frames[..f], &first.tracks.frames[..f]);
     assert_eq!(again.tracks.frames[f][m].state, TrackState::Manual);
     assert!((again.tracks.frames[f][m].x - (t.x + 0.5)).abs() < 1e-9);
-    for g in f + 1..frames.len() {
-        for (k, p) in again.tracks.frames[g].iter().enumerate() {
-            let tr = truths[g].markers[k];
+    for (g, (pts, tru)) in again
+        .tracks
+        .frames
+        .iter()
+        .zip(&truths)
+        .enumerate()
+        .skip(f + 1)
+    {
+        for (k, p) in pts.iter().enumerate() {
+            let tr = tru.markers[k];
             if tr.visible > VISIBLE && p.state == TrackState::Tracked {
                 let e = (p.x - tr.x).hypot(p.y - tr.y);
                 assert!(
