@@ -171,11 +171,7 @@ pub fn read_angles(path: &Path) -> Result<AngleTable, CaptureError> {
 }
 
 /// Scores solved angles against the truth, skipping the init second (`skip_frames`).
-pub fn score_angles(
-    solved: &AngleTable,
-    truth: &AngleTable,
-    skip_frames: usize,
-) -> AngleScore {
+pub fn score_angles(solved: &AngleTable, truth: &AngleTable, skip_frames: usize) -> AngleScore {
     let mut s = AngleScore::default();
     let (mut ip, mut dp, mut right) = (0.0, 0.0, 0usize);
     for (key, (t_ip, t_d)) in truth {

@@ -192,10 +192,11 @@ pub fn capture(
     )
     .map_err(|e| {
         input(format!(
-            "{}: frame {} (t = {:.2} s): {e}\n  the init frame with the blobs found is in {}",
+            "{}: frame {} (t = {:.2} s): {e}\n  {}\n  the init frame with the blobs found is in {}",
             config.video.display(),
             window.first,
             window.first as f64 / fps,
+            brightness_note(&init.image),
             annotated.display()
         ))
     })?;
@@ -329,6 +330,42 @@ pub fn capture(
     }
     Ok(report)
 }
+
+/// One line on how bright the init frame is, so "no markers" can be told from "too dark" or
+/// "lit but not saturated": the brightest pixel, the share of near-saturated pixels, the mean.
+fn brightness_note(image: &monocap_core::RgbImage) -> String {
+    let px = image.as_bytes().chunks_exact(3);
+    let n = (image.width() as usize * image.height() as usize).max(1);
+    let (mut best, mut best_max, mut bright, mut sum) = ([0u8; 3], 0u8, 0usize, 0u64);
+    for p in px {
+        let m = p[0].max(p[1]).max(p[2]);
+        if m > best_max {
+            best_max = m;
+            best = [p[0], p[1], p[2]];
+        }
+        if m >= BRIGHT_LEVEL {
+            bright += 1;
+        }
+        sum += u64::from(p[0]) + u64::from(p[1]) + u64::from(p[2]);
+    }
+    format!(
+        "frame brightness: brightest pixel rgb({},{},{}), {:.3}% of pixels at level {BRIGHT_LEVEL} or above, mean level {:.1}{}",
+        best[0],
+        best[1],
+        best[2],
+        100.0 * bright as f64 / n as f64,
+        sum as f64 / (3 * n) as f64,
+        if best_max < BRIGHT_LEVEL {
+            " — nothing in this frame is bright enough to be a marker: are the markers lit (UV light, LEDs on) and the exposure right?"
+        } else {
+            ""
+        }
+    )
+}
+
+/// A marker pixel has at least one channel this bright (markers are near-saturated colours in
+/// a dim room; the tracker's automatic threshold sits well below this).
+const BRIGHT_LEVEL: u8 = 160;
 
 /// Reads a corrections file.
 pub fn read_corrections(path: &Path) -> Result<Vec<Correction>, CaptureError> {

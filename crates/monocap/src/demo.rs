@@ -124,7 +124,10 @@ pub fn run(a: DemoArgs, quiet: bool) -> Result<(), Failure> {
             100.0 * s.sign_correct
         );
     }
-    let kept = report.stages.get("keys").and_then(|k| k.get("kept_fraction"));
+    let kept = report
+        .stages
+        .get("keys")
+        .and_then(|k| k.get("kept_fraction"));
     if let Some(kept) = kept.and_then(|v| v.as_f64()) {
         println!("  {:<34} {:>9.1}%", "key frames kept", 100.0 * kept);
     }

@@ -1,0 +1,302 @@
+//! The command line as a user meets it: the README's first command, the take folder, and a
+//! clear error with the right exit code for every mistake worth expecting.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn monocap(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_monocap"))
+        .args(args)
+        .output()
+        .expect("run monocap")
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+fn sample() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/sample_walk.bvh")
+}
+
+/// Renders `seconds` of the bundled walk (Y4M only) into `dir`; `init` false drops the T-pose.
+fn render(dir: &Path, seconds: f64, extra: &[&str]) {
+    let s = seconds.to_string();
+    let clip = sample();
+    let mut args = vec![
+        "--quiet",
+        "synth",
+        clip.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--no-png",
+        "--start",
+        "0.2",
+        "--duration",
+        &s,
+    ];
+    args.extend_from_slice(extra);
+    let o = monocap(&args);
+    assert!(o.status.success(), "{}", text(&o));
+}
+
+#[test]
+fn demo_prints_the_accuracy_table() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("demo");
+    let o = monocap(&["demo", "--out", out.to_str().unwrap(), "--duration", "2"]);
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    for needle in [
+        "tracking RMSE (px)",
+        "identity errors",
+        "render (video.y4m",
+        "take (",
+    ] {
+        assert!(t.contains(needle), "missing {needle:?} in:\n{t}");
+    }
+    assert!(out.join("take/tracks.csv").is_file());
+    assert!(out.join("render/gt_tracks.csv").is_file());
+}
+
+#[test]
+fn synth_writes_frames_and_ground_truth() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("r");
+    let o = monocap(&[
+        "synth",
+        sample().to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--duration",
+        "0.5",
+        "--markers",
+        "upper7",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let frames = std::fs::read_dir(out.join("frames")).unwrap().count();
+    assert_eq!(frames, 38, "1 s init + 0.5 s at 25 fps");
+    let gt = std::fs::read_to_string(out.join("gt_tracks.csv")).unwrap();
+    assert_eq!(gt.lines().next(), Some("frame,time_s,marker,x,y,visible"));
+    assert_eq!(gt.lines().count(), 1 + 38 * 7);
+    let angles = std::fs::read_to_string(out.join("gt_angles.csv")).unwrap();
+    assert_eq!(
+        angles.lines().next(),
+        Some("frame,limb,parent,child,in_plane_deg,depth_deg")
+    );
+    assert!(out.join("video.y4m").is_file() && out.join("scene.json").is_file());
+    // An existing render is not overwritten without --force.
+    let again = monocap(&[
+        "synth",
+        sample().to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(again.status.code(), Some(2));
+    assert!(text(&again).contains("--force"), "{}", text(&again));
+}
+
+#[test]
+fn capture_writes_a_take_and_refuses_to_overwrite_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let r = tmp.path().join("r");
+    render(&r, 1.5, &[]);
+    let video = r.join("video.y4m");
+    let before = std::fs::read(&video).unwrap();
+    let take = tmp.path().join("take");
+    let o = monocap(&[
+        "capture",
+        video.to_str().unwrap(),
+        "--out",
+        take.to_str().unwrap(),
+    ]);
+    assert!(matches!(o.status.code(), Some(0) | Some(3)), "{}", text(&o));
+    for f in ["tracks.csv", "report.json", "manifest.json", "preview.png"] {
+        assert!(take.join(f).is_file(), "{f} missing: {}", text(&o));
+    }
+    let leftovers: Vec<_> = std::fs::read_dir(&take)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".partial"))
+        .collect();
+    assert!(leftovers.is_empty(), "partial files left: {leftovers:?}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(take.join("report.json")).unwrap()).unwrap();
+    assert_eq!(report["frames"], 63);
+    assert_eq!(report["markers"].as_array().unwrap().len(), 12);
+    assert_eq!(
+        std::fs::read(&video).unwrap(),
+        before,
+        "the input video was modified"
+    );
+
+    let again = monocap(&[
+        "capture",
+        video.to_str().unwrap(),
+        "--out",
+        take.to_str().unwrap(),
+    ]);
+    assert_eq!(again.status.code(), Some(2));
+    assert!(
+        text(&again).contains("already holds a take"),
+        "{}",
+        text(&again)
+    );
+
+    // JSON log lines for scripts.
+    let o = monocap(&[
+        "capture",
+        video.to_str().unwrap(),
+        "--out",
+        take.to_str().unwrap(),
+        "--force",
+        "--log-format",
+        "json",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    let events: Vec<serde_json::Value> = err
+        .lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect();
+    assert!(
+        events
+            .iter()
+            .any(|e| e["event"] == "begin" && e["stage"] == "track"),
+        "{err}"
+    );
+    assert!(
+        events
+            .iter()
+            .any(|e| e["event"] == "done" && e["frames"] == 63),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_video_without_markers_says_so() {
+    let tmp = tempfile::tempdir().unwrap();
+    let video = tmp.path().join("black.y4m");
+    let (w, h) = (64usize, 48usize);
+    let mut bytes = b"YUV4MPEG2 W64 H48 F25:1 Ip A1:1 C444\n".to_vec();
+    for _ in 0..3 {
+        bytes.extend_from_slice(b"FRAME\n");
+        bytes.extend(std::iter::repeat_n(16u8, w * h));
+        bytes.extend(std::iter::repeat_n(128u8, 2 * w * h));
+    }
+    std::fs::write(&video, bytes).unwrap();
+    let take = tmp.path().join("take");
+    let o = monocap(&[
+        "capture",
+        video.to_str().unwrap(),
+        "--out",
+        take.to_str().unwrap(),
+    ]);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{t}");
+    assert!(t.contains("shows 0 blob(s)"), "{t}");
+    assert!(
+        t.contains("brightest pixel rgb(0,0,0)") && t.contains("are the markers lit"),
+        "{t}"
+    );
+    assert!(take.join("init_annotated.png").is_file());
+}
+
+#[test]
+fn an_init_pose_not_held_is_reported_with_the_blobs_found() {
+    let tmp = tempfile::tempdir().unwrap();
+    let r = tmp.path().join("r");
+    render(&r, 1.5, &[]);
+    let take = tmp.path().join("take");
+    // 1.3 s into the render the actor is walking, not holding the T-pose.
+    let o = monocap(&[
+        "capture",
+        r.join("video.y4m").to_str().unwrap(),
+        "--out",
+        take.to_str().unwrap(),
+        "--start",
+        "1.8",
+    ]);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{t}");
+    // Either the blobs do not fit the T-pose or some are merged/hidden: both list what was found.
+    assert!(
+        t.contains("init-pose labelling failed") && t.contains("blob(s)") && t.contains(" at ("),
+        "{t}"
+    );
+    assert!(take.join("init_annotated.png").is_file());
+}
+
+#[test]
+fn bad_windows_and_marker_sets_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let r = tmp.path().join("r");
+    render(&r, 0.5, &[]);
+    let video = r.join("video.y4m");
+    let v = video.to_str().unwrap();
+    let take = tmp.path().join("t");
+    let t = take.to_str().unwrap();
+
+    let o = monocap(&["capture", v, "--out", t, "--start", "9"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o).contains("--start 9 s is beyond the end") && text(&o).contains("1.52 s long"),
+        "{}",
+        text(&o)
+    );
+    let o = monocap(&["capture", v, "--out", t, "--start", "1", "--end", "0.5"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(text(&o).contains("holds no frames"), "{}", text(&o));
+    let o = monocap(&["capture", v, "--out", t, "--end", "-1"]);
+    assert_eq!(o.status.code(), Some(2));
+
+    let o = monocap(&["capture", v, "--out", t, "--markers", "full13"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o).contains("built-in sets are full12, upper7"),
+        "{}",
+        text(&o)
+    );
+
+    let cyc = tmp.path().join("cycle.toml");
+    std::fs::write(
+        &cyc,
+        "[[markers]]\nname = \"a\"\n[[markers]]\nname = \"b\"\n[[markers]]\nname = \"c\"\n\
+         [[limbs]]\nparent = \"a\"\nchild = \"b\"\n[[limbs]]\nparent = \"b\"\nchild = \"c\"\n\
+         [[limbs]]\nparent = \"c\"\nchild = \"a\"\n",
+    )
+    .unwrap();
+    let o = monocap(&["capture", v, "--out", t, "--markers", cyc.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o).contains("cycle.toml") && text(&o).contains("the limbs form a cycle"),
+        "{}",
+        text(&o)
+    );
+
+    // A marker on a joint the skeleton does not have.
+    let unknown = tmp.path().join("unknown.toml");
+    std::fs::write(
+        &unknown,
+        "[[markers]]\nname = \"l_hand\"\njoint = \"LeftPaw\"\n[[markers]]\nname = \"l_elbow\"\njoint = \"LeftElbow\"\n\
+         [[limbs]]\nparent = \"l_elbow\"\nchild = \"l_hand\"\n",
+    )
+    .unwrap();
+    let o = monocap(&[
+        "synth",
+        sample().to_str().unwrap(),
+        "--out",
+        tmp.path().join("u").to_str().unwrap(),
+        "--markers",
+        unknown.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        text(&o).contains("unknown joint \"LeftPaw\""),
+        "{}",
+        text(&o)
+    );
+}
