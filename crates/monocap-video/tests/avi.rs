@@ -314,3 +314,40 @@ fn bad_avi_headers() {
     assert!(matches!(e, VideoError::Truncated { .. }), "{e:?}");
     assert!(e.to_string().contains("AVI header list (hdrl)"), "{e}");
 }
+
+#[test]
+fn interleaved_audio_chunks_are_skipped() {
+    let Some(ff) = ffmpeg_or_skip("AVI with audio") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("av.avi");
+    let st = std::process::Command::new(&ff)
+        .args([
+            "-v",
+            "error",
+            "-y",
+            "-f",
+            "lavfi",
+            "-i",
+            "testsrc2=size=96x64:rate=25",
+        ])
+        .args(["-f", "lavfi", "-i", "sine=frequency=440:sample_rate=48000"])
+        .args(["-frames:v", "15", "-t", "0.6", "-c:v", "mjpeg", "-q:v", "3"])
+        .args(["-c:a", "pcm_s16le", "-map", "0:v", "-map", "1:a"])
+        .arg(&p)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let ours = read_all(&p);
+    let theirs = ffmpeg_frames(&ff, &p, 96, 64);
+    assert_eq!(ours.len(), theirs.len());
+    assert_eq!(ours.len(), 15);
+    for (i, (o, t)) in ours.iter().zip(&theirs).enumerate() {
+        let l = luma_mean_abs_diff(o.as_bytes(), t);
+        let d = mean_abs_diff(o.as_bytes(), t);
+        // Chroma upsampling differs (see MJPEG_FULL_RES_TOLERANCE in tests/mp4.rs); luma not.
+        assert!(l <= 2.0, "frame {i}: luma diff {l}");
+        assert!(d <= 8.0, "frame {i}: rgb diff {d}");
+    }
+}

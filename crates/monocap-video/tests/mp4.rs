@@ -45,9 +45,9 @@ fn make_clip(
 
 /// MJPEG against ffmpeg at full resolution: the image crate's JPEG decoder (zune-jpeg)
 /// upsamples chroma with libjpeg's smooth "fancy" filter, ffmpeg's rgb24 path replicates
-/// samples, so on the test pattern's sharp colour edges they differ by ~5 levels on average
-/// (block means still agree within LOSSY_TOLERANCE; smooth content agrees within it too).
-const MJPEG_FULL_RES_TOLERANCE: f64 = 6.0;
+/// samples, so on the test pattern's sharp colour edges RGB differs by 5-7 levels on average.
+/// The filter cancels out of luma, which is held to LOSSY_TOLERANCE (measured ~1.1).
+const MJPEG_FULL_RES_TOLERANCE: f64 = 8.0;
 
 /// 10-bit HEVC: monocap rounds samples to 8 bits before converting, ffmpeg converts from
 /// 10 bits through its generic scaler (interpolated chroma), which differs by ~2.6 levels on
@@ -84,6 +84,12 @@ fn compare_with_ffmpeg_tol(ff: &Path, path: &Path, expect_decoder: &str, tol: Op
         let i = f.index as usize;
         assert_eq!(i, n, "display order");
         let d = mean_abs_diff(f.image.as_bytes(), &theirs[i]);
+        let l = luma_mean_abs_diff(f.image.as_bytes(), &theirs[i]);
+        assert!(
+            l <= LOSSY_TOLERANCE,
+            "{} frame {i}: luma diff to ffmpeg {l}",
+            path.display()
+        );
         assert!(
             d <= tolerance,
             "{} frame {i}: mean diff to ffmpeg {d}",

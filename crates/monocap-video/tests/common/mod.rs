@@ -120,3 +120,17 @@ pub fn minimal_avi(fcc: &[u8; 4], w: u32, h: u32) -> Vec<u8> {
     riff.extend(chunk(b"LIST", b"movi"));
     chunk(b"RIFF", &riff)
 }
+
+/// Mean absolute difference of the Rec. 601 luma recomputed from two RGB buffers: the chroma
+/// upsampling filter (smooth in zune-jpeg, replication in ffmpeg) cancels out of luma, so this
+/// isolates everything else a decoder could get wrong.
+pub fn luma_mean_abs_diff(a: &[u8], b: &[u8]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let y = |p: &[u8]| 0.299 * f64::from(p[0]) + 0.587 * f64::from(p[1]) + 0.114 * f64::from(p[2]);
+    let s: f64 = a
+        .chunks_exact(3)
+        .zip(b.chunks_exact(3))
+        .map(|(p, q)| (y(p) - y(q)).abs())
+        .sum();
+    s / (a.len() / 3) as f64
+}
