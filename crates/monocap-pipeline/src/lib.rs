@@ -15,6 +15,7 @@
 //! ```
 
 pub mod evaluate;
+pub mod export;
 pub mod preview;
 pub mod report;
 pub mod take;
@@ -45,8 +46,13 @@ pub struct CaptureConfig {
     pub character: Option<PathBuf>,
     /// A corrections file (marker, frame, x, y) pinning markers; copied into the take.
     pub corrections: Option<PathBuf>,
-    /// Zero-phase low-pass cut-off in Hz for the tracks before solving; `None` = off.
+    /// Zero-phase low-pass cut-off in Hz for the tracks before solving; `None` = the solver's
+    /// default (measured best), unless `smooth_off`.
     pub smooth_hz: Option<f64>,
+    /// Solve the tracks as they are, without smoothing.
+    pub smooth_off: bool,
+    /// Vertical field of view of the camera in degrees; `None` = scaled orthographic.
+    pub fov_deg: Option<f64>,
     /// Key-frame reduction tolerance in degrees.
     pub key_tolerance_deg: f64,
     /// Overwrite an existing take folder.
@@ -73,6 +79,8 @@ impl CaptureConfig {
             character: None,
             corrections: None,
             smooth_hz: None,
+            smooth_off: false,
+            fov_deg: Some(monocap_solve::DEFAULT_FOV_DEG),
             key_tolerance_deg: 0.5,
             force: false,
             max_gap_frames: DEFAULT_MAX_GAP_FRAMES,
@@ -303,6 +311,14 @@ pub fn capture(
         .collect();
     let mut report = Report::new(&config.video, &info, &window, &tracks, filled, help);
     report.stage_times = times;
+    export::solve_and_export(
+        config,
+        &take,
+        &tracks,
+        &calibration.limb_lengths_px,
+        (info.width, info.height),
+        &mut report,
+    )?;
     report.total_s = t_all.elapsed().as_secs_f64();
     take.write_json("report.json", &report)?;
     take.write_manifest(config, &info, &window)?;

@@ -42,9 +42,13 @@ pub struct CaptureArgs {
     /// A corrections file (`marker,frame,x,y` lines); the take keeps a copy.
     #[arg(long)]
     pub corrections: Option<PathBuf>,
-    /// Smooth the tracks before solving: a cut-off in Hz, or `off`.
+    /// Smooth the tracks before solving: a cut-off in Hz, or `off` (default: the solver's
+    /// measured best, a 6 Hz zero-phase Butterworth).
     #[arg(long, value_name = "HZ|off")]
     pub smooth: Option<String>,
+    /// The camera's vertical field of view in degrees, or `ortho` for scaled orthographic.
+    #[arg(long, value_name = "DEG|ortho")]
+    pub fov: Option<String>,
     /// Key-frame tolerance in degrees.
     #[arg(long, default_value_t = 0.5)]
     pub key_tolerance: f64,
@@ -132,6 +136,20 @@ impl Progress for CliProgress {
     }
 }
 
+/// Parses `--fov`: degrees in (1, 170), or `ortho`.
+fn parse_fov(s: Option<&str>) -> Result<Option<f64>, Failure> {
+    match s {
+        None => Ok(Some(monocap_solve::DEFAULT_FOV_DEG)),
+        Some("ortho") => Ok(None),
+        Some(v) => match v.parse::<f64>() {
+            Ok(d) if d > 1.0 && d < 170.0 => Ok(Some(d)),
+            _ => Err(Failure::input(format!(
+                "--fov {v:?}: expected the vertical field of view in degrees (1 to 170) or ortho"
+            ))),
+        },
+    }
+}
+
 /// Parses `--smooth`: a positive cut-off in Hz or `off`.
 fn parse_smooth(s: Option<&str>) -> Result<Option<f64>, Failure> {
     match s {
@@ -186,6 +204,8 @@ pub fn config(a: &CaptureArgs) -> Result<CaptureConfig, Failure> {
     c.character = a.character.clone();
     c.corrections = a.corrections.clone();
     c.smooth_hz = parse_smooth(a.smooth.as_deref())?;
+    c.smooth_off = a.smooth.as_deref() == Some("off");
+    c.fov_deg = parse_fov(a.fov.as_deref())?;
     c.key_tolerance_deg = a.key_tolerance;
     c.force = a.force;
     Ok(c)
