@@ -311,6 +311,7 @@ pub fn capture(
         .collect();
     let mut report = Report::new(&config.video, &info, &window, &tracks, filled, help);
     report.stage_times = times;
+    report.tracked_from_frame = restart.unwrap_or(0);
     export::solve_and_export(
         config,
         &take,

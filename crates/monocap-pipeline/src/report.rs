@@ -69,6 +69,9 @@ pub struct Report {
     pub fps: f64,
     /// First video frame of the take.
     pub first_video_frame: u64,
+    /// First take frame this run tracked: 0 for a full run, the earliest corrected frame when
+    /// a correction re-run kept the earlier frames of the take's tracks.csv.
+    pub tracked_from_frame: usize,
     /// Per-marker state counts (after gap filling).
     pub markers: Vec<MarkerCounts>,
     /// Marker-frames bridged by gap filling.
@@ -104,6 +107,7 @@ impl Report {
             frames: tracks.frames.len(),
             fps: tracks.fps,
             first_video_frame: window.first,
+            tracked_from_frame: 0,
             markers: counts(tracks),
             gap_filled,
             corrections_needed: help,
