@@ -1,0 +1,113 @@
+//! Prints the solver's accuracy per scene against the renderer's ground truth:
+//! `cargo run --release -p monocap-solve --example accuracy [-- --noise 0.2]`.
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use monocap_solve::{KeyMethod, Smoothing, solve};
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let get = |k: &str| {
+        args.iter()
+            .position(|a| a == k)
+            .and_then(|i| args.get(i + 1))
+            .and_then(|v| v.parse::<f64>().ok())
+    };
+    let noise = get("--noise").unwrap_or(0.2);
+    let fov: Option<Option<f64>> = if args.iter().any(|a| a == "--ortho") {
+        Some(None)
+    } else {
+        get("--fov").map(Some)
+    };
+    let smooth = get("--cutoff");
+    let no_smooth = args.iter().any(|a| a == "--no-smooth");
+    println!(
+        "noise {noise} px, fov {}, smoothing {}",
+        match fov {
+            Some(None) => "orthographic".to_string(),
+            Some(Some(f)) => format!("{f}°"),
+            None => "default".into(),
+        },
+        if no_smooth {
+            "off".to_string()
+        } else {
+            smooth.map_or("default".into(), |c| format!("{c} Hz"))
+        }
+    );
+    println!(
+        "| set | scene | frames | in-plane MAE ° | depth MAE ° | sign ok (|R2|>15°) | dir median ° | dir p90 ° | MPJPE mm | low-conf runs |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for (set, scene) in [
+        ("full12", "walk"),
+        ("full12", "hop"),
+        ("full12", "arms"),
+        ("full12", "occlusion"),
+        ("upper7", "walk"),
+        ("upper7", "arms"),
+    ] {
+        let Some(sc) = common::scene(scene, set, None) else {
+            return;
+        };
+        let tracks = common::tracks(&sc, noise, 7);
+        let lengths = common::init_lengths(&tracks, &sc.set);
+        let mut cfg = common::config(&sc);
+        if let Some(f) = fov {
+            cfg.fov_deg = f;
+        }
+        if no_smooth {
+            cfg.smoothing = Smoothing::Off;
+        } else if let Some(c) = smooth {
+            cfg.smoothing = Smoothing::Butterworth { cutoff_hz: c };
+        }
+        let t0 = std::time::Instant::now();
+        let sol = match solve(&tracks, &sc.set, &lengths, &cfg) {
+            Ok(s) => s,
+            Err(e) => {
+                println!("| {set} | {scene} | error: {e} |");
+                continue;
+            }
+        };
+        let el = t0.elapsed().as_secs_f64();
+        let m = common::evaluate(&sc, &sol, common::init_frames(&sc));
+        println!(
+            "| {set} | {scene} | {} | {:.2} | {:.2} | {:.1} % of {} | {:.2} | {:.2} | {:.1} | {} ({el:.2} s) |",
+            tracks.frames.len(),
+            m.in_plane_mae,
+            m.depth_mae,
+            100.0 * m.sign_ok,
+            m.sign_frames,
+            m.dir_median,
+            m.dir_p90,
+            m.mpjpe_mm,
+            sol.low_confidence_runs.len()
+        );
+        if set == "full12" && scene == "walk" {
+            for method in [KeyMethod::Thesis, KeyMethod::Split] {
+                let k = monocap_solve::reduce(&sol.motion, 0.5, method);
+                let st = k.stats(&sol.motion);
+                let frames = tracks.frames.len();
+                let line: Vec<String> = st
+                    .iter()
+                    .filter(|s| {
+                        s.joint != "Head"
+                            && !s.joint.ends_with("Foot")
+                            && !s.joint.ends_with("Hand")
+                            && s.joint != "Neck"
+                    })
+                    .map(|s| {
+                        format!(
+                            "{} {:.0}% (max {:.2}°, mean {:.3}°)",
+                            s.joint,
+                            100.0 * s.keys as f64 / frames as f64,
+                            s.max_error_deg,
+                            s.mean_error_deg
+                        )
+                    })
+                    .collect();
+                eprintln!("keys {method:?}: {}", line.join("; "));
+            }
+        }
+    }
+}

@@ -1,0 +1,323 @@
+//! What the solver knows about a human body: which limb of a marker set is which (by marker
+//! names), anthropometric proportions to turn pixels into metres, and the anatomical priors
+//! (knee hinge, hip and shoulder ranges, torso twist) that decide depth signs.
+
+use monocap_core::MarkerSet;
+use monocap_core::glam::DVec3;
+
+/// The anatomical role of a solver limb, read from its marker names.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    /// Shoulder → elbow; `left` is the actor's own side.
+    UpperArm {
+        /// Actor's left.
+        left: bool,
+    },
+    /// Elbow → hand.
+    Forearm {
+        /// Actor's left.
+        left: bool,
+    },
+    /// Hip → knee.
+    Thigh {
+        /// Actor's left.
+        left: bool,
+    },
+    /// Knee → foot.
+    Shank {
+        /// Actor's left.
+        left: bool,
+    },
+    /// Left shoulder ↔ right shoulder.
+    ShoulderLine,
+    /// Left hip ↔ right hip.
+    HipLine,
+    /// A hip-to-shoulder segment (upper7's limbs, or the solver's link between full12's trees).
+    Torso {
+        /// Toward the actor's left shoulder (`None` for a midline segment).
+        left: Option<bool>,
+    },
+    /// Anything the names do not tell.
+    Other,
+}
+
+/// Segment lengths as fractions of standing height (head top to sole), for joint centres.
+///
+/// Measured on the T-poses of the two CMU subjects in ../shared/data (01 and 131), averaged:
+/// upper arm 0.192/0.173, forearm 0.130/0.134, thigh 0.274/0.288, shank 0.282/0.276. Each
+/// limb differs by up to 10 % between the two, but the sum over the four (which sets the
+/// scale) differs by 0.8 %: only the four limb kinds set the pixel-to-metre scale because they
+/// are rigid. (Winter's skin-landmark table gives 0.186/0.146/0.245/0.246: shorter legs,
+/// because its "thigh" starts at the greater trochanter, not the hip joint centre.)
+pub const UPPER_ARM_RATIO: f64 = 0.183;
+/// Elbow to wrist, fraction of height (see [`UPPER_ARM_RATIO`]).
+pub const FOREARM_RATIO: f64 = 0.132;
+/// Hip joint to knee, fraction of height.
+pub const THIGH_RATIO: f64 = 0.281;
+/// Knee to ankle, fraction of height.
+pub const SHANK_RATIO: f64 = 0.279;
+
+/// The height fraction of a limb kind that sets the scale, if it is one of the four.
+pub fn height_ratio(role: Role) -> Option<f64> {
+    match role {
+        Role::UpperArm { .. } => Some(UPPER_ARM_RATIO),
+        Role::Forearm { .. } => Some(FOREARM_RATIO),
+        Role::Thigh { .. } => Some(THIGH_RATIO),
+        Role::Shank { .. } => Some(SHANK_RATIO),
+        _ => None,
+    }
+}
+
+/// Side and body part of a marker name: `l_elbow` → (Some(true), "elbow"), `hip` → (None, "hip").
+pub fn part(name: &str) -> (Option<bool>, &str) {
+    if let Some(r) = name.strip_prefix("l_") {
+        (Some(true), r)
+    } else if let Some(r) = name.strip_prefix("r_") {
+        (Some(false), r)
+    } else {
+        (None, name)
+    }
+}
+
+/// The role of the limb from marker `parent` to marker `child`.
+pub fn role(parent: &str, child: &str) -> Role {
+    let (ps, p) = part(parent);
+    let (cs, c) = part(child);
+    let same = ps.is_some() && ps == cs;
+    match (p, c) {
+        ("shoulder", "elbow") if same => Role::UpperArm {
+            left: ps == Some(true),
+        },
+        ("elbow", "hand") | ("elbow", "wrist") if same => Role::Forearm {
+            left: ps == Some(true),
+        },
+        ("hip", "knee") if same => Role::Thigh {
+            left: ps == Some(true),
+        },
+        ("knee", "foot") | ("knee", "ankle") if same => Role::Shank {
+            left: ps == Some(true),
+        },
+        ("shoulder", "shoulder") if ps.is_some() && cs.is_some() && ps != cs => Role::ShoulderLine,
+        ("hip", "hip") if ps.is_some() && cs.is_some() && ps != cs => Role::HipLine,
+        ("hip", "shoulder") | ("shoulder", "hip") => Role::Torso {
+            left: if p == "shoulder" { ps } else { cs },
+        },
+        _ => Role::Other,
+    }
+}
+
+/// A limb of the solver: a marker set limb or a link the solver added between its trees.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolverLimb {
+    /// Parent marker index.
+    pub parent: usize,
+    /// Child marker index.
+    pub child: usize,
+    /// Length in init pixels.
+    pub length_px: f64,
+    /// What it is.
+    pub role: Role,
+    /// Index in the marker set's limb list, `None` for an added link.
+    pub set_limb: Option<usize>,
+}
+
+/// A knee may hyperextend this far (degrees) before the prior objects: real knees lock at
+/// 0–5°, and marker noise adds a few degrees.
+pub const KNEE_HYPEREXTENSION_DEG: f64 = 8.0;
+/// The thigh may point this far behind the torso's line (hip extension, degrees): ~20° in
+/// walking, ~30° at the anatomical limit.
+pub const HIP_EXTENSION_DEG: f64 = 35.0;
+/// The upper arm may point this far behind the body (shoulder extension is ~60°).
+pub const SHOULDER_EXTENSION_DEG: f64 = 65.0;
+/// Shoulder and hip lines may differ by this much (spine twist stays under ~45°).
+pub const TORSO_TWIST_DEG: f64 = 50.0;
+/// With the upper arm hanging within this angle of straight down, the elbow cannot bend the
+/// hand backward (the humerus turns at most ~90° outward).
+pub const ARM_DOWN_DEG: f64 = 50.0;
+/// How far (degrees, as the bend's backward component) a hanging arm's elbow may seem to bend
+/// the hand backward before the prior objects: marker noise and carrying angle.
+pub const ELBOW_BACK_DEG: f64 = 10.0;
+/// Weight of a prior violation, per radian squared: a 20° knee hyperextension costs about as
+/// much as ten frames of a wrong-sign kink, so anatomy wins over smoothness.
+pub const PRIOR_WEIGHT: f64 = 1.0;
+
+/// Limb indices by role, for evaluating the priors on a vector of limb directions.
+#[derive(Clone, Debug, Default)]
+pub struct BodyIndex {
+    /// Upper arm per side (0 = left, 1 = right).
+    pub upper_arm: [Option<usize>; 2],
+    /// Forearm per side.
+    pub forearm: [Option<usize>; 2],
+    /// Thigh per side.
+    pub thigh: [Option<usize>; 2],
+    /// Shank per side.
+    pub shank: [Option<usize>; 2],
+    /// The shoulder line (left → right or right → left; `flip` says which).
+    pub shoulder_line: Option<(usize, f64)>,
+    /// The hip line and its orientation factor (+1 when it runs left → right).
+    pub hip_line: Option<(usize, f64)>,
+    /// Torso segments (hip → shoulder) and which side each reaches.
+    pub torso: Vec<(usize, Option<bool>)>,
+}
+
+impl BodyIndex {
+    /// Builds the index for a list of solver limbs.
+    pub fn new(limbs: &[SolverLimb], set: &MarkerSet) -> BodyIndex {
+        let mut b = BodyIndex::default();
+        let side = |l: bool| if l { 0 } else { 1 };
+        for (i, l) in limbs.iter().enumerate() {
+            match l.role {
+                Role::UpperArm { left } => b.upper_arm[side(left)] = Some(i),
+                Role::Forearm { left } => b.forearm[side(left)] = Some(i),
+                Role::Thigh { left } => b.thigh[side(left)] = Some(i),
+                Role::Shank { left } => b.shank[side(left)] = Some(i),
+                Role::ShoulderLine | Role::HipLine => {
+                    // +1 when the limb runs from the left marker to the right one.
+                    let f = if part(&set.markers[l.parent].name).0 == Some(true) {
+                        1.0
+                    } else {
+                        -1.0
+                    };
+                    if l.role == Role::ShoulderLine {
+                        b.shoulder_line = Some((i, f));
+                    } else {
+                        b.hip_line = Some((i, f));
+                    }
+                }
+                Role::Torso { left } => b.torso.push((i, left)),
+                Role::Other => {}
+            }
+        }
+        b
+    }
+
+    /// The actor's left and up directions from the limb directions, if the set tells them.
+    pub fn frame(&self, dirs: &[DVec3], limbs: &[SolverLimb], set: &MarkerSet) -> Option<Frame> {
+        let torso_dir = |i: usize| {
+            let up_f = if part(&set.markers[limbs[i].parent].name).1 == "hip" {
+                1.0
+            } else {
+                -1.0
+            };
+            dirs[i] * up_f
+        };
+        let left = if let Some((i, f)) = self.hip_line {
+            -dirs[i] * f
+        } else if let Some((i, f)) = self.shoulder_line {
+            -dirs[i] * f
+        } else {
+            let l = self.torso.iter().find(|t| t.1 == Some(true))?;
+            let r = self.torso.iter().find(|t| t.1 == Some(false))?;
+            torso_dir(l.0) - torso_dir(r.0)
+        };
+        let up = if self.torso.is_empty() {
+            return None;
+        } else {
+            self.torso.iter().map(|t| torso_dir(t.0)).sum::<DVec3>()
+        };
+        let left = left.normalize_or_zero();
+        let up = (up - left * up.dot(left)).normalize_or_zero();
+        if left == DVec3::ZERO || up == DVec3::ZERO {
+            return None;
+        }
+        Some(Frame {
+            left,
+            up,
+            forward: left.cross(up),
+        })
+    }
+
+    /// The limbs the body frame is computed from.
+    fn frame_limbs(&self) -> Vec<usize> {
+        let mut v: Vec<usize> = self.torso.iter().map(|t| t.0).collect();
+        if let Some((i, _)) = self.hip_line.or(self.shoulder_line) {
+            v.push(i);
+        }
+        v
+    }
+
+    /// The total prior cost of one frame's limb directions (unit vectors per solver limb).
+    pub fn prior(&self, dirs: &[DVec3], limbs: &[SolverLimb], set: &MarkerSet) -> f64 {
+        self.prior_masked(dirs, limbs, set, &vec![true; dirs.len()])
+    }
+
+    /// The prior cost counting only the terms whose limbs are all `active` (limbs whose sign
+    /// is not decided yet must not pull on the others).
+    pub fn prior_masked(
+        &self,
+        dirs: &[DVec3],
+        limbs: &[SolverLimb],
+        set: &MarkerSet,
+        active: &[bool],
+    ) -> f64 {
+        if !self.frame_limbs().iter().all(|&i| active[i]) {
+            return 0.0;
+        }
+        let Some(fr) = self.frame(dirs, limbs, set) else {
+            return 0.0;
+        };
+        let on = |i: Option<usize>| i.filter(|&i| active[i]);
+        let over = |v: f64, limit_deg: f64| (v - limit_deg.to_radians()).max(0.0).powi(2);
+        let mut cost = 0.0;
+        for s in 0..2 {
+            if let (Some(t), Some(k)) = (on(self.thigh[s]), on(self.shank[s])) {
+                let (t, k) = (dirs[t], dirs[k]);
+                // Signed knee flexion in the sagittal plane: positive when the foot goes back.
+                let flex = t.cross(k).dot(fr.left).atan2(t.dot(k));
+                cost += over(-flex, KNEE_HYPEREXTENSION_DEG);
+            }
+            if let Some(t) = on(self.thigh[s]) {
+                let t = dirs[t];
+                // Hip extension: 0 hanging down, positive when the thigh points back.
+                let ext = (-t.dot(fr.forward)).atan2(-t.dot(fr.up));
+                cost += over(ext, HIP_EXTENSION_DEG);
+            }
+            if let Some(u) = on(self.upper_arm[s]) {
+                let u = dirs[u];
+                let back = (-u.dot(fr.forward)).clamp(-1.0, 1.0).asin();
+                cost += 0.5 * over(back, SHOULDER_EXTENSION_DEG);
+                if let Some(f) = on(self.forearm[s]) {
+                    let f = dirs[f];
+                    if (-u.dot(fr.up)) > ARM_DOWN_DEG.to_radians().cos() {
+                        let perp = f - u * f.dot(u);
+                        let back = (-perp.dot(fr.forward)).clamp(-1.0, 1.0).asin();
+                        cost += 0.5 * over(back, ELBOW_BACK_DEG);
+                    }
+                }
+            }
+        }
+        if let (Some((s, fs)), Some((h, fh))) = (self.shoulder_line, self.hip_line)
+            && active[s]
+            && active[h]
+        {
+            let c = (dirs[s] * fs).dot(dirs[h] * fh).clamp(-1.0, 1.0);
+            cost += over(c.acos(), TORSO_TWIST_DEG);
+        }
+        PRIOR_WEIGHT * cost
+    }
+}
+
+/// The actor's body axes in the camera frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame {
+    /// Toward the actor's left.
+    pub left: DVec3,
+    /// Up the torso.
+    pub up: DVec3,
+    /// Where the actor faces.
+    pub forward: DVec3,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn roles_from_names() {
+        assert_eq!(role("l_shoulder", "l_elbow"), Role::UpperArm { left: true });
+        assert_eq!(role("r_knee", "r_foot"), Role::Shank { left: false });
+        assert_eq!(role("l_hip", "r_hip"), Role::HipLine);
+        assert_eq!(role("hip", "r_shoulder"), Role::Torso { left: Some(false) });
+        assert_eq!(role("l_elbow", "r_hand"), Role::Other);
+    }
+}

@@ -1,0 +1,239 @@
+//! The depth-sign decision: for a group of limbs, a second-order Viterbi over the joint sign
+//! states of the whole take that minimises angular acceleration plus anatomical prior costs,
+//! with a sign change allowed only where the limb passes near the image plane. Forward and
+//! backward passes give min-marginals, so every limb-frame also gets the cost of the best
+//! solution that has the other sign there (the confidence).
+
+/// Largest group solved jointly: 2^6 sign states, 2^12 pair states per frame.
+pub const MAX_GROUP: usize = 6;
+
+/// A limb of a group as the Viterbi sees it.
+pub struct GroupLimb<'a> {
+    /// Per frame, the acceleration-cost table indexed by `(s[t-1] << 2) | (s[t] << 1) | s[t+1]`
+    /// (bit 1 = the far candidate), for frames 1..n-1; entries 0 and n-1 are unused.
+    pub accel: &'a [[f64; 8]],
+    /// Per frame, whether the sign may change between this frame and the next.
+    pub may_switch: &'a [bool],
+}
+
+/// The decoded signs (bit per group limb per frame) and each limb-frame's margin: how much more
+/// the best solution with the other sign at that frame costs.
+pub struct GroupSolution {
+    /// `states[t]`: bit j set = limb j takes the far candidate.
+    pub states: Vec<usize>,
+    /// `margin[t][j]`.
+    pub margin: Vec<Vec<f64>>,
+}
+
+const INF: f64 = f64::INFINITY;
+
+/// Solves one group. `unary[t][state]` is the per-frame cost of a joint state (priors, forced
+/// signs as infinity).
+pub fn solve_group(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>]) -> GroupSolution {
+    let k = limbs.len();
+    let s = 1usize << k;
+    let n = unary.len();
+    if n == 0 {
+        return GroupSolution {
+            states: Vec::new(),
+            margin: Vec::new(),
+        };
+    }
+    let switch_ok = |t: usize, a: usize, b: usize| -> bool {
+        let diff = a ^ b;
+        (0..k).all(|j| diff & (1 << j) == 0 || limbs[j].may_switch[t])
+    };
+    if n == 1 {
+        let best = argmin(&unary[0]);
+        let margin = vec![(0..k).map(|j| bit_margin(&unary[0], best, j)).collect()];
+        return GroupSolution {
+            states: vec![best],
+            margin,
+        };
+    }
+    let accel = |t: usize, a: usize, b: usize, c: usize| -> f64 {
+        let mut sum = 0.0;
+        for (j, l) in limbs.iter().enumerate() {
+            let idx = (((a >> j) & 1) << 2) | (((b >> j) & 1) << 1) | ((c >> j) & 1);
+            sum += l.accel[t][idx];
+        }
+        sum
+    };
+    let ps = s * s;
+    // alpha[t][(a, b)]: best cost of frames 0..=t ending in states a at t-1, b at t.
+    let mut alpha = vec![vec![INF as f32; ps]; n];
+    let mut back = vec![vec![0u8; ps]; n];
+    for a in 0..s {
+        for b in 0..s {
+            if switch_ok(0, a, b) {
+                alpha[1][a * s + b] = (unary[0][a] + unary[1][b]) as f32;
+            }
+        }
+    }
+    for t in 1..n - 1 {
+        for b in 0..s {
+            for c in 0..s {
+                if !switch_ok(t, b, c) || unary[t + 1][c] == INF {
+                    continue;
+                }
+                let mut best = INF;
+                let mut arg = 0;
+                for a in 0..s {
+                    let v = f64::from(alpha[t][a * s + b]);
+                    if v == INF {
+                        continue;
+                    }
+                    let v = v + accel(t, a, b, c);
+                    if v < best {
+                        best = v;
+                        arg = a;
+                    }
+                }
+                alpha[t + 1][b * s + c] = (best + unary[t + 1][c]) as f32;
+                back[t + 1][b * s + c] = arg as u8;
+            }
+        }
+    }
+    // beta[t][(a, b)]: best cost of frames t+1.. given states a at t-1, b at t.
+    let mut beta = vec![vec![INF as f32; ps]; n];
+    for v in beta[n - 1].iter_mut() {
+        *v = 0.0;
+    }
+    for t in (1..n - 1).rev() {
+        for a in 0..s {
+            for b in 0..s {
+                let mut best = INF;
+                for c in 0..s {
+                    if !switch_ok(t, b, c) || unary[t + 1][c] == INF {
+                        continue;
+                    }
+                    let v = f64::from(beta[t + 1][b * s + c]);
+                    if v == INF {
+                        continue;
+                    }
+                    let v = v + accel(t, a, b, c) + unary[t + 1][c];
+                    best = best.min(v);
+                }
+                beta[t][a * s + b] = best as f32;
+            }
+        }
+    }
+    // Decode.
+    let last = argmin_f32(&alpha[n - 1]);
+    let mut states = vec![0; n];
+    let (mut a, mut b) = (last / s, last % s);
+    states[n - 1] = b;
+    states[n - 2] = a;
+    for t in (2..n).rev() {
+        let prev = back[t][a * s + b] as usize;
+        states[t - 2] = prev;
+        b = a;
+        a = prev;
+    }
+    // Min-marginals per limb-frame.
+    let total: Vec<f64> = (1..n)
+        .map(|t| {
+            alpha[t]
+                .iter()
+                .zip(&beta[t])
+                .map(|(x, y)| f64::from(*x) + f64::from(*y))
+                .fold(INF, f64::min)
+        })
+        .collect();
+    let mut margin = vec![vec![0.0; k]; n];
+    for t in 0..n {
+        // Frame t is the second of pair t (t ≥ 1) or the first of pair 1 (t = 0).
+        let pt = t.max(1);
+        let best_total = total[pt - 1];
+        for (j, m) in margin[t].iter_mut().enumerate() {
+            let want = ((states[t] >> j) & 1) ^ 1;
+            let mut best = INF;
+            for a in 0..s {
+                for b in 0..s {
+                    let st = if t == 0 { a } else { b };
+                    if (st >> j) & 1 != want {
+                        continue;
+                    }
+                    let v = f64::from(alpha[pt][a * s + b]) + f64::from(beta[pt][a * s + b]);
+                    best = best.min(v);
+                }
+            }
+            *m = (best - best_total).max(0.0);
+        }
+    }
+    GroupSolution { states, margin }
+}
+
+fn argmin(v: &[f64]) -> usize {
+    let mut best = 0;
+    for (i, x) in v.iter().enumerate() {
+        if *x < v[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+fn argmin_f32(v: &[f32]) -> usize {
+    let mut best = 0;
+    for (i, x) in v.iter().enumerate() {
+        if *x < v[best] {
+            best = i;
+        }
+    }
+    best
+}
+
+fn bit_margin(u: &[f64], best: usize, j: usize) -> f64 {
+    let want = ((best >> j) & 1) ^ 1;
+    let alt = u
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| (i >> j) & 1 == want)
+        .map(|(_, v)| *v)
+        .fold(INF, f64::min);
+    (alt - u[best]).max(0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A limb whose depth goes +30° → −30° through the image plane: the acceleration cost must
+    /// choose the crossing, and the hard switch rule must forbid a change away from the plane.
+    #[test]
+    fn crossing_is_chosen_by_acceleration() {
+        let n = 21;
+        // True z of the unit direction: linear from 0.5 to -0.5; x the rest.
+        let zs: Vec<f64> = (0..n).map(|t| 0.5 - t as f64 / (n - 1) as f64).collect();
+        let cand = |t: usize, bit: usize| {
+            let z = zs[t].abs() * if bit == 0 { 1.0 } else { -1.0 };
+            [(1.0 - z * z).sqrt(), 0.0, z]
+        };
+        let mut accel = vec![[0.0; 8]; n];
+        for t in 1..n - 1 {
+            for idx in 0..8 {
+                let (a, b, c) = ((idx >> 2) & 1, (idx >> 1) & 1, idx & 1);
+                let (p, q, r) = (cand(t - 1, a), cand(t, b), cand(t + 1, c));
+                accel[t][idx] = (0..3).map(|i| (r[i] - 2.0 * q[i] + p[i]).powi(2)).sum();
+            }
+        }
+        let may: Vec<bool> = zs.iter().map(|z| z.abs() < 0.2).collect();
+        let limbs = [GroupLimb {
+            accel: &accel,
+            may_switch: &may,
+        }];
+        // Start pinned near (+) by a unary.
+        let mut unary = vec![vec![0.0; 2]; n];
+        unary[0][1] = 1.0;
+        let sol = solve_group(&limbs, &unary);
+        for t in 0..n {
+            let want = if zs[t] >= 0.0 { 0 } else { 1 };
+            if zs[t].abs() > 1e-9 {
+                assert_eq!(sol.states[t], want, "frame {t}: {:?}", sol.states);
+            }
+        }
+        // Far from the plane the other sign is costly; at the crossing it is nearly free.
+        assert!(sol.margin[2][0] > 0.01, "{:?}", sol.margin);
+    }
+}

@@ -1,0 +1,208 @@
+//! Smoothing: a zero-phase Butterworth low-pass for the tracks (filtfilt), and the asymmetric
+//! Whittaker smoother that turns per-frame depth bounds into a smooth depth curve.
+
+/// A second-order Butterworth low-pass run forward and backward (zero phase, fourth order in
+/// effect), with the ends padded by odd reflection so that a curve's start and end keep their
+/// level and slope. `cutoff_hz` at or above Nyquist returns the input.
+pub fn butterworth_filtfilt(x: &[f64], fps: f64, cutoff_hz: f64) -> Vec<f64> {
+    let n = x.len();
+    if n < 3 || cutoff_hz.is_nan() || cutoff_hz <= 0.0 || cutoff_hz >= 0.5 * fps {
+        return x.to_vec();
+    }
+    // Bilinear transform with pre-warping (RBJ cookbook low-pass, Q = 1/sqrt 2).
+    let w0 = 2.0 * std::f64::consts::PI * cutoff_hz / fps;
+    let alpha = w0.sin() / std::f64::consts::SQRT_2;
+    let cw = w0.cos();
+    let a0 = 1.0 + alpha;
+    let b = [
+        (1.0 - cw) / 2.0 / a0,
+        (1.0 - cw) / a0,
+        (1.0 - cw) / 2.0 / a0,
+    ];
+    let a = [-2.0 * cw / a0, (1.0 - alpha) / a0];
+    // Padding of three time constants of the filter (at least a few samples), capped by n.
+    let pad = ((3.0 * fps / cutoff_hz).ceil() as usize).clamp(3, n - 1);
+    let mut ext = Vec::with_capacity(n + 2 * pad);
+    for i in (1..=pad).rev() {
+        ext.push(2.0 * x[0] - x[i]);
+    }
+    ext.extend_from_slice(x);
+    for i in 1..=pad {
+        ext.push(2.0 * x[n - 1] - x[n - 1 - i]);
+    }
+    let run = |v: &mut Vec<f64>| {
+        // Start in the steady state of the first value so there is no turn-on transient.
+        let (mut x1, mut x2, mut y1, mut y2) = (v[0], v[0], v[0], v[0]);
+        for s in v.iter_mut() {
+            let x0 = *s;
+            let y0 = b[0] * x0 + b[1] * x1 + b[2] * x2 - a[0] * y1 - a[1] * y2;
+            x2 = x1;
+            x1 = x0;
+            y2 = y1;
+            y1 = y0;
+            *s = y0;
+        }
+    };
+    run(&mut ext);
+    ext.reverse();
+    run(&mut ext);
+    ext.reverse();
+    ext[pad..pad + n].to_vec()
+}
+
+/// Whittaker smoother: minimises `Σ w (y − z)² + λ Σ (Δ²z)²` (a pentadiagonal system).
+pub fn whittaker(y: &[f64], w: &[f64], lambda: f64) -> Vec<f64> {
+    let n = y.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    if n < 3 {
+        let sw: f64 = w.iter().sum();
+        let m = if sw > 0.0 {
+            y.iter().zip(w).map(|(a, b)| a * b).sum::<f64>() / sw
+        } else {
+            y.iter().sum::<f64>() / n as f64
+        };
+        return vec![m; n];
+    }
+    // Band of A = W + λ DᵀD: diagonals 0, 1, 2.
+    let mut d0 = vec![0.0; n];
+    let mut d1 = vec![0.0; n];
+    let mut d2 = vec![0.0; n];
+    for k in 0..n - 2 {
+        // Row of D: [1, -2, 1] at k, k+1, k+2.
+        let c = [1.0, -2.0, 1.0];
+        for i in 0..3 {
+            for j in i..3 {
+                let v = lambda * c[i] * c[j];
+                match j - i {
+                    0 => d0[k + i] += v,
+                    1 => d1[k + i] += v,
+                    _ => d2[k + i] += v,
+                }
+            }
+        }
+    }
+    // A tiny ridge keeps the system positive definite when every weight is zero.
+    let ridge = 1e-9 * (1.0 + lambda);
+    for i in 0..n {
+        d0[i] += w[i] + ridge;
+    }
+    let mut rhs: Vec<f64> = y.iter().zip(w).map(|(a, b)| a * b).collect();
+    // Banded LDLᵀ.
+    let mut l1 = vec![0.0; n];
+    let mut l2 = vec![0.0; n];
+    let mut dd = vec![0.0; n];
+    for i in 0..n {
+        let mut di = d0[i];
+        if i >= 1 {
+            di -= l1[i - 1] * l1[i - 1] * dd[i - 1];
+        }
+        if i >= 2 {
+            di -= l2[i - 2] * l2[i - 2] * dd[i - 2];
+        }
+        dd[i] = di;
+        if i + 1 < n {
+            let mut v = d1[i];
+            if i >= 1 {
+                v -= l1[i - 1] * l2[i - 1] * dd[i - 1];
+            }
+            l1[i] = v / di;
+        }
+        if i + 2 < n {
+            l2[i] = d2[i] / di;
+        }
+    }
+    for i in 0..n {
+        if i >= 1 {
+            rhs[i] -= l1[i - 1] * rhs[i - 1];
+        }
+        if i >= 2 {
+            rhs[i] -= l2[i - 2] * rhs[i - 2];
+        }
+    }
+    for i in 0..n {
+        rhs[i] /= dd[i];
+    }
+    for i in (0..n).rev() {
+        if i + 1 < n {
+            rhs[i] -= l1[i] * rhs[i + 1];
+        }
+        if i + 2 < n {
+            rhs[i] -= l2[i] * rhs[i + 2];
+        }
+    }
+    rhs
+}
+
+/// The smooth curve lying just below the points `y` (weights `w`, zero = no data): asymmetric
+/// least squares (Eilers), points under the curve pulling `1 / (1 - p)` times harder than
+/// points above it. Used for the root depth, whose per-frame values are upper bounds.
+pub fn lower_envelope(y: &[f64], w: &[f64], lambda: f64, p: f64, iterations: usize) -> Vec<f64> {
+    let mut z = whittaker(y, w, lambda);
+    for _ in 0..iterations {
+        let ww: Vec<f64> = y
+            .iter()
+            .zip(w)
+            .zip(&z)
+            .map(|((y, w), z)| if y < z { w * p } else { w * (1.0 - p) })
+            .collect();
+        z = whittaker(y, &ww, lambda);
+    }
+    z
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn butterworth_keeps_slow_and_removes_fast() {
+        let fps = 25.0;
+        let n = 200;
+        let slow: Vec<f64> = (0..n)
+            .map(|i| (i as f64 / fps * 0.5 * std::f64::consts::TAU).sin())
+            .collect();
+        let noisy: Vec<f64> = slow
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v + 0.3 * (i as f64 * 0.5 * std::f64::consts::TAU).sin())
+            .collect();
+        let out = butterworth_filtfilt(&noisy, fps, 4.0);
+        let err = out
+            .iter()
+            .zip(&slow)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(err < 0.02, "{err}");
+        // A straight line passes unchanged (odd reflection keeps the slope).
+        let line: Vec<f64> = (0..50).map(|i| 3.0 + 0.7 * i as f64).collect();
+        let out = butterworth_filtfilt(&line, fps, 3.0);
+        for (a, b) in out.iter().zip(&line) {
+            assert!((a - b).abs() < 1e-5, "{a} {b}");
+        }
+    }
+
+    #[test]
+    fn whittaker_fits_lines_exactly_and_envelope_stays_below() {
+        let y: Vec<f64> = (0..40).map(|i| 2.0 - 0.01 * i as f64).collect();
+        let w = vec![1.0; 40];
+        let z = whittaker(&y, &w, 100.0);
+        for (a, b) in z.iter().zip(&y) {
+            assert!((a - b).abs() < 1e-6);
+        }
+        // Bounds: the true line plus non-negative slack most of the time.
+        let bounds: Vec<f64> = y
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v + if i % 5 == 0 { 0.0 } else { 0.2 })
+            .collect();
+        let e = lower_envelope(&bounds, &w, 100.0, 0.98, 20);
+        let worst = e
+            .iter()
+            .zip(&y)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 0.05, "{worst}");
+    }
+}

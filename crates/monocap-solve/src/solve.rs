@@ -1,0 +1,845 @@
+//! The solve itself: depth scale, per-limb depth candidates (ray–sphere under perspective,
+//! Taylor's ±sqrt((sL)² − l²) in the orthographic limit), sign decision, exact reconstruction,
+//! confidences and angles.
+
+use crate::body::{self, BodyIndex, Role, SolverLimb};
+use crate::signs::{self, GroupLimb, MAX_GROUP};
+use crate::smooth;
+use crate::{LimbAngles, LowConfidenceRun, RunReason, Smoothing, SolveConfig, SolveError};
+use monocap_core::MarkerSet;
+use monocap_core::angles::{depth_deg, in_plane_deg};
+use monocap_core::glam::DVec3;
+use monocap_track::{TrackState, Tracks};
+
+/// Focal length standing in for "infinite" in the orthographic mode: at 10⁶ px the actor is
+/// kilometres away and perspective differences between limbs vanish below 10⁻⁴.
+pub const ORTHO_FOCAL_PX: f64 = 1e6;
+/// The root depth (m) reported in orthographic mode at the init frame, where the true depth is
+/// unknown: a typical distance for a full-body shot.
+pub const ORTHO_NOMINAL_DEPTH_M: f64 = 3.5;
+/// Period (s) below which the root-depth curve is smoothed away: walking toward the camera is
+/// slow next to the limbs' swings, which move the per-frame depth bounds at 1–2 Hz.
+pub const DEPTH_SMOOTHING_PERIOD_S: f64 = 0.6;
+/// Asymmetry of the depth envelope: bounds that the curve exceeds pull this much harder
+/// (relative) than bounds it stays under, because every limb only gives an upper bound.
+pub const ENVELOPE_ASYMMETRY: f64 = 0.99;
+/// Iterations of the asymmetric reweighting (it settles in well under this).
+const ENVELOPE_ITERATIONS: usize = 25;
+/// Outer iterations: depth scale → signs → reconstruction → perspective offsets → again.
+const OUTER_ITERATIONS: usize = 3;
+/// Rounds of group-wise coordinate descent over the sign groups.
+const SIGN_ROUNDS: usize = 2;
+/// A limb's sign may change between two frames only if at one of them its depth angle is
+/// within this many degrees of the image plane (a fast forearm moves ~20°/frame at 25 fps, so
+/// one of the two frames around a crossing is always within ~12°).
+pub const SWITCH_MAX_DEG: f64 = 25.0;
+/// Below this |depth angle| a wrong sign costs little, so the sign never lowers confidence.
+pub const SIGN_FREE_DEG: f64 = 12.0;
+/// Margin (cost units) at which the sign confidence reaches 63 %: about one wrong-sign kink.
+pub const MARGIN_SCALE: f64 = 0.02;
+/// Projected length exceeding the scaled length by this fraction halves the confidence.
+pub const CLAMP_SCALE: f64 = 0.06;
+/// Weight of the init-frame prior that every limb lies in the image plane (per unit z² of the
+/// limb direction): the tracker's init pose is a T-pose facing the camera, and under
+/// perspective the other solution of an off-centre limb is tilted by twice its off-axis angle.
+pub const INIT_PLANE_WEIGHT: f64 = 10.0;
+/// A frame counts as still in the init pose when no marker is farther than this (px) from its
+/// init position: a few times the tracking noise, far below any real movement.
+pub const INIT_STILL_PX: f64 = 2.0;
+/// Limb-frames under this confidence are listed as low-confidence runs.
+pub const LOW_CONFIDENCE: f64 = 0.5;
+/// Low-confidence runs separated by at most this many frames are merged into one.
+pub const RUN_MERGE_GAP: usize = 2;
+
+/// Camera model for the solve: focal length (px) and principal point.
+#[derive(Clone, Copy, Debug)]
+struct Intrinsics {
+    focal: f64,
+    cx: f64,
+    cy: f64,
+    ortho: bool,
+}
+
+/// Everything a solve keeps for re-solving after a flip.
+#[derive(Clone, Debug)]
+pub(crate) struct Inputs {
+    pub tracks: Tracks,
+    pub set: MarkerSet,
+    pub lengths: Vec<f64>,
+}
+
+/// The numeric core's output before the skeleton is built.
+pub(crate) struct Core {
+    pub limbs: Vec<SolverLimb>,
+    pub points_2d: Vec<Vec<[f64; 2]>>,
+    pub joints: Vec<Vec<DVec3>>,
+    pub signs: Vec<Vec<i8>>,
+    pub confidence: Vec<Vec<f64>>,
+    pub runs: Vec<LowConfidenceRun>,
+    pub angles: Vec<LimbAngles>,
+    pub px_per_m_init: f64,
+    pub root_depth_m: Vec<f64>,
+    pub lengths_m: Vec<f64>,
+}
+
+fn track_weight(s: TrackState) -> f64 {
+    match s {
+        TrackState::Tracked | TrackState::Manual => 1.0,
+        TrackState::Predicted => 0.6,
+        TrackState::Occluded => 0.3,
+        TrackState::Lost => 0.0,
+    }
+}
+
+pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveError> {
+    let Inputs {
+        tracks,
+        set,
+        lengths,
+    } = inputs;
+    check(tracks, set, lengths, config)?;
+    let n = tracks.frames.len();
+    let nm = set.markers.len();
+    // 2-D points, smoothed if asked.
+    let mut pts: Vec<Vec<[f64; 2]>> = tracks
+        .frames
+        .iter()
+        .map(|f| f.iter().map(|p| [p.x, p.y]).collect())
+        .collect();
+    if let Smoothing::Butterworth { cutoff_hz } = config.smoothing {
+        for m in 0..nm {
+            for c in 0..2 {
+                let v: Vec<f64> = pts.iter().map(|f| f[m][c]).collect();
+                let s = smooth::butterworth_filtfilt(&v, tracks.fps, cutoff_hz);
+                for (f, x) in pts.iter_mut().zip(s) {
+                    f[m][c] = x;
+                }
+            }
+        }
+    }
+    let states: Vec<Vec<TrackState>> = tracks
+        .frames
+        .iter()
+        .map(|f| f.iter().map(|p| p.state).collect())
+        .collect();
+    let init = config.init_frame.min(n - 1);
+
+    // Solver limbs: the set's, then links joining its trees.
+    let mut limbs: Vec<SolverLimb> = set
+        .limbs
+        .iter()
+        .zip(lengths)
+        .enumerate()
+        .map(|(i, (l, len))| SolverLimb {
+            parent: l.parent,
+            child: l.child,
+            length_px: *len,
+            role: body::role(&set.markers[l.parent].name, &set.markers[l.child].name),
+            set_limb: Some(i),
+        })
+        .collect();
+    let root = link_trees(set, &pts[init], &mut limbs);
+    let order = bfs_order(root, &limbs, nm);
+
+    // Pixels → metres at the init frame, from the limbs of known proportion.
+    let (mut px, mut m) = (0.0, 0.0);
+    for l in &limbs {
+        if let Some(r) = body::height_ratio(l.role) {
+            px += l.length_px;
+            m += r * config.height_m;
+        }
+    }
+    if m <= 0.0 {
+        return Err(SolveError::Input(format!(
+            "marker set {}: no upper arm, forearm, thigh or shank limb to scale by (names like \
+             l_shoulder → l_elbow)",
+            set.name
+        )));
+    }
+    let px_per_m = px / m;
+    let len_m: Vec<f64> = limbs.iter().map(|l| l.length_px / px_per_m).collect();
+
+    let intr = match config.fov_deg {
+        Some(fov) => Intrinsics {
+            focal: 0.5 * f64::from(config.image_size.1) / (0.5 * fov.to_radians()).tan(),
+            cx: 0.5 * (f64::from(config.image_size.0) - 1.0),
+            cy: 0.5 * (f64::from(config.image_size.1) - 1.0),
+            ortho: false,
+        },
+        None => Intrinsics {
+            focal: ORTHO_FOCAL_PX,
+            cx: 0.5 * (f64::from(config.image_size.0) - 1.0),
+            cy: 0.5 * (f64::from(config.image_size.1) - 1.0),
+            ortho: true,
+        },
+    };
+    let rays: Vec<Vec<DVec3>> = pts
+        .iter()
+        .map(|f| {
+            f.iter()
+                .map(|p| {
+                    DVec3::new(
+                        (p[0] - intr.cx) / intr.focal,
+                        -(p[1] - intr.cy) / intr.focal,
+                        -1.0,
+                    )
+                })
+                .collect()
+        })
+        .collect();
+    let measured = |t: usize, l: &SolverLimb| {
+        states[t][l.parent].is_measured() && states[t][l.child].is_measured()
+    };
+    let proj_len = |t: usize, l: &SolverLimb| {
+        let (a, b) = (pts[t][l.parent], pts[t][l.child]);
+        (b[0] - a[0]).hypot(b[1] - a[1])
+    };
+
+    // Frames still in the init pose: every marker within INIT_STILL_PX of where it was.
+    let still: Vec<bool> = pts
+        .iter()
+        .map(|f| {
+            f.iter()
+                .zip(&pts[init])
+                .all(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]) <= INIT_STILL_PX)
+        })
+        .collect();
+    let index = BodyIndex::new(&limbs, set);
+    let groups = make_groups(&limbs);
+    let forced = forced_bits(config, &limbs, n)?;
+    let lambda = (DEPTH_SMOOTHING_PERIOD_S * tracks.fps / std::f64::consts::TAU).powi(4);
+
+    // Depth of every marker relative to the root, per frame (0 at first).
+    let mut rel_depth = vec![vec![0.0; nm]; n];
+    let mut signs_bits = vec![vec![0usize; limbs.len()]; n];
+    let mut margins = vec![vec![f64::INFINITY; limbs.len()]; n];
+    let mut joints = vec![vec![DVec3::ZERO; nm]; n];
+    let mut clamp = vec![vec![0.0; limbs.len()]; n];
+    let mut z0 = vec![0.0; n];
+    let mut gap = vec![vec![0.0; limbs.len()]; n];
+    for outer in 0..OUTER_ITERATIONS {
+        // 1. Root depth: each rigid limb in the image plane would sit at F·L/l; it cannot be
+        // farther, so the root is at most that minus the limb's depth offset from the root.
+        let mut y = vec![0.0; n];
+        let mut w = vec![0.0; n];
+        for t in 0..n {
+            let mut best = f64::INFINITY;
+            for (i, l) in limbs.iter().enumerate() {
+                if !depth_limb(l.role) || !measured(t, l) {
+                    continue;
+                }
+                let lp = proj_len(t, l);
+                if lp < 1e-6 {
+                    continue;
+                }
+                let off = 0.5 * (rel_depth[t][l.parent] + rel_depth[t][l.child]);
+                best = best.min(intr.focal * len_m[i] / lp + off);
+            }
+            if best.is_finite() {
+                y[t] = best;
+                w[t] = 1.0;
+            }
+        }
+        if w.iter().all(|v| *v == 0.0) {
+            return Err(SolveError::Input(
+                "no frame has a measured limb to estimate the depth from".into(),
+            ));
+        }
+        // Frames without a bound take the nearest frame's value (the smoother ignores them).
+        fill_missing(&mut y, &w);
+        z0 = smooth::lower_envelope(&y, &w, lambda, ENVELOPE_ASYMMETRY, ENVELOPE_ITERATIONS);
+
+        // 2. Candidates per limb-frame: near (+) and far (−) child positions.
+        let est: Vec<Vec<DVec3>> = (0..n)
+            .map(|t| {
+                (0..nm)
+                    .map(|mk| rays[t][mk] * (z0[t] - rel_depth[t][mk]))
+                    .collect()
+            })
+            .collect();
+        let mut cand = vec![vec![[DVec3::ZERO; 2]; limbs.len()]; n];
+        for (i, l) in limbs.iter().enumerate() {
+            let parents: Vec<DVec3> = est.iter().map(|e| e[l.parent]).collect();
+            let sols = limb_solutions(&parents, &rays, l.child, len_m[i], config, tracks.fps);
+            for t in 0..n {
+                let p = parents[t];
+                cand[t][i] = [
+                    (sols[t].0 - p).normalize_or_zero(),
+                    (sols[t].1 - p).normalize_or_zero(),
+                ];
+            }
+        }
+        for t in 0..n {
+            for i in 0..limbs.len() {
+                gap[t][i] = cand[t][i][0].angle_between(cand[t][i][1]);
+            }
+        }
+        // 3. Signs, group by group.
+        let mut active = vec![false; limbs.len()];
+        for round in 0..SIGN_ROUNDS {
+            for g in &groups {
+                for &i in g {
+                    active[i] = true;
+                }
+                let _ = round;
+                let sol = solve_signs(
+                    g,
+                    &cand,
+                    &signs_bits,
+                    &forced,
+                    &index,
+                    &limbs,
+                    set,
+                    &active,
+                    &states,
+                    &still,
+                );
+                for t in 0..n {
+                    for (j, &i) in g.iter().enumerate() {
+                        signs_bits[t][i] = (sol.states[t] >> j) & 1;
+                        margins[t][i] = sol.margin[t][j];
+                    }
+                }
+            }
+        }
+        // 4. Reconstruction with the chosen signs, limb by limb down the tree.
+        let mut p = vec![vec![DVec3::ZERO; nm]; n];
+        let mut placed = vec![false; nm];
+        for t in 0..n {
+            p[t][root] = rays[t][root] * z0[t];
+        }
+        placed[root] = true;
+        for &i in &order {
+            let l = &limbs[i];
+            let parents: Vec<DVec3> = p.iter().map(|f| f[l.parent]).collect();
+            let sols = limb_solutions(&parents, &rays, l.child, len_m[i], config, tracks.fps);
+            for t in 0..n {
+                p[t][l.child] = if signs_bits[t][i] == 0 {
+                    sols[t].0
+                } else {
+                    sols[t].1
+                };
+                clamp[t][i] = sols[t].2;
+            }
+            placed[l.child] = true;
+        }
+        for t in 0..n {
+            for mk in 0..nm {
+                if !placed[mk] {
+                    p[t][mk] = rays[t][mk] * z0[t];
+                }
+                rel_depth[t][mk] = z0[t] - (-p[t][mk].z);
+            }
+        }
+        joints = p;
+        let _ = outer;
+    }
+
+    // Confidences and runs.
+    let mut confidence = vec![vec![0.0; limbs.len()]; n];
+    let mut reasons = vec![vec![RunReason::Sign; limbs.len()]; n];
+    for t in 0..n {
+        for (i, l) in limbs.iter().enumerate() {
+            let v = joints[t][l.child] - joints[t][l.parent];
+            let _ = v;
+            let c_sign = if gap[t][i] < 2.0 * SIGN_FREE_DEG.to_radians() {
+                1.0
+            } else {
+                1.0 - (-margins[t][i] / MARGIN_SCALE).exp()
+            };
+            let c_clamp = (-(clamp[t][i] / CLAMP_SCALE).powi(2) * std::f64::consts::LN_2).exp();
+            let c_track = track_weight(states[t][l.parent]).min(track_weight(states[t][l.child]));
+            let (c, r) = [
+                (c_sign, RunReason::Sign),
+                (c_clamp, RunReason::Clamped),
+                (c_track, RunReason::Tracking),
+            ]
+            .into_iter()
+            .fold(
+                (2.0, RunReason::Sign),
+                |acc, x| if x.0 < acc.0 { x } else { acc },
+            );
+            confidence[t][i] = c;
+            reasons[t][i] = r;
+        }
+    }
+    let runs = low_confidence_runs(&confidence, &reasons, &limbs, set);
+
+    // Orthographic mode: put the root at a nominal depth that follows the scale change.
+    if intr.ortho {
+        let z_init = z0[init];
+        for t in 0..n {
+            let nominal = ORTHO_NOMINAL_DEPTH_M * z0[t] / z_init;
+            let shift = z0[t] - nominal;
+            for p in joints[t].iter_mut() {
+                p.z += shift;
+            }
+        }
+        for z in z0.iter_mut() {
+            *z = ORTHO_NOMINAL_DEPTH_M * *z / z_init;
+        }
+    }
+
+    let mut angles = Vec::with_capacity(n * set.limbs.len());
+    for t in 0..n {
+        for (k, l) in set.limbs.iter().enumerate() {
+            let (a, b) = (pts[t][l.parent], pts[t][l.child]);
+            angles.push(LimbAngles {
+                frame: t,
+                limb: k,
+                in_plane_deg: in_plane_deg(b[0] - a[0], b[1] - a[1]),
+                depth_deg: depth_deg(joints[t][l.child] - joints[t][l.parent]),
+            });
+        }
+    }
+    let signs = signs_bits
+        .iter()
+        .map(|f| f.iter().map(|b| if *b == 0 { 1 } else { -1 }).collect())
+        .collect();
+    Ok(Core {
+        limbs,
+        points_2d: pts,
+        joints,
+        signs,
+        confidence,
+        runs,
+        angles,
+        px_per_m_init: px_per_m,
+        root_depth_m: z0,
+        lengths_m: len_m,
+    })
+}
+
+fn check(
+    tracks: &Tracks,
+    set: &MarkerSet,
+    lengths: &[f64],
+    config: &SolveConfig,
+) -> Result<(), SolveError> {
+    let bad = |m: String| Err(SolveError::Input(m));
+    if tracks.frames.is_empty() {
+        return bad("the tracks have no frames".into());
+    }
+    if !(tracks.fps > 0.0 && tracks.fps.is_finite()) {
+        return bad(format!("frame rate {} is not positive", tracks.fps));
+    }
+    let names: Vec<&str> = set.markers.iter().map(|m| m.name.as_str()).collect();
+    if tracks
+        .markers
+        .iter()
+        .map(String::as_str)
+        .ne(names.iter().copied())
+    {
+        return bad(format!(
+            "the tracks' markers ({}) are not the marker set {}'s ({})",
+            tracks.markers.join(", "),
+            set.name,
+            names.join(", ")
+        ));
+    }
+    for (f, row) in tracks.frames.iter().enumerate() {
+        if row.len() != names.len() {
+            return bad(format!(
+                "frame {f} has {} points for {} markers",
+                row.len(),
+                names.len()
+            ));
+        }
+        if let Some((m, _)) = row
+            .iter()
+            .enumerate()
+            .find(|(_, p)| !(p.x.is_finite() && p.y.is_finite()))
+        {
+            return bad(format!(
+                "frame {f} marker {}: position is not finite",
+                names[m]
+            ));
+        }
+    }
+    if lengths.len() != set.limbs.len() {
+        return bad(format!(
+            "{} limb lengths for the {} limbs of {}",
+            lengths.len(),
+            set.limbs.len(),
+            set.name
+        ));
+    }
+    if let Some((i, l)) = lengths
+        .iter()
+        .enumerate()
+        .find(|(_, l)| !(**l > 0.0 && l.is_finite()))
+    {
+        return bad(format!(
+            "limb {i} has length {l} px; lengths must be positive"
+        ));
+    }
+    if !(0.3..=3.0).contains(&config.height_m) {
+        return bad(format!("height {} m is outside 0.3..=3 m", config.height_m));
+    }
+    if let Some(f) = config.fov_deg.filter(|f| !(1.0..=170.0).contains(f)) {
+        return bad(format!("field of view {f}° is outside 1..=170°"));
+    }
+    if config.image_size.0 == 0 || config.image_size.1 == 0 {
+        return bad("image size must be non-zero".into());
+    }
+    set.check_forest()
+        .map_err(|e| SolveError::Input(format!("marker set {}: {e}", set.name)))?;
+    Ok(())
+}
+
+/// Limbs whose projected length bounds the root depth: the torso segments (hip to shoulder),
+/// which are nearly rigid, start at the root and stay near the image plane whenever the actor
+/// stands upright before a level camera. Measured: adding the limbs (whose bounds are tighter
+/// only when they swing toward the camera, i.e. when the root is farther than they are) made
+/// depth worse on every full12 scene (walk depth MAE 9.4° → 17°, see the bench notes).
+fn depth_limb(role: Role) -> bool {
+    matches!(role, Role::Torso { .. })
+}
+
+/// Adds links from the main tree to every other tree's root (nearest marker in the init frame)
+/// and returns the main root: a marker called `hip`-something if one is a root, else the root
+/// of the largest tree.
+fn link_trees(set: &MarkerSet, init: &[[f64; 2]], limbs: &mut Vec<SolverLimb>) -> usize {
+    let nm = set.markers.len();
+    let mut parent = vec![None; nm];
+    for l in limbs.iter() {
+        parent[l.child] = Some(l.parent);
+    }
+    let root_of = |mut m: usize, parent: &[Option<usize>]| {
+        let mut steps = 0;
+        while let Some(p) = parent[m] {
+            m = p;
+            steps += 1;
+            if steps > nm {
+                break;
+            }
+        }
+        m
+    };
+    let roots: Vec<usize> = (0..nm).filter(|&m| parent[m].is_none()).collect();
+    let size = |r: usize| (0..nm).filter(|&m| root_of(m, &parent) == r).count();
+    let main = roots
+        .iter()
+        .copied()
+        .find(|&r| body::part(&set.markers[r].name).1 == "hip")
+        .or_else(|| {
+            roots
+                .iter()
+                .copied()
+                .max_by_key(|&r| (size(r), usize::MAX - r))
+        })
+        .unwrap_or(0);
+    let mut in_main: Vec<bool> = (0..nm).map(|m| root_of(m, &parent) == main).collect();
+    for &r in &roots {
+        if r == main {
+            continue;
+        }
+        let d = |m: usize| (init[m][0] - init[r][0]).hypot(init[m][1] - init[r][1]);
+        let Some(near) = (0..nm)
+            .filter(|&m| in_main[m])
+            .min_by(|&a, &b| d(a).total_cmp(&d(b)))
+        else {
+            continue;
+        };
+        limbs.push(SolverLimb {
+            parent: near,
+            child: r,
+            length_px: d(near).max(1e-3),
+            role: body::role(&set.markers[near].name, &set.markers[r].name),
+            set_limb: None,
+        });
+        for m in 0..nm {
+            if root_of(m, &parent) == r {
+                in_main[m] = true;
+            }
+        }
+    }
+    main
+}
+
+/// Limb indices in an order where every limb's parent marker is placed before it.
+fn bfs_order(root: usize, limbs: &[SolverLimb], nm: usize) -> Vec<usize> {
+    let mut placed = vec![false; nm];
+    placed[root] = true;
+    let mut order = Vec::new();
+    let mut done = vec![false; limbs.len()];
+    loop {
+        let mut progress = false;
+        for (i, l) in limbs.iter().enumerate() {
+            if !done[i] && placed[l.parent] {
+                done[i] = true;
+                placed[l.child] = true;
+                order.push(i);
+                progress = true;
+            }
+        }
+        if !progress {
+            break;
+        }
+    }
+    order
+}
+
+/// The sign groups: lower body with the torso, upper body with the shoulders, merged when both
+/// fit in one group; anything else in chunks of at most [`MAX_GROUP`].
+fn make_groups(limbs: &[SolverLimb]) -> Vec<Vec<usize>> {
+    let mut lower = Vec::new();
+    let mut upper = Vec::new();
+    let mut other = Vec::new();
+    for (i, l) in limbs.iter().enumerate() {
+        match l.role {
+            Role::HipLine | Role::Torso { .. } | Role::Thigh { .. } | Role::Shank { .. } => {
+                lower.push(i)
+            }
+            Role::ShoulderLine | Role::UpperArm { .. } | Role::Forearm { .. } => upper.push(i),
+            Role::Other => other.push(i),
+        }
+    }
+    let mut groups = Vec::new();
+    if lower.len() + upper.len() <= MAX_GROUP {
+        lower.extend(upper);
+        groups.push(lower);
+    } else {
+        groups.push(lower);
+        groups.push(upper);
+    }
+    groups.push(other);
+    groups
+        .into_iter()
+        .filter(|g| !g.is_empty())
+        .flat_map(|g| {
+            g.chunks(MAX_GROUP)
+                .map(<[usize]>::to_vec)
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+/// Per frame per solver limb: `Some(bit)` when a flip forces that sign.
+fn forced_bits(
+    config: &SolveConfig,
+    limbs: &[SolverLimb],
+    n: usize,
+) -> Result<Vec<Vec<Option<usize>>>, SolveError> {
+    let mut f = vec![vec![None; limbs.len()]; n];
+    for fs in &config.forced_signs {
+        if fs.limb >= limbs.len() {
+            return Err(SolveError::Input(format!(
+                "forced sign for limb {} but the solver has {} limbs",
+                fs.limb,
+                limbs.len()
+            )));
+        }
+        for row in f
+            .iter_mut()
+            .take(fs.last_frame.saturating_add(1).min(n))
+            .skip(fs.first_frame)
+        {
+            row[fs.limb] = Some(if fs.sign >= 0 { 0 } else { 1 });
+        }
+    }
+    Ok(f)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn solve_signs(
+    group: &[usize],
+    cand: &[Vec<[DVec3; 2]>],
+    current: &[Vec<usize>],
+    forced: &[Vec<Option<usize>>],
+    index: &BodyIndex,
+    limbs: &[SolverLimb],
+    set: &MarkerSet,
+    active: &[bool],
+    states: &[Vec<TrackState>],
+    still: &[bool],
+) -> signs::GroupSolution {
+    let n = cand.len();
+    let k = group.len();
+    let s = 1usize << k;
+    let mut accel: Vec<Vec<[f64; 8]>> = vec![vec![[0.0; 8]; n]; k];
+    let mut may: Vec<Vec<bool>> = vec![vec![true; n]; k];
+    let max_gap = 2.0 * SWITCH_MAX_DEG.to_radians();
+    for (j, &i) in group.iter().enumerate() {
+        for t in 1..n.saturating_sub(1) {
+            for idx in 0..8 {
+                let (a, b, c) = ((idx >> 2) & 1, (idx >> 1) & 1, idx & 1);
+                let d = cand[t + 1][i][c] - 2.0 * cand[t][i][b] + cand[t - 1][i][a];
+                accel[j][t][idx] = d.length_squared();
+            }
+        }
+        let l = &limbs[i];
+        for t in 0..n.saturating_sub(1) {
+            // The two solutions meet where the limb crosses the plane perpendicular to the
+            // child's ray (the image plane in the orthographic limit).
+            let near = |t: usize| cand[t][i][0].angle_between(cand[t][i][1]) <= max_gap;
+            let unsure =
+                |t: usize| !(states[t][l.parent].is_measured() && states[t][l.child].is_measured());
+            may[j][t] = near(t) || near(t + 1) || unsure(t) || unsure(t + 1);
+        }
+    }
+    let mut dirs: Vec<DVec3> = vec![DVec3::ZERO; limbs.len()];
+    let mut unary = vec![vec![0.0; s]; n];
+    let masked: Vec<bool> = active.to_vec();
+    for t in 0..n {
+        for (i, d) in dirs.iter_mut().enumerate() {
+            *d = cand[t][i][current[t][i]];
+        }
+        for (st, u) in unary[t].iter_mut().enumerate() {
+            let mut bad = false;
+            for (j, &i) in group.iter().enumerate() {
+                let bit = (st >> j) & 1;
+                dirs[i] = cand[t][i][bit];
+                if forced[t][i].is_some_and(|f| f != bit) {
+                    bad = true;
+                }
+            }
+            *u = if bad {
+                f64::INFINITY
+            } else {
+                let mut c = index.prior_masked(&dirs, limbs, set, &masked);
+                if still[t] {
+                    // The init pose is a T-pose facing the camera: every limb in the plane.
+                    c += INIT_PLANE_WEIGHT * group.iter().map(|&i| dirs[i].z.powi(2)).sum::<f64>();
+                }
+                c
+            };
+        }
+    }
+    let gl: Vec<GroupLimb<'_>> = (0..k)
+        .map(|j| GroupLimb {
+            accel: &accel[j],
+            may_switch: &may[j],
+        })
+        .collect();
+    signs::solve_group(&gl, &unary)
+}
+
+/// Child positions on `ray` (z = −1 scaled) at distance `len` from `parent`: (near, far,
+/// clamp). When the ray passes farther than `len` from the parent the closest point on the ray
+/// is returned twice and `clamp` says by what fraction the limb looks too long.
+pub fn ray_sphere(parent: DVec3, ray: DVec3, len: f64) -> (DVec3, DVec3, f64) {
+    let a = ray.length_squared();
+    let rp = ray.dot(parent);
+    // Lagrange's identity keeps the discriminant accurate when the parent is far away.
+    let cross = ray.cross(parent).length_squared();
+    let disc = a * len * len - cross;
+    if disc >= 0.0 {
+        let sq = disc.sqrt();
+        let zn = ((rp - sq) / a).max(1e-6);
+        let zf = (rp + sq) / a;
+        (ray * zn, ray * zf, 0.0)
+    } else {
+        let z = (rp / a).max(1e-6);
+        let dist = (cross / a).sqrt();
+        let c = (dist / len - 1.0).max(0.0);
+        (ray * z, ray * z, c)
+    }
+}
+
+/// Both child positions of one limb over the take, with the parent at `parents[t]`: the
+/// squared depth fraction `q = 1 − (d/L)²` (d = the ray's distance from the parent, so q is
+/// sin² of the depth angle for a distant camera) is low-passed over time before the square
+/// root, which removes the upward bias that noise gives |depth| near the image plane.
+fn limb_solutions(
+    parents: &[DVec3],
+    rays: &[Vec<DVec3>],
+    child: usize,
+    len: f64,
+    config: &SolveConfig,
+    fps: f64,
+) -> Vec<(DVec3, DVec3, f64)> {
+    let n = parents.len();
+    let q: Vec<f64> = (0..n)
+        .map(|t| {
+            let r = rays[t][child];
+            1.0 - r.cross(parents[t]).length_squared() / (r.length_squared() * len * len)
+        })
+        .collect();
+    let q = match config.depth_cutoff_hz {
+        Some(c) => smooth::butterworth_filtfilt(&q, fps, c),
+        None => q,
+    };
+    (0..n)
+        .map(|t| {
+            let r = rays[t][child];
+            let a = r.length_squared();
+            let rp = r.dot(parents[t]);
+            if q[t] >= 0.0 {
+                let sq = (q[t] * a * len * len).sqrt();
+                let zn = ((rp - sq) / a).max(1e-6);
+                let zf = (rp + sq) / a;
+                (r * zn, r * zf, 0.0)
+            } else {
+                let z = (rp / a).max(1e-6);
+                (r * z, r * z, (1.0 - q[t]).sqrt() - 1.0)
+            }
+        })
+        .collect()
+}
+
+fn fill_missing(y: &mut [f64], w: &[f64]) {
+    let mut last = None;
+    for i in 0..y.len() {
+        if w[i] > 0.0 {
+            last = Some(y[i]);
+        } else if let Some(v) = last {
+            y[i] = v;
+        }
+    }
+    let first = w.iter().position(|v| *v > 0.0).map(|i| y[i]);
+    if let Some(v) = first {
+        for i in 0..y.len() {
+            if w[i] > 0.0 {
+                break;
+            }
+            y[i] = v;
+        }
+    }
+}
+
+fn low_confidence_runs(
+    conf: &[Vec<f64>],
+    reasons: &[Vec<RunReason>],
+    limbs: &[SolverLimb],
+    set: &MarkerSet,
+) -> Vec<LowConfidenceRun> {
+    let n = conf.len();
+    let mut out = Vec::new();
+    for (i, l) in limbs.iter().enumerate() {
+        let mut t = 0;
+        let mut cur: Option<LowConfidenceRun> = None;
+        while t < n {
+            if conf[t][i] < LOW_CONFIDENCE {
+                match cur.as_mut() {
+                    Some(r) if t <= r.last_frame + RUN_MERGE_GAP + 1 => {
+                        r.last_frame = t;
+                        r.min_confidence = r.min_confidence.min(conf[t][i]);
+                    }
+                    _ => {
+                        if let Some(r) = cur.take() {
+                            out.push(r);
+                        }
+                        cur = Some(LowConfidenceRun {
+                            limb: i,
+                            name: format!(
+                                "{}-{}",
+                                set.markers[l.parent].name, set.markers[l.child].name
+                            ),
+                            first_frame: t,
+                            last_frame: t,
+                            reason: reasons[t][i],
+                            min_confidence: conf[t][i],
+                        });
+                    }
+                }
+            }
+            t += 1;
+        }
+        if let Some(r) = cur {
+            out.push(r);
+        }
+    }
+    out.sort_by_key(|r| (r.first_frame, r.limb));
+    out
+}

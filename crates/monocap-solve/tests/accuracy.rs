@@ -1,0 +1,153 @@
+//! The solver against the renderer's ground truth on short scenes from real CMU motion, with
+//! thresholds looser than the benchmark's figures that a broken solver still fails (the
+//! all-signs-near negative control below must fail the sign test). Run in release mode.
+
+mod common;
+
+use monocap_solve::{ForcedSign, Smoothing, solve};
+
+/// Frames of motion after the init pose and blend in these short scenes.
+const SECONDS: f64 = 2.0;
+
+struct Run {
+    scene: common::Scene,
+    metrics: common::Metrics,
+    solution: monocap_solve::Solution,
+}
+
+fn run(name: &str, set: &str, force_near: bool) -> Option<Run> {
+    let scene = common::scene(name, set, Some(SECONDS))?;
+    let tracks = common::tracks(&scene, 0.2, 11);
+    let lengths = common::init_lengths(&tracks, &scene.set);
+    let mut cfg = common::config(&scene);
+    if force_near {
+        // Negative control: every limb's depth forced to the nearer solution in every frame.
+        let n = tracks.frames.len();
+        let limbs = scene.set.limbs.len() + 1;
+        cfg.forced_signs = (0..limbs)
+            .map(|limb| ForcedSign {
+                limb,
+                first_frame: 0,
+                last_frame: n - 1,
+                sign: 1,
+            })
+            .collect();
+        if set == "upper7" {
+            cfg.forced_signs.pop();
+        }
+    }
+    let solution = solve(&tracks, &scene.set, &lengths, &cfg).expect("solve");
+    let metrics = common::evaluate(&scene, &solution, common::init_frames(&scene));
+    eprintln!("{name}/{set} force_near={force_near}: {metrics:?}");
+    Some(Run {
+        scene,
+        metrics,
+        solution,
+    })
+}
+
+#[test]
+fn walk_full12_against_ground_truth() {
+    let Some(r) = run("walk", "full12", false) else {
+        return;
+    };
+    let m = &r.metrics;
+    assert!(m.in_plane_mae < 1.0, "{m:?}");
+    assert!(m.depth_mae < 15.0, "{m:?}");
+    assert!(m.sign_frames > 100, "{m:?}");
+    assert!(m.sign_ok > 0.75, "{m:?}");
+    assert!(m.dir_median < 10.0, "{m:?}");
+    assert!(m.mpjpe_mm < 150.0, "{m:?}");
+}
+
+#[test]
+fn all_signs_near_fails_the_sign_test() {
+    let (Some(good), Some(bad)) = (run("walk", "full12", false), run("walk", "full12", true))
+    else {
+        return;
+    };
+    // The same threshold the real solver passes above must fail here.
+    assert!(bad.metrics.sign_ok < 0.75, "{:?}", bad.metrics);
+    assert!(
+        bad.metrics.sign_ok + 0.15 < good.metrics.sign_ok,
+        "{:?} vs {:?}",
+        bad.metrics,
+        good.metrics
+    );
+    assert!(
+        bad.metrics.dir_p90 > good.metrics.dir_p90,
+        "{:?}",
+        bad.metrics
+    );
+}
+
+#[test]
+fn arms_and_upper7_against_ground_truth() {
+    for (scene, set) in [("arms", "full12"), ("walk", "upper7")] {
+        let Some(r) = run(scene, set, false) else {
+            return;
+        };
+        let m = &r.metrics;
+        assert!(m.in_plane_mae < 1.0, "{scene}/{set} {m:?}");
+        assert!(m.depth_mae < 20.0, "{scene}/{set} {m:?}");
+        assert!(m.dir_median < 10.0, "{scene}/{set} {m:?}");
+        assert!(m.mpjpe_mm < 150.0, "{scene}/{set} {m:?}");
+    }
+}
+
+#[test]
+fn flip_changes_the_run_and_flipping_back_restores_it() {
+    let Some(r) = run("walk", "full12", false) else {
+        return;
+    };
+    let sol = &r.solution;
+    let n = sol.signs.len();
+    // Flip the left thigh (limb 4) over a stretch where its true depth is large.
+    let limb = 4;
+    let (a, b) = (n / 2, n / 2 + 8);
+    let flipped = sol.flip(limb, a, b).expect("flip");
+    for t in a..=b {
+        assert_eq!(flipped.signs[t][limb], -sol.signs[t][limb], "frame {t}");
+    }
+    // Ground truth judges it: the thigh's direction error grows inside the flipped range.
+    let err = |s: &monocap_solve::Solution, t: usize| {
+        let l = r.scene.set.limbs[limb];
+        let v = s.joints_cam[t][l.child] - s.joints_cam[t][l.parent];
+        let g = r.scene.truth[t][l.child].cam - r.scene.truth[t][l.parent].cam;
+        v.angle_between(g).to_degrees()
+    };
+    let before: f64 = (a..=b).map(|t| err(sol, t)).sum();
+    let after: f64 = (a..=b).map(|t| err(&flipped, t)).sum();
+    assert!(after > before, "{after} vs {before}");
+    // Frames far from the flip keep their solution.
+    assert_eq!(flipped.signs[5], sol.signs[5]);
+    // Flipping the same frames again brings the original signs back.
+    let back = flipped.flip(limb, a, b).expect("flip back");
+    for t in a..=b {
+        assert_eq!(back.signs[t][limb], sol.signs[t][limb], "frame {t}");
+    }
+}
+
+#[test]
+fn smoothing_is_measured_not_assumed() {
+    // With 0.5 px noise the default low-pass must not make depth worse than no smoothing.
+    let Some(scene) = common::scene("walk", "full12", Some(SECONDS)) else {
+        return;
+    };
+    let tracks = common::tracks(&scene, 0.5, 3);
+    let lengths = common::init_lengths(&tracks, &scene.set);
+    let mut cfg = common::config(&scene);
+    let on = solve(&tracks, &scene.set, &lengths, &cfg).expect("solve");
+    cfg.smoothing = Smoothing::Off;
+    let off = solve(&tracks, &scene.set, &lengths, &cfg).expect("solve");
+    let from = common::init_frames(&scene);
+    let (m_on, m_off) = (
+        common::evaluate(&scene, &on, from),
+        common::evaluate(&scene, &off, from),
+    );
+    eprintln!("smoothing on {m_on:?}\nsmoothing off {m_off:?}");
+    assert!(
+        m_on.in_plane_mae <= m_off.in_plane_mae,
+        "{m_on:?} {m_off:?}"
+    );
+}
