@@ -14,6 +14,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
 use std::sync::{Arc, Mutex};
 
+/// A forward seek of at most this many frames reads through them instead of restarting ffmpeg.
+const SEEK_READ_AHEAD: u64 = 8;
 /// Bytes of ffmpeg's stderr kept for error messages (the tail is where the reason is).
 const STDERR_KEEP: usize = 4096;
 
@@ -275,11 +277,23 @@ impl FfmpegReader {
     }
 
     fn start(&mut self) -> Result<(), VideoError> {
+        self.start_at(0)
+    }
+
+    /// (Re)starts ffmpeg so that its first output frame is display frame `first`: the select
+    /// filter drops earlier frames by their decoded index before any colour conversion or
+    /// piping, which is exact for every container and much cheaper than reading them here.
+    fn start_at(&mut self, first: u64) -> Result<(), VideoError> {
         self.stop();
-        let mut child = Command::new(&self.ffmpeg)
-            .args(["-hide_banner", "-nostdin", "-v", "error", "-i"])
+        let mut cmd = Command::new(&self.ffmpeg);
+        cmd.args(["-hide_banner", "-nostdin", "-v", "error", "-i"])
             .arg(&self.path)
-            .args(["-map", "0:v:0", "-f", "rawvideo", "-pix_fmt", "rgb24", "-"])
+            .args(["-map", "0:v:0"]);
+        if first > 0 {
+            cmd.arg("-vf").arg(format!("select=gte(n\\,{first})"));
+        }
+        let mut child = cmd
+            .args(["-f", "rawvideo", "-pix_fmt", "rgb24", "-"])
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
@@ -295,7 +309,7 @@ impl FfmpegReader {
             });
         };
         self.child = Some((child, stdout, StderrTail::spawn(stderr)));
-        self.next_index = 0;
+        self.next_index = first;
         self.ended = false;
         Ok(())
     }
@@ -397,9 +411,12 @@ impl FrameSource for FfmpegReader {
                 count,
             });
         }
-        // Restart and skip: exact for every codec and container, at the cost of decode time.
-        if index < self.next_index || self.child.is_none() {
-            self.start()?;
+        // Forward within a few frames: read them; otherwise restart at the frame.
+        if index < self.next_index
+            || index > self.next_index + SEEK_READ_AHEAD
+            || self.child.is_none()
+        {
+            self.start_at(index)?;
         }
         while self.next_index < index {
             if self.next_frame()?.is_none() {

@@ -157,12 +157,19 @@ fn ffmpeg_route_reads_mp4_mjpeg_and_dv() {
             n += 1;
         }
         assert_eq!(n, 10, "{name}");
-        src.seek(6).unwrap();
-        let f = src.next_frame().unwrap().unwrap();
-        assert_eq!(
-            (f.index, f.image.as_bytes()),
-            (6, &theirs[6][..]),
-            "{name} seek"
+        for target in [6u64, 2, 9, 3, 5, 0] {
+            src.seek(target).unwrap();
+            let f = src.next_frame().unwrap().unwrap();
+            assert_eq!(
+                (f.index, f.image.as_bytes()),
+                (target, &theirs[target as usize][..]),
+                "{name} seek to {target}"
+            );
+        }
+        src.seek(10).unwrap();
+        assert!(
+            src.next_frame().unwrap().is_none(),
+            "{name}: seek to the end"
         );
     }
 }
