@@ -159,3 +159,54 @@ pub fn decode_all(
         mean_level: if count > 0.0 { sum / count } else { 0.0 },
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rational_and_times() {
+        let r = Rational::new(60000, 2002);
+        assert_eq!(r.reduced(), Rational::new(30000, 1001));
+        assert_eq!(Rational::new(50, 2).reduced().to_string(), "25");
+        assert_eq!(
+            Rational::new(30000, 1001).to_string(),
+            "30000/1001 (~29.970)"
+        );
+        assert!(!Rational::new(25, 0).is_valid());
+        let info = VideoInfo {
+            width: 2,
+            height: 2,
+            fps: Rational::new(30000, 1001),
+            frame_count: Some(300),
+            container: String::new(),
+            codec: String::new(),
+            decoder: String::new(),
+            rotation: 0,
+        };
+        // time_s = index / fps exactly, no accumulated drift.
+        assert!((info.time_of(30000) - 1001.0).abs() < 1e-9);
+        assert!((info.duration_s().unwrap() - 10.01).abs() < 1e-12);
+    }
+
+    #[test]
+    fn luma_accessor_prefers_the_source_plane() {
+        let image = RgbImage::from_vec(1, 1, vec![255, 0, 0]).unwrap();
+        let own = LumaImage::from_vec(1, 1, vec![81]).unwrap();
+        let f = Frame {
+            index: 0,
+            time_s: 0.0,
+            image: image.clone(),
+            luma: Some(own),
+        };
+        assert_eq!(f.luma().as_bytes(), &[81]);
+        let f = Frame {
+            index: 0,
+            time_s: 0.0,
+            image,
+            luma: None,
+        };
+        // Rec. 601 weights: 77/256 of red.
+        assert_eq!(f.luma().as_bytes(), &[77]);
+    }
+}
