@@ -199,9 +199,29 @@ pub fn probe(path: &Path, ffmpeg: &Path) -> Result<ProbeInfo, VideoError> {
     if !p.fps.is_valid() {
         p.fps = avg.unwrap_or(Rational::new(25, 1));
     }
+    if p.frames.is_none() && p.has_video {
+        // Containers such as Matroska store no frame count: count the packets (demuxing only,
+        // no decoding), so seeking and progress still know the length.
+        p.frames = count_packets(&ffprobe, path);
+    }
     // ffprobe's display-matrix rotation is counter-clockwise; store clockwise degrees.
     p.rotation = rotation.map(|r| (-r).rem_euclid(360) as u32).unwrap_or(0);
     Ok(p)
+}
+
+/// Video packets in `path` as counted by ffprobe, `None` when it cannot tell.
+fn count_packets(ffprobe: &Path, path: &Path) -> Option<u64> {
+    let out = Command::new(ffprobe)
+        .args(["-v", "error", "-select_streams", "v:0", "-count_packets"])
+        .args(["-show_entries", "stream=nb_read_packets", "-of", "csv=p=0"])
+        .arg(path)
+        .stdin(Stdio::null())
+        .output()
+        .ok()?;
+    if !out.status.success() {
+        return None;
+    }
+    String::from_utf8_lossy(&out.stdout).trim().parse().ok()
 }
 
 /// ffprobe's format name for a file it can read, `None` when it cannot.

@@ -309,3 +309,41 @@ fn decoder_thread_keeps_order_and_reports_errors() {
     th.next_frame().unwrap();
     drop(th);
 }
+
+#[test]
+fn matroska_through_ffmpeg_knows_its_frame_count() {
+    let Some(ff) = ffmpeg_or_skip("mkv") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("clip.mkv");
+    let st = std::process::Command::new(&ff)
+        .args([
+            "-v",
+            "error",
+            "-y",
+            "-f",
+            "lavfi",
+            "-i",
+            "testsrc2=size=64x48:rate=25",
+        ])
+        .args(["-frames:v", "17", "-c:v", "ffv1"])
+        .arg(&p)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let mut src = open(&p).unwrap();
+    assert!(
+        src.info().decoder.starts_with("ffmpeg"),
+        "{}",
+        src.info().decoder
+    );
+    assert_eq!(src.info().frame_count, Some(17));
+    let theirs = ffmpeg_frames(&ff, &p, 64, 48);
+    let mut n = 0;
+    while let Some(f) = src.next_frame().unwrap() {
+        assert_eq!(f.image.as_bytes(), &theirs[n][..], "lossless FFV1: exact");
+        n += 1;
+    }
+    assert_eq!(n, 17);
+}
