@@ -149,9 +149,11 @@ fn internal(e: impl std::fmt::Display) -> CaptureError {
 /// that memory stays flat (8 PAL frames are 10 MB).
 pub const DECODE_QUEUE_FRAMES: usize = 8;
 
-/// Help requests at or above this importance make a capture end with "needs correction"; the
-/// tracker rates a lost marker 1.0 and doubtful identities lower.
-pub const NEEDS_CORRECTION_IMPORTANCE: f64 = 1.0;
+/// Help requests at or above this importance make a capture end with "needs correction": the
+/// tracker rates a lost marker 1000 and a doubtful identity (two same-colour markers that may
+/// have swapped) about 10; a re-acquisition after a short gap is rated by the gap's length in
+/// frames and stays a note in report.json, worth a look but not a stop.
+pub const NEEDS_CORRECTION_IMPORTANCE: f64 = 10.0;
 
 /// Runs the whole pipeline and writes the take folder; see the crate docs.
 pub fn capture(

@@ -175,15 +175,21 @@ pub fn failure(e: CaptureError) -> Failure {
 pub fn summary_line(r: &Report, out: &std::path::Path) -> String {
     let lost: usize = r.markers.iter().map(|m| m.lost).sum();
     let predicted: usize = r.markers.iter().map(|m| m.predicted + m.occluded).sum();
+    let urgent = r
+        .corrections_needed
+        .iter()
+        .filter(|h| h.importance >= monocap_pipeline::NEEDS_CORRECTION_IMPORTANCE)
+        .count();
     format!(
-        "captured {} frames ({} markers) in {:.1} s ({:.0} frames/s): {} predicted/occluded, {} lost marker-frames, {} corrections needed → {}",
+        "captured {} frames ({} markers) in {:.1} s ({:.0} frames/s): {} predicted/occluded, {} lost marker-frames, {} places need correction, {} to check → {}",
         r.frames,
         r.markers.len(),
         r.total_s,
         r.frames_per_second(),
         predicted,
         lost,
-        r.corrections_needed.len(),
+        urgent,
+        r.corrections_needed.len() - urgent,
         out.display()
     )
 }
