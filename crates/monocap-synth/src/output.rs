@@ -15,6 +15,56 @@ pub struct OutputOptions {
     pub png: bool,
     /// `video.y4m` (4:4:4, so marker colours are not smeared by chroma subsampling).
     pub y4m: bool,
+    /// Encoded videos made through the ffmpeg child-process route (needs ffmpeg on PATH).
+    pub encoded: Vec<Encoded>,
+}
+
+/// A compressed video the renderer can write beside its frames, named `video.<suffix>`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Encoded {
+    /// `video.mp4`: H.264 High profile with B-frames (libx264's defaults), what phones record.
+    H264Mp4,
+    /// `video_hevc.mp4`: HEVC (libx265), what iPhones record.
+    HevcMp4,
+    /// `video_mjpeg.avi`: Motion-JPEG AVI, what webcams write.
+    MjpegAvi,
+    /// `video_dv.avi`: PAL DV in AVI, the thesis's camcorder format (720x576 at 25 fps only).
+    DvAvi,
+}
+
+impl Encoded {
+    /// Parses `mp4`, `hevc`, `mjpeg` or `dv`.
+    pub fn parse(s: &str) -> Option<Encoded> {
+        Some(match s {
+            "mp4" | "h264" => Encoded::H264Mp4,
+            "hevc" | "h265" => Encoded::HevcMp4,
+            "mjpeg" | "avi" => Encoded::MjpegAvi,
+            "dv" => Encoded::DvAvi,
+            _ => return None,
+        })
+    }
+
+    /// The file name inside the render folder.
+    pub fn file_name(self) -> &'static str {
+        match self {
+            Encoded::H264Mp4 => "video.mp4",
+            Encoded::HevcMp4 => "video_hevc.mp4",
+            Encoded::MjpegAvi => "video_mjpeg.avi",
+            Encoded::DvAvi => "video_dv.avi",
+        }
+    }
+
+    fn format(self) -> monocap_video::FfmpegFormat {
+        use monocap_video::FfmpegFormat as F;
+        match self {
+            // Near-transparent quality: the tests compare decodes against ffmpeg's, and marker
+            // edges should survive for tracking accuracy.
+            Encoded::H264Mp4 => F::H264Mp4 { crf: 16 },
+            Encoded::HevcMp4 => F::HevcMp4 { crf: 18 },
+            Encoded::MjpegAvi => F::MjpegAvi { quality: 3 },
+            Encoded::DvAvi => F::DvAvi,
+        }
+    }
 }
 
 impl Default for OutputOptions {
@@ -22,6 +72,7 @@ impl Default for OutputOptions {
         OutputOptions {
             png: true,
             y4m: true,
+            encoded: Vec::new(),
         }
     }
 }
@@ -135,6 +186,13 @@ pub fn write_render(
     } else {
         None
     };
+    let mut encoders = Vec::new();
+    for e in &options.encoded {
+        let path = dir.join(e.file_name());
+        let w = monocap_video::FfmpegWriter::new(&path, cfg.width, cfg.height, fps, e.format())
+            .map_err(|err| SynthError::Read(err.to_string()))?;
+        encoders.push((w, path));
+    }
     let set = renderer.marker_set();
     let mut tracks = String::from("frame,time_s,marker,x,y,visible\n");
     let mut joints = String::from("frame,time_s,joint,x,y,z\n");
@@ -197,11 +255,19 @@ pub fn write_render(
             w.write_frame(&image)
                 .map_err(|e| SynthError::Read(e.to_string()))?;
         }
+        for (w, _) in encoders.iter_mut() {
+            w.write_frame(&image)
+                .map_err(|e| SynthError::Read(e.to_string()))?;
+        }
         progress(i + 1, total);
     }
     if let Some(w) = y4m {
         w.finish().map_err(|e| SynthError::Read(e.to_string()))?;
         files.push(y4m_path);
+    }
+    for (w, path) in encoders {
+        w.finish().map_err(|e| SynthError::Read(e.to_string()))?;
+        files.push(path);
     }
     if options.png {
         files.push(frames_dir);

@@ -53,6 +53,7 @@ pub fn run(a: DemoArgs, quiet: bool) -> Result<(), Failure> {
         &OutputOptions {
             png: false,
             y4m: true,
+            encoded: Vec::new(),
         },
         &mut |done, _| bar.set_position(done as u64),
     )

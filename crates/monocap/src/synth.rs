@@ -3,7 +3,7 @@
 use crate::{Failure, progress};
 use clap::Args;
 use monocap_core::{MarkerSet, RigMap};
-use monocap_synth::output::{OutputOptions, write_render};
+use monocap_synth::output::{Encoded, OutputOptions, write_render};
 use monocap_synth::{CameraConfig, Distractor, Dropout, Renderer, SceneConfig, scenes};
 use std::path::{Path, PathBuf};
 
@@ -79,6 +79,10 @@ pub struct SynthArgs {
     /// Do not write video.y4m.
     #[arg(long)]
     pub no_y4m: bool,
+    /// Also encode through ffmpeg: mp4 (H.264), hevc, mjpeg (AVI) or dv (PAL DV AVI);
+    /// repeatable or comma-separated.
+    #[arg(long, value_delimiter = ',', value_name = "FORMAT")]
+    pub video: Vec<String>,
     /// Overwrite files in an existing output folder.
     #[arg(long)]
     pub force: bool,
@@ -208,9 +212,19 @@ pub fn run(a: SynthArgs, quiet: bool) -> Result<(), Failure> {
     }
     let renderer = Renderer::new(&motion, cfg).map_err(Failure::input)?;
     let bar = progress::frames_bar("render", renderer.frame_count() as u64, quiet);
+    let encoded = a
+        .video
+        .iter()
+        .map(|v| {
+            Encoded::parse(v).ok_or_else(|| {
+                Failure::input(format!("--video {v:?}: expected mp4, hevc, mjpeg or dv"))
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
     let opts = OutputOptions {
         png: !a.no_png,
         y4m: !a.no_y4m,
+        encoded,
     };
     let summary = write_render(&renderer, &a.out, &opts, &mut |done, _| {
         bar.set_position(done as u64)
