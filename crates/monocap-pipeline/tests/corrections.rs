@@ -33,6 +33,7 @@ fn a_correction_retracks_from_its_frame_only() {
     let opts = OutputOptions {
         png: false,
         y4m: true,
+        encoded: Vec::new(),
     };
     write_render(&r, &render, &opts, &mut |_, _| {}).unwrap();
 
