@@ -84,6 +84,47 @@ fn main() {
             sol.low_confidence_runs.len()
         );
         if set == "full12" && scene == "walk" {
+            // Key frames on the true CMU walk at 25 fps (the renderer's pose per frame).
+            let r = &sc.renderer;
+            let fps = r.config().fps;
+            let truth = monocap_core::Motion {
+                skeleton: r.skeleton().clone(),
+                frame_time: 1.0 / fps,
+                frames: (0..r.frame_count())
+                    .map(|i| r.pose_at(i as f64 / fps))
+                    .collect(),
+            };
+            for method in [KeyMethod::Thesis, KeyMethod::Split] {
+                let k = monocap_solve::reduce(&truth, 0.5, method);
+                let st = k.stats(&truth);
+                let line: Vec<String> = st
+                    .iter()
+                    .filter(|s| {
+                        [
+                            "LeftHip",
+                            "LeftKnee",
+                            "LeftShoulder",
+                            "LeftElbow",
+                            "RightHip",
+                            "RightKnee",
+                            "RightShoulder",
+                            "RightElbow",
+                            "Hips",
+                        ]
+                        .contains(&s.joint.as_str())
+                    })
+                    .map(|s| {
+                        format!(
+                            "{} {:.0}% (max {:.2}°, mean {:.3}°)",
+                            s.joint,
+                            100.0 * s.keys as f64 / s.frames as f64,
+                            s.max_error_deg,
+                            s.mean_error_deg
+                        )
+                    })
+                    .collect();
+                eprintln!("true-walk keys {method:?}: {}", line.join("; "));
+            }
             for method in [KeyMethod::Thesis, KeyMethod::Split] {
                 let k = monocap_solve::reduce(&sol.motion, 0.5, method);
                 let st = k.stats(&sol.motion);
@@ -106,7 +147,7 @@ fn main() {
                         )
                     })
                     .collect();
-                eprintln!("keys {method:?}: {}", line.join("; "));
+                eprintln!("solved-walk keys {method:?}: {}", line.join("; "));
             }
         }
     }

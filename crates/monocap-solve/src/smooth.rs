@@ -21,7 +21,7 @@ pub fn butterworth_filtfilt(x: &[f64], fps: f64, cutoff_hz: f64) -> Vec<f64> {
     ];
     let a = [-2.0 * cw / a0, (1.0 - alpha) / a0];
     // Padding of three time constants of the filter (at least a few samples), capped by n.
-    let pad = ((3.0 * fps / cutoff_hz).ceil() as usize).clamp(3, n - 1);
+    let pad = ((3.0 * fps / cutoff_hz).ceil() as usize).min(n - 1);
     let mut ext = Vec::with_capacity(n + 2 * pad);
     for i in (1..=pad).rev() {
         ext.push(2.0 * x[0] - x[i]);

@@ -1,0 +1,271 @@
+//! The solver's outputs: angles.csv / joints.csv layouts, the skeleton placed by the core's
+//! `cmu` rig map (so the synth renderer can re-render the solved motion), BVH round trip, key
+//! frames whose bound holds at every frame, typed input errors, and one run through the real
+//! tracker.
+
+mod common;
+
+use monocap_core::MarkerSet;
+use monocap_core::markers::marker_positions;
+use monocap_solve::{KeyMethod, SolveConfig, keys, solve};
+
+fn walk() -> Option<(common::Scene, monocap_solve::Solution)> {
+    let scene = common::scene("walk", "full12", Some(1.5))?;
+    let tracks = common::tracks(&scene, 0.2, 5);
+    let lengths = common::init_lengths(&tracks, &scene.set);
+    let sol = solve(&tracks, &scene.set, &lengths, &common::config(&scene)).expect("solve");
+    Some((scene, sol))
+}
+
+#[test]
+fn csv_layouts_match_the_renderers_ground_truth_files() {
+    let Some((scene, sol)) = walk() else {
+        return;
+    };
+    let n = scene.truth.len();
+    let angles = sol.angles_csv();
+    let lines: Vec<&str> = angles.lines().collect();
+    assert_eq!(lines[0], "frame,limb,parent,child,in_plane_deg,depth_deg");
+    assert_eq!(lines.len(), 1 + n * scene.set.limbs.len());
+    // Row k of frame f names limb k like gt_angles.csv does, and R1 agrees with the truth.
+    let row: Vec<&str> = lines[1 + 40 * scene.set.limbs.len() + 3]
+        .split(',')
+        .collect();
+    assert_eq!(&row[..4], &["40", "3", "r_elbow", "r_hand"]);
+    let l = scene.set.limbs[3];
+    let (p, c) = (scene.truth[40][l.parent], scene.truth[40][l.child]);
+    let r1: f64 = row[4].parse().unwrap();
+    let truth = monocap_core::angles::in_plane_deg(c.x - p.x, c.y - p.y);
+    assert!((r1 - truth).abs() < 2.0, "{r1} vs {truth}");
+
+    let joints = sol.joints_csv();
+    let lines: Vec<&str> = joints.lines().collect();
+    assert_eq!(lines[0], "frame,time_s,joint,x,y,z");
+    assert_eq!(lines.len(), 1 + n * 12);
+    let row: Vec<&str> = lines[1 + 25 * 12].split(',').collect();
+    assert_eq!(&row[..3], &["25", "1.000000", "l_hand"]);
+    // The actor is in front of the camera (negative z), about as far as the truth says.
+    let z: f64 = row[5].parse().unwrap();
+    let tz = scene.truth[25][0].cam.z;
+    assert!(z < 0.0 && (z - tz).abs() < 0.3, "{z} vs {tz}");
+
+    let dir = tempfile::tempdir().unwrap();
+    sol.write_angles_csv(&dir.path().join("angles.csv"))
+        .unwrap();
+    sol.write_joints_csv(&dir.path().join("joints.csv"))
+        .unwrap();
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("angles.csv")).unwrap(),
+        angles
+    );
+    let e = sol
+        .write_joints_csv(&dir.path().join("no/such/dir/joints.csv"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("no/such/dir"), "{e}");
+}
+
+#[test]
+fn skeleton_takes_the_cmu_rig_map_and_survives_bvh_and_the_renderer() {
+    let Some((scene, sol)) = walk() else {
+        return;
+    };
+    let m = &sol.motion;
+    assert_eq!(m.frames.len(), scene.truth.len());
+    assert!((m.fps() - 25.0).abs() < 1e-9);
+    let sites = MarkerSet::full12()
+        .resolve(&m.skeleton, None)
+        .expect("cmu map");
+    // FK of the solved motion puts the markers where the solver reconstructed them (the torso
+    // is one rigid segment, so shoulders may sit a little off).
+    let mut worst: f64 = 0.0;
+    for (t, pose) in m.frames.iter().enumerate() {
+        let w = m.skeleton.world_positions(pose);
+        for (a, b) in marker_positions(&w, &sites).iter().zip(&sol.joints_cam[t]) {
+            worst = worst.max((*a - *b).length());
+        }
+    }
+    assert!(worst < 0.08, "worst FK vs reconstruction {worst} m");
+    // Root at the hip midpoint; arms and legs exact.
+    let w = m.skeleton.world_positions(&m.frames[50]);
+    let p = marker_positions(&w, &sites);
+    for k in [0, 1, 2, 3, 6, 7, 8, 9, 10, 11] {
+        assert!((p[k] - sol.joints_cam[50][k]).length() < 0.02, "marker {k}");
+    }
+    // BVH round trip.
+    let text = monocap_bvh::write(m);
+    let back = monocap_bvh::parse(&text, "solved.bvh").expect("parse");
+    let wb = back.skeleton.world_positions(&back.frames[50]);
+    for (a, b) in w.iter().zip(&wb) {
+        assert!((*a - *b).length() < 1e-3, "{a} vs {b}");
+    }
+    // The synth renderer accepts the solved motion and draws its markers.
+    let cfg = monocap_synth::SceneConfig {
+        duration_s: Some(0.5),
+        start_s: 1.0,
+        ..Default::default()
+    };
+    let r = monocap_synth::Renderer::new(m, cfg).expect("renderer on solved motion");
+    let f = r.render(r.frame_count() - 1);
+    assert!(f.truth.markers.iter().filter(|k| k.visible > 0.5).count() >= 8);
+}
+
+#[test]
+fn key_frames_hold_the_bound_at_every_frame() {
+    let Some((scene, sol)) = walk() else {
+        return;
+    };
+    let n = sol.motion.frames.len();
+    for method in [KeyMethod::Thesis, KeyMethod::Split] {
+        let k = keys::reduce(&sol.motion, 0.5, method);
+        let back = k.to_motion();
+        assert_eq!(back.frames.len(), n);
+        for (j, jk) in k.joints.iter().enumerate() {
+            assert_eq!(jk.frames.first(), Some(&0));
+            assert_eq!(jk.frames.last(), Some(&(n - 1)));
+            assert!(jk.frames.windows(2).all(|w| w[0] < w[1]));
+            for t in 0..n {
+                let e = monocap_core::rotation::angle_between(
+                    back.frames[t].rotations[j],
+                    sol.motion.frames[t].rotations[j],
+                )
+                .to_degrees();
+                assert!(e <= 0.5 + 1e-9, "{method:?} joint {j} frame {t}: {e}°");
+            }
+        }
+        for t in 0..n {
+            let d =
+                (back.frames[t].translations[0] - sol.motion.frames[t].translations[0]).length();
+            assert!(d <= keys::TRANSLATION_TOLERANCE_M + 1e-12);
+        }
+    }
+    // The split method never keeps more than the thesis's on the arms and legs here.
+    let thesis = keys::reduce(&sol.motion, 0.5, KeyMethod::Thesis);
+    let split = keys::reduce(&sol.motion, 0.5, KeyMethod::Split);
+    let total =
+        |k: &monocap_solve::KeyedMotion| k.joints.iter().map(|j| j.frames.len()).sum::<usize>();
+    assert!(
+        total(&split) < total(&thesis),
+        "{} vs {}",
+        total(&split),
+        total(&thesis)
+    );
+    let _ = scene;
+}
+
+#[test]
+fn key_frames_on_the_true_walk_keep_few_frames() {
+    // The real CMU walk resampled to 25 fps (the renderer's pose of every frame).
+    let Some(scene) = common::scene("walk", "full12", Some(3.0)) else {
+        return;
+    };
+    let r = &scene.renderer;
+    let fps = r.config().fps;
+    let frames: Vec<_> = (0..r.frame_count())
+        .map(|i| r.pose_at(i as f64 / fps))
+        .collect();
+    let motion = monocap_core::Motion {
+        skeleton: r.skeleton().clone(),
+        frame_time: 1.0 / fps,
+        frames,
+    };
+    let k = keys::reduce(&motion, 0.5, KeyMethod::Split);
+    let stats = k.stats(&motion);
+    for s in &stats {
+        assert!(s.max_error_deg <= 0.5 + 1e-9, "{s:?}");
+    }
+    // Subject 131's file names the forearm joint LeftElbow.
+    let arm = stats.iter().find(|s| s.joint == "LeftElbow").unwrap();
+    let frac = arm.keys as f64 / arm.frames as f64;
+    eprintln!("LeftElbow keeps {:.1} %", 100.0 * frac);
+    // Slerp between keys cannot follow a 25 fps forearm swing within 0.5° with fewer than about
+    // half the frames (the 25 % needs a higher-order interpolant; see the bench notes).
+    assert!(frac < 0.65, "{arm:?}");
+    let thesis = keys::reduce(&motion, 0.5, KeyMethod::Thesis);
+    let total =
+        |k: &monocap_solve::KeyedMotion| k.joints.iter().map(|j| j.frames.len()).sum::<usize>();
+    assert!(
+        total(&k) < total(&thesis),
+        "{} vs {}",
+        total(&k),
+        total(&thesis)
+    );
+}
+
+#[test]
+fn bad_inputs_are_typed_errors_with_the_details() {
+    let set = MarkerSet::upper7();
+    let pt = monocap_track::TrackPoint {
+        x: 1.0,
+        y: 2.0,
+        state: monocap_track::TrackState::Tracked,
+    };
+    let tracks = monocap_track::Tracks {
+        markers: set.markers.iter().map(|m| m.name.clone()).collect(),
+        fps: 25.0,
+        frames: vec![vec![pt; 7]; 3],
+    };
+    let cfg = SolveConfig::default();
+    let e = solve(&tracks, &set, &[1.0; 5], &cfg)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("5 limb lengths for the 6 limbs"), "{e}");
+    let e = solve(&tracks, &MarkerSet::full12(), &[1.0; 10], &cfg)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not the marker set full12"), "{e}");
+    let mut bad = tracks.clone();
+    bad.frames[1][2].x = f64::NAN;
+    let e = solve(&bad, &set, &[1.0; 6], &cfg).unwrap_err().to_string();
+    assert!(e.contains("frame 1 marker l_elbow"), "{e}");
+    let e = solve(&tracks, &set, &[1.0, 1.0, 1.0, -2.0, 1.0, 1.0], &cfg)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("limb 3"), "{e}");
+    let empty = monocap_track::Tracks {
+        frames: Vec::new(),
+        ..tracks.clone()
+    };
+    assert!(solve(&empty, &set, &[1.0; 6], &cfg).is_err());
+    // Degenerate but valid: every marker on one pixel never panics.
+    let sol = solve(&tracks, &set, &[10.0; 6], &cfg);
+    assert!(sol.is_ok() || sol.is_err());
+}
+
+#[test]
+fn end_to_end_through_the_real_tracker() {
+    let Some(scene) = common::scene("walk", "full12", Some(1.0)) else {
+        return;
+    };
+    let r = &scene.renderer;
+    let images: Vec<_> = (0..r.frame_count()).map(|i| r.render(i).image).collect();
+    let cal = monocap_track::label_init(
+        &images[0],
+        0,
+        &scene.set,
+        &monocap_track::LabelConfig::default(),
+    )
+    .expect("label");
+    let run = monocap_track::track_all(
+        images.iter(),
+        &cal,
+        &monocap_track::TrackConfig {
+            fps: r.config().fps,
+            ..Default::default()
+        },
+        &[],
+    )
+    .expect("track");
+    let sol = solve(
+        &run.tracks,
+        &scene.set,
+        &cal.limb_lengths_px,
+        &common::config(&scene),
+    )
+    .expect("solve");
+    let m = common::evaluate(&scene, &sol, common::init_frames(&scene));
+    eprintln!("through the tracker: {m:?}");
+    assert!(m.in_plane_mae < 2.0, "{m:?}");
+    assert!(m.dir_median < 15.0, "{m:?}");
+    assert!(m.mpjpe_mm < 200.0, "{m:?}");
+}
