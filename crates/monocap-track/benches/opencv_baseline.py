@@ -16,7 +16,8 @@ def main():
     cv2.setNumThreads(1)
 
     def once():
-        m = np.max(rgb, axis=2)  # at least one channel above the threshold
+        r, g, b = cv2.split(rgb)
+        m = cv2.max(cv2.max(r, g), b)  # at least one channel above the threshold
         _, mask = cv2.threshold(m, 128, 255, cv2.THRESH_BINARY)
         return cv2.connectedComponentsWithStats(mask, connectivity=8)
 
@@ -27,7 +28,8 @@ def main():
         once()
     dt = (time.perf_counter() - t0) / reps
     # Threshold + labelling only (the max-channel reduction done once outside the loop).
-    m = np.max(rgb, axis=2)
+    r, g, b = cv2.split(rgb)
+    m = cv2.max(cv2.max(r, g), b)
     t0 = time.perf_counter()
     for _ in range(reps):
         _, mask = cv2.threshold(m, 128, 255, cv2.THRESH_BINARY)

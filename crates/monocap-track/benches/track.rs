@@ -86,6 +86,12 @@ fn bench(c: &mut Criterion) {
         let lost = tracker.help_requests().len();
         assert_eq!(lost, 0, "the bench motion must track cleanly ({name})");
     }
+    // The frame hot in cache, as it is right after decoding: the tracker's own cost.
+    let mut tracker = Tracker::new(cal.clone(), TrackConfig::default());
+    g.bench_function("windowed_hot_frame", |b| {
+        b.iter(|| black_box(tracker.step(black_box(&f0))[0].x))
+    });
+    println!("windowed_hot_frame: search paths {:?}", tracker.stats());
     g.finish();
     opencv_baseline(&f0);
 }

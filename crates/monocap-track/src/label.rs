@@ -557,6 +557,26 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn user_fixed_colours_make_the_classes_and_gate_the_labels() {
+        let mut set = MarkerSet::upper7();
+        let cols = set.colours();
+        for (m, c) in set.markers.iter_mut().zip(&cols) {
+            m.colour = Some(*c);
+        }
+        let (im, _) = tpose(&set, 200.0, 200.0, 210.0);
+        let cal = label_init(&im, 0, &set, &LabelConfig::default()).unwrap();
+        let distinct: std::collections::HashSet<_> = cols.iter().collect();
+        assert_eq!(cal.classes.len(), distinct.len());
+        // Claim a colour nobody wears: labelling must refuse and say which marker.
+        let mut wrong = set.clone();
+        wrong.markers[0].colour = Some(monocap_core::Colour::rgb(0, 255, 255));
+        let e = label_init(&im, 0, &wrong, &LabelConfig::default())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("l_hand") && e.contains("wrong colour"), "{e}");
+    }
+
+    #[test]
     fn user_set_through_limb_graph() {
         let text = r#"
 name = "arm"

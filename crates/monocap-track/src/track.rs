@@ -120,6 +120,10 @@ pub const GATE_GROWTH: f64 = 1.5;
 /// A limb's 2-D length may exceed its init length by this factor (the actor walking toward the
 /// camera) before the assignment pays for it; projection alone only shortens limbs.
 pub const LIMB_STRETCH: f64 = 1.3;
+/// Per frame, a limb measured longer than its believed length moves this fraction of the way
+/// toward the measurement: fast enough to follow an actor walking toward the camera, slow
+/// enough that one wrong pairing cannot open the reach.
+pub const LIMB_GROWTH_RATE: f64 = 0.2;
 /// Penalty weight of a limb stretched beyond [`LIMB_STRETCH`] (per (10 % of its length)²).
 pub const LIMB_PENALTY: f64 = 4.0;
 /// Weight of the colour distance in the assignment (per 0.1 chroma units, squared).
@@ -130,6 +134,9 @@ pub const MISS_COST: f64 = 1e6;
 /// Extra cost for the second and later marker sharing one merged blob, so separate blobs are
 /// preferred whenever they exist.
 pub const SHARE_COST: f64 = 9.0;
+/// Extra cost per frame a marker has been unseen (up to ten frames), so that re-acquiring
+/// markers lose a contested blob to markers tracked up to now.
+pub const UNSEEN_COST_PER_FRAME: f64 = 5.0;
 /// Two same-coloured markers whose swapped assignment costs less than this more than the chosen
 /// one are flagged as a doubtful identity.
 pub const AMBIGUITY_COST: f64 = 1.0;
@@ -502,6 +509,13 @@ impl Tracker {
         let mut pinned = vec![None; n];
         self.claim_pins(pins, &mut pinned);
         let mut result = self.assign(&pred, &sigma, &gate, &reacquire, &pinned, None);
+        // Found in the tight gate by a marker also found last frame: trusted for limb lengths.
+        let confident = |r: &[Option<Match>], tracks: &[MarkerTrack]| -> Vec<bool> {
+            (0..n)
+                .map(|i| tracks[i].missed == 0 && r[i].is_some_and(|m| !m.shared))
+                .collect()
+        };
+        let mut trusted = confident(&result, &self.tracks);
         if !missing(&result, &pinned).is_empty() {
             // Something left its window: look at the whole frame before calling it missing.
             if !full {
@@ -510,6 +524,7 @@ impl Tracker {
                 // Same blobs near every marker as in the windows, so the same answer; this
                 // gives it indices into the full-frame list.
                 result = self.assign(&pred, &sigma, &gate, &reacquire, &pinned, None);
+                trusted = confident(&result, &self.tracks);
             }
             // Many markers missed by the same jump (the whole actor dashing sideways): find the
             // common shift and look again with the tight gates around the shifted predictions.
@@ -692,6 +707,32 @@ impl Tracker {
                 done[i] = true;
             }
         }
+        // Limbs seen longer than believed (the actor nearer the camera, an init pose that
+        // foreshortened them): let the reach grow toward what is measured.
+        for l in 0..self.calib.marker_set.limbs.len() {
+            let limb = self.calib.marker_set.limbs[l];
+            let (a, b) = (limb.parent, limb.child);
+            if !(trusted[a]
+                && trusted[b]
+                && result[a].is_some_and(|m| !m.shared)
+                && result[b].is_some_and(|m| !m.shared))
+            {
+                continue;
+            }
+            let obs = (self.out[a].x - self.out[b].x).hypot(self.out[a].y - self.out[b].y);
+            let len = self.neighbours[a]
+                .iter()
+                .find(|e| e.0 == b)
+                .map_or(0.0, |e| e.1);
+            if obs > len {
+                let new = len + LIMB_GROWTH_RATE * (obs - len);
+                for (from, to) in [(a, b), (b, a)] {
+                    for e in self.neighbours[from].iter_mut().filter(|e| e.0 == to) {
+                        e.1 = new;
+                    }
+                }
+            }
+        }
         self.flag_doubts(frame, &result, &pred, &sigma);
         &self.out
     }
@@ -840,6 +881,9 @@ impl Tracker {
                     if s > 0 {
                         cst += SHARE_COST * s as f64;
                     }
+                    // A marker unseen for a while yields a contested blob to one that was
+                    // tracked up to now: its own gate is wide and its guess is weak.
+                    cst += UNSEEN_COST_PER_FRAME * self.tracks[i].missed.min(10) as f64;
                     // Limb reach is a hard rule for the wide stage and for markers already
                     // unseen (their gates have grown); a soft cost for markers tracked last frame.
                     let strict = strict || reacquire[i] || self.tracks[i].missed > 0;
