@@ -40,7 +40,9 @@ fn counted<T>(f: impl FnOnce() -> T) -> (T, usize, usize) {
 
 #[test]
 fn parsing_cmu_01_03_allocates_per_frame_not_per_token() {
-    let Some(dir) = common::bvh_dir() else { return };
+    let Some(dir) = monocap_testkit::shared_data("bvh") else {
+        return;
+    };
     let text = std::fs::read_to_string(dir.join("cmu_01_03.bvh")).expect("read cmu_01_03.bvh");
     let start = std::time::Instant::now();
     let (motion, blocks, bytes) = counted(|| monocap_bvh::parse(&text, "cmu_01_03.bvh"));

@@ -1,8 +1,8 @@
 //! Cross-check against a real importer: Blender's BVH importer (which honours each joint's
 //! Euler order) computed the world positions in tests/data/blender_*.csv with
 //! tests/data/blender_fk.py (Blender 3.4.1, `rotate_mode='NATIVE'`, no axis conversion).
-//! Our forward kinematics must agree. When Blender is installed, the writer's output is also
-//! fed to it live.
+//! Our forward kinematics must agree. When Blender is installed (CI installs it), the writer's
+//! output is also fed to it live.
 //!
 //! six_orders.bvh (hand-built by a short script, random values) has one joint per Euler order
 //! and position channels on a non-root joint (`e`). Its OFFSET is zero on purpose: for
@@ -73,7 +73,9 @@ fn six_orders_match_blender() {
 
 #[test]
 fn cmu_131_matches_blender() {
-    let Some(dir) = common::bvh_dir() else { return };
+    let Some(dir) = monocap_testkit::shared_data("bvh") else {
+        return;
+    };
     let m = monocap_bvh::read(&dir.join("cmu_131_01.bvh")).unwrap_or_else(|e| panic!("{e}"));
     let rows = blender_rows(&data("blender_cmu_131_01.csv"));
     assert_eq!(rows.len(), 5 * 31);
@@ -83,33 +85,18 @@ fn cmu_131_matches_blender() {
 
 #[test]
 fn blender_reads_our_output_live() {
-    // Runs only where Blender is installed (a developer machine); CI relies on the golden files.
-    let probe = std::process::Command::new("blender")
-        .arg("--version")
-        .output();
-    if !probe.is_ok_and(|o| o.status.success()) {
-        eprintln!("note: blender is not installed; skipping the live cross-check");
+    if !monocap_testkit::have_tool("blender", "--version") {
         return;
     }
     // Re-write six_orders.bvh with our writer and let Blender read that file.
     let m = monocap_bvh::read(&data("six_orders.bvh")).unwrap();
-    let dir = tempfile::tempdir().unwrap();
+    let dir = monocap_testkit::temp_dir();
     let bvh = dir.path().join("ours.bvh");
     let csv = dir.path().join("ours.csv");
     monocap_bvh::write_to(&bvh, &m).unwrap();
-    let out = std::process::Command::new("blender")
-        .args(["-b", "--factory-startup", "--python"])
-        .arg(data("blender_fk.py"))
-        .arg("--")
-        .arg(&bvh)
-        .arg(&csv)
-        .arg("0,1,2,3")
-        .output()
-        .expect("run blender");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    monocap_testkit::blender::run_script(
+        &data("blender_fk.py"),
+        [bvh.as_os_str(), csv.as_os_str(), "0,1,2,3".as_ref()],
     );
     let rows = blender_rows(&csv);
     assert_eq!(rows.len(), 4 * 7);

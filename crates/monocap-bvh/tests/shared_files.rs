@@ -3,9 +3,10 @@
 
 mod common;
 
-use common::{assert_same_motion, bvh_dir};
+use common::assert_same_motion;
 use monocap_core::Channel::*;
 use monocap_core::Motion;
+use monocap_testkit::shared_data;
 
 /// Expectations read from the files with grep/awk (not from the parser):
 /// `grep -c -E 'ROOT|JOINT'`, `grep -c 'End Site'`, `grep Frames`, `grep 'Frame Time'`, the
@@ -87,13 +88,15 @@ const FILES: [Expect; 4] = [
 ];
 
 fn load(e: &Expect) -> Option<Motion> {
-    let dir = bvh_dir()?;
+    let dir = shared_data("bvh")?;
     Some(monocap_bvh::read(&dir.join(e.file)).unwrap_or_else(|err| panic!("{err}")))
 }
 
 #[test]
 fn shared_files_parse_with_hand_checked_counts() {
-    let Some(dir) = bvh_dir() else { return };
+    let Some(dir) = shared_data("bvh") else {
+        return;
+    };
     // Every .bvh in the folder must be covered by the table, so a new file cannot slip by.
     let mut names: Vec<String> = std::fs::read_dir(&dir)
         .expect("read the data folder")

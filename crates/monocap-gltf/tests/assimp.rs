@@ -1,7 +1,7 @@
 //! assimp (package assimp-utils) loads take.glb and take.bvh written by monocap with the
-//! expected node count, animation count, channel count and duration. `assimp info` gives the
-//! counts; `assimp dump` (its XML scene dump) gives the node names and the animation's
-//! duration and ticks per second. Skipped with a note when assimp is absent.
+//! expected node count, animation count, channel count and duration, as monocap-testkit's
+//! assimp view reads them (`assimp info` for the counts, `assimp dump` for node names and the
+//! animation's duration). Skipped with a note when assimp is absent.
 //!
 //! The BVH half lives here because monocap-bvh's own tests do not run assimp.
 
@@ -9,87 +9,24 @@ mod common;
 
 use monocap_core::Motion;
 use monocap_gltf::{GlbOptions, write_glb_to};
-use std::path::Path;
-use std::process::Command;
+use monocap_testkit::assimp::{AssimpView, view as assimp_view};
 
 /// Relative tolerance on the duration: assimp's dump prints 7 significant digits, glTF key
 /// times are f32 and BVH frame times are written with a few decimals.
 const DURATION_REL_TOL: f64 = 1e-5;
 
-/// The numbers assimp reports for one file.
-#[derive(Debug)]
-struct AssimpView {
-    nodes: usize,
-    meshes: usize,
-    animations: usize,
-    bones: usize,
-    channels: usize,
-    node_names: Vec<String>,
-    duration_s: f64,
-    info: String,
-}
-
-fn field(info: &str, key: &str) -> usize {
-    info.lines()
-        .find_map(|l| l.trim().strip_prefix(key))
-        .and_then(|v| v.trim().parse().ok())
-        .unwrap_or_else(|| panic!("assimp info has no {key:?} line:\n{info}"))
-}
-
-fn attr(line: &str, name: &str) -> String {
-    let pat = format!("{name}=\"");
-    let start = line.find(&pat).map(|i| i + pat.len()).expect(name);
-    let end = line[start..].find('"').expect("closing quote") + start;
-    line[start..end].to_string()
-}
-
-fn assimp_view(file: &Path) -> AssimpView {
-    let raw = common::run(Command::new("assimp").arg("info").arg(file));
-    // Keep the summary, not the progress percentages or the node listing.
-    let info: String = raw
-        .lines()
-        .take_while(|l| !l.starts_with("Named Animations"))
-        .filter(|l| !l.trim_end().ends_with('%'))
-        .collect::<Vec<_>>()
-        .join("\n");
-    let xml_path = file.with_extension("assxml");
-    common::run(Command::new("assimp").arg("dump").arg(file).arg(&xml_path));
-    let xml = std::fs::read_to_string(&xml_path).unwrap();
-    let node_names = xml
-        .lines()
-        .filter(|l| l.trim_start().starts_with("<Node name="))
-        .map(|l| attr(l, "name"))
-        .collect();
-    let anim = xml
-        .lines()
-        .find(|l| l.trim_start().starts_with("<Animation "))
-        .unwrap_or_else(|| panic!("no <Animation> in the dump of {}", file.display()));
-    let duration: f64 = attr(anim, "duration").parse().unwrap();
-    let ticks: f64 = attr(anim, "tick_cnt").parse().unwrap();
-    AssimpView {
-        nodes: field(&info, "Nodes:"),
-        meshes: field(&info, "Meshes:"),
-        animations: field(&info, "Animations:"),
-        bones: field(&info, "Bones:"),
-        channels: field(&info, "Animation Channels:"),
-        node_names,
-        duration_s: duration / ticks,
-        info,
-    }
-}
-
 fn assert_duration(v: &AssimpView, m: &Motion, what: &str) {
     let expected = m.duration();
-    let rel = (v.duration_s - expected).abs() / expected;
+    let rel = (v.duration_s() - expected).abs() / expected;
     assert!(
         rel < DURATION_REL_TOL,
         "{what}: assimp duration {} s, expected {expected} s",
-        v.duration_s
+        v.duration_s()
     );
 }
 
 fn check_glb(m: &Motion, scale: f64, what: &str) {
-    let dir = common::temp_dir();
+    let dir = monocap_testkit::temp_dir();
     let file = dir.path().join("take.glb");
     let options = GlbOptions {
         scale,
@@ -97,7 +34,7 @@ fn check_glb(m: &Motion, scale: f64, what: &str) {
     };
     write_glb_to(&file, m, "take", &options).unwrap();
     let v = assimp_view(&file);
-    eprintln!("{what} (glb), assimp info:\n{}", v.info);
+    eprintln!("{what} (glb), assimp info:\n{}", v.info.text);
     let n = m.skeleton.len();
     // Joints + the skinned mesh's node + the "ROOT" node assimp adds above a scene with
     // two root nodes.
@@ -118,18 +55,18 @@ fn check_glb(m: &Motion, scale: f64, what: &str) {
 
 #[test]
 fn assimp_loads_our_glb_of_a_real_clip() {
-    if !common::have_tool("assimp", "version") {
+    if !monocap_testkit::have_tool("assimp", "version") {
         return;
     }
     let Some(m) = common::cmu_window() else {
         return;
     };
-    check_glb(&m, common::CMU_METRES_PER_UNIT, "cmu_01_01 window");
+    check_glb(&m, monocap_testkit::CMU_METRES_PER_UNIT, "cmu_01_01 window");
 }
 
 #[test]
 fn assimp_loads_our_glb_of_a_hand_made_motion() {
-    if !common::have_tool("assimp", "version") {
+    if !monocap_testkit::have_tool("assimp", "version") {
         return;
     }
     check_glb(&common::hand_made(), 1.0, "hand-made");
@@ -137,17 +74,17 @@ fn assimp_loads_our_glb_of_a_hand_made_motion() {
 
 #[test]
 fn assimp_loads_our_bvh_of_a_real_clip() {
-    if !common::have_tool("assimp", "version") {
+    if !monocap_testkit::have_tool("assimp", "version") {
         return;
     }
     let Some(m) = common::cmu_window() else {
         return;
     };
-    let dir = common::temp_dir();
+    let dir = monocap_testkit::temp_dir();
     let file = dir.path().join("take.bvh");
     monocap_bvh::write_to(&file, &m).unwrap();
     let v = assimp_view(&file);
-    eprintln!("cmu_01_01 window (bvh), assimp info:\n{}", v.info);
+    eprintln!("cmu_01_01 window (bvh), assimp info:\n{}", v.info.text);
     let n = m.skeleton.len();
     let ends = m
         .skeleton

@@ -2,7 +2,7 @@
 //! every joint's world rotation and world position at several frames of a real CMU clip must
 //! match monocap's own forward kinematics within 0.5° (and 1 mm for glTF's metres).
 //!
-//! What is compared (tests/blender/pose_dump.py computes it inside Blender): for each bone,
+//! What is compared (monocap-testkit's scripts/pose_dump.py computes it inside Blender): for each bone,
 //! `pose world × rest world⁻¹`, which cancels the constant rest correction Blender gives bones
 //! so they point at a child, leaving the joint's world rotation away from its rest orientation;
 //! monocap's rest orientation is the identity, so that is exactly monocap's world rotation. Both
@@ -14,78 +14,23 @@
 mod common;
 
 use monocap_core::Motion;
-use monocap_core::glam::{DQuat, DVec3};
+use monocap_core::glam::DQuat;
 use monocap_core::rotation::angle_between;
 use monocap_gltf::{GlbOptions, write_glb_to};
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use monocap_testkit::blender::{self, PoseRow};
 
 /// The tolerance for world rotations read back from Blender.
 const ROTATION_TOL_DEG: f64 = 0.5;
 /// glTF positions (metres): Blender works in f32 and the script prints 7 decimals.
 const GLB_POSITION_TOL_M: f64 = 1e-3;
 /// BVH positions (CMU units ≈ 5.6 cm): the same 1 mm, in those units.
-const BVH_POSITION_TOL_UNITS: f64 = 1e-3 / common::CMU_METRES_PER_UNIT;
+const BVH_POSITION_TOL_UNITS: f64 = 1e-3 / monocap_testkit::CMU_METRES_PER_UNIT;
 /// Frames of the CMU window checked: the ends and two in between.
 const FRAMES: [usize; 4] = [0, 17, 31, 59];
 
-struct Row {
-    frame: usize,
-    bone: String,
-    rotation: DQuat,
-    head: DVec3,
-}
-
-/// Runs pose_dump.py on `file` in Blender and returns its rows.
-fn blender_pose(kind: &str, file: &Path, fps: u32) -> Vec<Row> {
-    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/blender/pose_dump.py");
-    let frames: Vec<String> = FRAMES.iter().map(|f| f.to_string()).collect();
-    let out = Command::new("blender")
-        .args([
-            "-b",
-            "--factory-startup",
-            "--python-exit-code",
-            "1",
-            "--python",
-        ])
-        .arg(&script)
-        .arg("--")
-        .arg(kind)
-        .arg(file)
-        .arg(frames.join(","))
-        .arg(fps.to_string())
-        .output()
-        .unwrap_or_else(|e| panic!("run blender: {e}"));
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    if stdout.contains("No module named 'numpy'") || stderr.contains("No module named 'numpy'") {
-        panic!("Blender's glTF importer needs NumPy: install python3-numpy");
-    }
-    assert!(out.status.success(), "blender failed:\n{stdout}\n{stderr}");
-    let body = stdout
-        .split_once("BEGIN\n")
-        .and_then(|(_, rest)| rest.split_once("END"))
-        .map(|(b, _)| b)
-        .unwrap_or_else(|| panic!("no BEGIN/END block in Blender's output:\n{stdout}"));
-    body.lines()
-        .skip(1)
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            assert_eq!(f.len(), 9, "{l}");
-            let v = |i: usize| -> f64 { f[i].parse().unwrap_or_else(|_| panic!("{l}")) };
-            Row {
-                frame: f[0].parse().unwrap(),
-                bone: f[1].to_string(),
-                rotation: DQuat::from_xyzw(v(3), v(4), v(5), v(2)),
-                head: DVec3::new(v(6), v(7), v(8)),
-            }
-        })
-        .collect()
-}
-
 /// Compares Blender's rows with monocap's FK (positions times `scale`); returns the worst
 /// rotation (degrees) and position differences.
-fn compare(m: &Motion, rows: &[Row], scale: f64, pos_tol: f64, what: &str) -> (f64, f64) {
+fn compare(m: &Motion, rows: &[PoseRow], scale: f64, pos_tol: f64, what: &str) -> (f64, f64) {
     let n = m.skeleton.len();
     assert_eq!(
         rows.len(),
@@ -141,36 +86,36 @@ fn fps(m: &Motion) -> u32 {
 
 #[test]
 fn blender_imports_our_glb_with_monocaps_world_rotations() {
-    if !common::have_tool("blender", "--version") {
+    if !monocap_testkit::have_tool("blender", "--version") {
         return;
     }
     let Some(m) = common::cmu_window() else {
         return;
     };
-    let dir = common::temp_dir();
+    let dir = monocap_testkit::temp_dir();
     let file = dir.path().join("take.glb");
-    let scale = common::CMU_METRES_PER_UNIT;
+    let scale = monocap_testkit::CMU_METRES_PER_UNIT;
     let options = GlbOptions {
         scale,
         key_frames: None,
     };
     write_glb_to(&file, &m, "take", &options).unwrap();
-    let rows = blender_pose("glb", &file, fps(&m));
+    let rows = blender::pose("glb", &file, &FRAMES, fps(&m));
     compare(&m, &rows, scale, GLB_POSITION_TOL_M, "take.glb in Blender");
 }
 
 #[test]
 fn blender_imports_our_bvh_with_monocaps_world_rotations() {
-    if !common::have_tool("blender", "--version") {
+    if !monocap_testkit::have_tool("blender", "--version") {
         return;
     }
     let Some(m) = common::cmu_window() else {
         return;
     };
-    let dir = common::temp_dir();
+    let dir = monocap_testkit::temp_dir();
     let file = dir.path().join("take.bvh");
     monocap_bvh::write_to(&file, &m).unwrap();
-    let rows = blender_pose("bvh", &file, fps(&m));
+    let rows = blender::pose("bvh", &file, &FRAMES, fps(&m));
     compare(
         &m,
         &rows,

@@ -304,13 +304,13 @@ fn real_cmu_clip_round_trips_through_the_gltf_crate() {
         &m,
         "cmu_01_01",
         &GlbOptions {
-            scale: common::CMU_METRES_PER_UNIT,
+            scale: monocap_testkit::CMU_METRES_PER_UNIT,
             key_frames: None,
         },
     )
     .unwrap();
     let keys = vec![(0..m.frames.len()).collect::<Vec<_>>(); m.skeleton.len()];
-    check(&m, common::CMU_METRES_PER_UNIT, &bytes, &keys);
+    check(&m, monocap_testkit::CMU_METRES_PER_UNIT, &bytes, &keys);
     eprintln!(
         "cmu_01_01 window: {} joints, {} frames, {} bytes",
         m.skeleton.len(),
@@ -395,7 +395,7 @@ fn bad_inputs_are_refused_with_a_reason() {
 #[test]
 fn write_glb_to_replaces_the_file_whole() {
     let m = common::hand_made();
-    let dir = common::temp_dir();
+    let dir = monocap_testkit::temp_dir();
     let path = dir.path().join("take.glb");
     std::fs::write(&path, b"old").unwrap();
     monocap_gltf::write_glb_to(&path, &m, "take", &GlbOptions::default()).unwrap();

@@ -1,4 +1,4 @@
-//! The Khronos glTF validator (npm package gltf-validator, run through tests/validate.cjs)
+//! The Khronos glTF validator (npm package gltf-validator, run by monocap-testkit)
 //! reports no errors and no warnings on files written from a real CMU clip and from a small
 //! hand-made motion. Skipped with a note when node or the package is absent
 //! (CI installs it: `npm install -g gltf-validator`).
@@ -6,59 +6,11 @@
 mod common;
 
 use monocap_gltf::{GlbOptions, write_glb_to};
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use monocap_testkit::gltf_validator::validate;
 
-/// Where `npm install -g` put packages, for NODE_PATH (require() does not look there itself).
-fn npm_global_root() -> Option<String> {
-    let out = Command::new("npm").args(["root", "-g"]).output().ok()?;
-    out.status
-        .success()
-        .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
-}
-
-/// The validator's report for one file, or `None` (with a note) when it cannot run here.
-fn validate(file: &Path) -> Option<serde_json::Value> {
-    if !common::have_tool("node", "--version") {
-        return None;
-    }
-    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/validate.cjs");
-    let mut cmd = Command::new("node");
-    cmd.arg(&script).arg(file);
-    if let Some(root) = npm_global_root() {
-        let path = match std::env::var("NODE_PATH") {
-            Ok(p) if !p.is_empty() => format!("{root}:{p}"),
-            _ => root,
-        };
-        cmd.env("NODE_PATH", path);
-    }
-    let out = cmd.output().unwrap_or_else(|e| panic!("run node: {e}"));
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    if !out.status.success() && stderr.contains("Cannot find module 'gltf-validator'") {
-        eprintln!("note: npm package gltf-validator is not installed; skipping this test");
-        return None;
-    }
-    assert!(out.status.success(), "validate.cjs failed: {stderr}");
-    Some(serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("report: {e}")))
-}
-
-/// Asserts a clean report and prints its summary.
+/// Asserts a clean report (no errors, no warnings) of a skinned file with one animation.
 fn assert_clean(report: &serde_json::Value, what: &str) {
-    let issues = &report["issues"];
-    eprintln!(
-        "{what}: validator {} — errors {}, warnings {}, infos {}, hints {}; {} vertices, {} \
-         triangles, {} animation(s)",
-        report["validatorVersion"],
-        issues["numErrors"],
-        issues["numWarnings"],
-        issues["numInfos"],
-        issues["numHints"],
-        report["info"]["totalVertexCount"],
-        report["info"]["totalTriangleCount"],
-        report["info"]["animationCount"],
-    );
-    assert_eq!(issues["numErrors"], 0, "{what}: {:#}", issues["messages"]);
-    assert_eq!(issues["numWarnings"], 0, "{what}: {:#}", issues["messages"]);
+    monocap_testkit::gltf_validator::assert_clean(report, what);
     assert_eq!(report["info"]["animationCount"], 1);
     assert_eq!(report["info"]["hasSkins"], true);
 }
@@ -68,10 +20,10 @@ fn validator_accepts_a_real_cmu_clip() {
     let Some(m) = common::cmu_window() else {
         return;
     };
-    let dir = common::temp_dir();
+    let dir = monocap_testkit::temp_dir();
     let file = dir.path().join("cmu_01_01.glb");
     let options = GlbOptions {
-        scale: common::CMU_METRES_PER_UNIT,
+        scale: monocap_testkit::CMU_METRES_PER_UNIT,
         key_frames: None,
     };
     write_glb_to(&file, &m, "cmu_01_01", &options).unwrap();
@@ -83,7 +35,7 @@ fn validator_accepts_a_real_cmu_clip() {
 #[test]
 fn validator_accepts_a_hand_made_motion_with_key_lists() {
     let m = common::hand_made();
-    let dir = common::temp_dir();
+    let dir = monocap_testkit::temp_dir();
     let last = m.frames.len() - 1;
     for (name, keys) in [
         ("every_frame.glb", None),
@@ -129,7 +81,7 @@ fn validator_catches_a_broken_file() {
         let v = f32::from_le_bytes(bytes[i..i + 4].try_into().unwrap()) * 2.0;
         bytes[i..i + 4].copy_from_slice(&v.to_le_bytes());
     }
-    let dir = common::temp_dir();
+    let dir = monocap_testkit::temp_dir();
     let file = dir.path().join("broken.glb");
     std::fs::write(&file, &bytes).unwrap();
     let Some(report) = validate(&file) else {
@@ -170,7 +122,7 @@ fn validator_accepts_edge_cases() {
             })
             .collect(),
     };
-    let dir = common::temp_dir();
+    let dir = monocap_testkit::temp_dir();
     for (name, m) in [("one_frame.glb", one_frame), ("lone_joint.glb", lone)] {
         let file = dir.path().join(name);
         write_glb_to(&file, &m, "edge", &GlbOptions::default()).unwrap();

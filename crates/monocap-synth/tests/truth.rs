@@ -1,17 +1,6 @@
 //! The renderer's ground truth agrees with its pixels: every later accuracy figure rests on it.
 
 use monocap_synth::{Renderer, scenes};
-use std::path::PathBuf;
-
-fn bvh_dir() -> Option<PathBuf> {
-    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/bvh");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!("skipping: {} is absent", d.display());
-        None
-    }
-}
 
 /// Chroma (max - min channel): zero on the grey body and background, proportional to marker
 /// coverage at anti-aliased edges, so it is the right weight for a marker's pixel centroid.
@@ -20,7 +9,7 @@ fn chroma(p: &[u8]) -> f64 {
 }
 
 fn renderer(scene: &str, set: &str, seconds: f64) -> Option<Renderer> {
-    let dir = bvh_dir()?;
+    let dir = monocap_testkit::shared_data("bvh")?;
     let s = scenes::scene(scene, set, &dir).unwrap();
     let mut cfg = s.config;
     cfg.duration_s = Some(seconds);
@@ -162,7 +151,9 @@ fn occlusion_scene_hides_markers_behind_the_body() {
 
 #[test]
 fn renders_are_reproducible_and_noise_follows_the_seed() {
-    let Some(dir) = bvh_dir() else { return };
+    let Some(dir) = monocap_testkit::shared_data("bvh") else {
+        return;
+    };
     let s = scenes::scene("noise_blur", "full12", &dir).unwrap();
     let mut cfg = s.config.clone();
     cfg.duration_s = Some(0.5);

@@ -3,7 +3,7 @@
 # world space, as CSV on stdout between BEGIN/END lines. Run as
 #   blender -b --factory-startup --python pose_dump.py -- KIND FILE FRAMES FPS
 # KIND is glb or bvh; FRAMES are 0-based take frame indices, comma-separated; FPS the take's
-# frame rate (integer). Used by tests/blender.rs.
+# frame rate (integer). Used by monocap-testkit (src/blender.rs).
 #
 # Why "relative to rest": Blender's bones point along their own Y axis towards a child, so a
 # bone's matrix is joint frame × a constant correction C. pose_world × rest_world⁻¹ =

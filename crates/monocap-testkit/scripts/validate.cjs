@@ -1,5 +1,5 @@
 // Runs the Khronos glTF validator (npm package gltf-validator) on one file and prints its
-// report as JSON on stdout. Used by tests/validator.rs; NODE_PATH must reach the package
+// report as JSON on stdout. Used by monocap-testkit (src/gltf_validator.rs); NODE_PATH must reach the package
 // (the test sets it to `npm root -g`). Exit code 2 when the validator itself could not run.
 const fs = require('fs');
 const validator = require('gltf-validator');

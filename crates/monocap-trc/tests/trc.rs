@@ -5,7 +5,6 @@
 
 use monocap_core::glam::DVec3;
 use monocap_trc::{METADATA_KEYS, TrcData, TrcError, Units, parse, read, write, write_to};
-use std::path::PathBuf;
 
 /// Half of the last printed digit (1e-6 m, or 1e-3 mm = 1e-6 m), plus f64 rounding.
 const PRINTED_HALF_ULP_M: f64 = 0.5e-6 + 1e-12;
@@ -103,15 +102,10 @@ fn output_satisfies_opensims_reader_rules() {
 }
 
 fn cmu_joints(units: Units) -> Option<TrcData> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/bvh");
-    if !dir.is_dir() {
-        eprintln!("note: {} is absent; skipping this test", dir.display());
-        return None;
-    }
+    let dir = monocap_testkit::shared_data("bvh")?;
     let mut m = monocap_bvh::read(&dir.join("cmu_131_01.bvh")).unwrap_or_else(|e| panic!("{e}"));
     m.frames.truncate(240);
-    // CMU units are inches / 0.45.
-    let mut d = TrcData::from_motion(&m, 0.0254 / 0.45, units);
+    let mut d = TrcData::from_motion(&m, monocap_testkit::CMU_METRES_PER_UNIT, units);
     // Knock out some markers (a different set each frame), including the last column.
     let n = d.markers.len();
     for (f, row) in d.frames.iter_mut().enumerate() {

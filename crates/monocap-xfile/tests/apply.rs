@@ -4,6 +4,8 @@
 
 mod common;
 
+use monocap_testkit::assimp;
+
 use monocap_core::glam::{DMat4, DQuat, DVec3};
 use monocap_core::rotation::angle_between;
 use monocap_core::{Motion, Pose};
@@ -27,8 +29,8 @@ const ASSIMP_DEGREES: f64 = 0.5;
 const ASSIMP_POSITION: f64 = 1e-3;
 
 fn inputs(frames: usize) -> Option<(std::path::PathBuf, Motion)> {
-    let x = common::data_dir("x")?;
-    let bvh = common::data_dir("bvh")?;
+    let x = monocap_testkit::shared_data("x")?;
+    let bvh = monocap_testkit::shared_data("bvh")?;
     Some((x, common::read_bvh(&bvh.join("cmu_01_01.bvh"), frames)))
 }
 
@@ -269,7 +271,7 @@ fn bad_maps_are_reported() {
 #[test]
 fn assimp_loads_the_applied_characters_with_the_originals_meshes_and_bones() {
     let Some((dir, m)) = inputs(24) else { return };
-    if common::assimp().is_none() {
+    if !monocap_testkit::have_tool("assimp", "version") {
         return;
     }
     let tmp = tempfile::tempdir().unwrap();
@@ -285,26 +287,22 @@ fn assimp_loads_the_applied_characters_with_the_originals_meshes_and_bones() {
         let applied = apply(&character, &m, &map, "take").unwrap();
         let out = tmp.path().join(format!("applied_{file}"));
         applied.write(&out).unwrap();
-        let a = common::assimp_info(&dir.join(file));
-        let b = common::assimp_info(&out);
+        let a = assimp::info(&dir.join(file));
+        let b = assimp::info(&out);
         for key in ["Nodes", "Meshes", "Bones", "Vertices", "Faces"] {
-            assert_eq!(
-                common::info_value(&a, key),
-                common::info_value(&b, key),
-                "{file} {key}"
-            );
+            assert_eq!(a.value(key), b.value(key), "{file} {key}");
         }
-        let before: usize = common::info_value(&a, "Animations").parse().unwrap();
+        let before: usize = a.value("Animations").parse().unwrap();
+        assert_eq!(b.value("Animations"), (before + 1).to_string(), "{file}");
+        let dump = assimp::dump(&out);
+        let last = dump.animations.last().unwrap();
+        assert_eq!(last.name, "take");
+        // 24 frames at 120 fps in 4800 ticks per second: the last key is at 23 × 40 ticks.
         assert_eq!(
-            common::info_value(&b, "Animations"),
-            (before + 1).to_string(),
+            (last.duration, last.ticks_per_second),
+            (920.0, 4800.0),
             "{file}"
         );
-        let dump = common::assimp_dump(&out);
-        let (name, duration, tps) = dump.animations.last().unwrap();
-        assert_eq!(name, "take");
-        // 24 frames at 120 fps in 4800 ticks per second: the last key is at 23 × 40 ticks.
-        assert_eq!((*duration, *tps), (920.0, 4800.0), "{file}");
         // assimp's world transforms of the driven frames (right-handed, from its own reading
         // of the matrices and keys) against ours (left-handed, mirrored back).
         let frames = character.frames();
@@ -407,7 +405,10 @@ fn aligned_rest_directions_make_each_bone_point_like_the_actors() {
 
 #[test]
 fn the_max_friendly_cmu_rig_has_its_own_built_in_map() {
-    let (Some(x), Some(b)) = (common::data_dir("x"), common::data_dir("bvh")) else {
+    let (Some(x), Some(b)) = (
+        monocap_testkit::shared_data("x"),
+        monocap_testkit::shared_data("bvh"),
+    ) else {
         return;
     };
     let m = common::read_bvh(&b.join("cmu_131_01.bvh"), 10);

@@ -4,6 +4,8 @@
 
 mod common;
 
+use monocap_testkit::assimp;
+
 use monocap_xfile::{Encoding, XFile};
 
 /// What one file holds. Frame, mesh and animation counts come from grepping the text files
@@ -145,7 +147,7 @@ const EXPECTED: &[Expected] = &[
 
 #[test]
 fn every_file_loads_with_the_expected_counts() {
-    let Some(dir) = common::data_dir("x") else {
+    let Some(dir) = monocap_testkit::shared_data("x") else {
         return;
     };
     for e in EXPECTED {
@@ -201,7 +203,7 @@ fn every_file_loads_with_the_expected_counts() {
 
 #[test]
 fn specific_values_match_the_files() {
-    let Some(dir) = common::data_dir("x") else {
+    let Some(dir) = monocap_testkit::shared_data("x") else {
         return;
     };
     // anim_test.x: the first rotation key of pCylinder1 is `1;4;-1.000000,0,0,0;;` (line
@@ -253,7 +255,7 @@ fn specific_values_match_the_files() {
 
 #[test]
 fn the_three_cube_encodings_give_identical_meshes() {
-    let Some(dir) = common::data_dir("x") else {
+    let Some(dir) = monocap_testkit::shared_data("x") else {
         return;
     };
     let text = XFile::read(dir.join("test_cube_text.x")).unwrap();
@@ -296,7 +298,7 @@ fn the_three_cube_encodings_give_identical_meshes() {
 
 #[test]
 fn out_of_range_skin_weights_fail_with_the_named_problem() {
-    let Some(dir) = common::data_dir("x") else {
+    let Some(dir) = monocap_testkit::shared_data("x") else {
         return;
     };
     let e = XFile::read(dir.join("malformed_skinweights_oob.x"))
@@ -313,7 +315,7 @@ fn out_of_range_skin_weights_fail_with_the_named_problem() {
 
 #[test]
 fn every_file_round_trips_through_the_text_writer() {
-    let Some(dir) = common::data_dir("x") else {
+    let Some(dir) = monocap_testkit::shared_data("x") else {
         return;
     };
     for &Expected { name, .. } in EXPECTED {
@@ -329,7 +331,7 @@ fn every_file_round_trips_through_the_text_writer() {
 
 #[test]
 fn writing_goes_through_a_temporary_name() {
-    let Some(dir) = common::data_dir("x") else {
+    let Some(dir) = monocap_testkit::shared_data("x") else {
         return;
     };
     let x = XFile::read(dir.join("test_cube_binary.x")).unwrap();
@@ -344,10 +346,10 @@ fn writing_goes_through_a_temporary_name() {
 
 #[test]
 fn assimp_reads_our_rewrites_with_the_originals_counts() {
-    let Some(dir) = common::data_dir("x") else {
+    let Some(dir) = monocap_testkit::shared_data("x") else {
         return;
     };
-    if common::assimp().is_none() {
+    if !monocap_testkit::have_tool("assimp", "version") {
         return;
     }
     let tmp = tempfile::tempdir().unwrap();
@@ -361,8 +363,8 @@ fn assimp_reads_our_rewrites_with_the_originals_counts() {
         let x = XFile::read(dir.join(name)).unwrap();
         let out = tmp.path().join(format!("re_{name}"));
         x.write(&out).unwrap();
-        let a = common::assimp_info(&dir.join(name));
-        let b = common::assimp_info(&out);
+        let a = assimp::info(&dir.join(name));
+        let b = assimp::info(&out);
         for key in [
             "Nodes",
             "Meshes",
@@ -371,11 +373,7 @@ fn assimp_reads_our_rewrites_with_the_originals_counts() {
             "Faces",
             "Bones",
         ] {
-            assert_eq!(
-                common::info_value(&a, key),
-                common::info_value(&b, key),
-                "{name} {key}"
-            );
+            assert_eq!(a.value(key), b.value(key), "{name} {key}");
         }
     }
 }

@@ -8,7 +8,7 @@ use monocap_xfile::{MAX_DEPTH, XFile};
 
 #[test]
 fn truncated_and_corrupted_files_give_errors_not_panics() {
-    let Some(dir) = common::data_dir("x") else {
+    let Some(dir) = monocap_testkit::shared_data("x") else {
         return;
     };
     for name in [
@@ -39,7 +39,7 @@ fn truncated_and_corrupted_files_give_errors_not_panics() {
 
 #[test]
 fn errors_name_line_or_byte_offset() {
-    let Some(dir) = common::data_dir("x") else {
+    let Some(dir) = monocap_testkit::shared_data("x") else {
         return;
     };
     let data = std::fs::read(dir.join("test_cube_binary.x")).unwrap();

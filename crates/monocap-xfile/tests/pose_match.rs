@@ -11,7 +11,10 @@ use monocap_xfile::{FrameInfo, JointMap, XFile};
 
 #[test]
 fn bcn_bind_pose_matches_the_cmu_rest_pose() {
-    let (Some(x), Some(b)) = (common::data_dir("x"), common::data_dir("bvh")) else {
+    let (Some(x), Some(b)) = (
+        monocap_testkit::shared_data("x"),
+        monocap_testkit::shared_data("bvh"),
+    ) else {
         return;
     };
     let m = common::read_bvh(&b.join("cmu_01_01.bvh"), 1);

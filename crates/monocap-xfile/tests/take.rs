@@ -4,6 +4,8 @@
 
 mod common;
 
+use monocap_testkit::assimp;
+
 use monocap_core::glam::{DQuat, DVec3};
 use monocap_core::rotation::angle_between;
 use monocap_core::{Channel, Joint, Motion, Pose, Skeleton};
@@ -17,7 +19,7 @@ const QUAT_TOLERANCE: f64 = 1e-6;
 const ASSIMP_DEGREES: f64 = 0.5;
 
 fn cmu(frames: usize) -> Option<Motion> {
-    let dir = common::data_dir("bvh")?;
+    let dir = monocap_testkit::shared_data("bvh")?;
     Some(common::read_bvh(&dir.join("cmu_01_01.bvh"), frames))
 }
 
@@ -189,7 +191,7 @@ fn key_frame_lists_are_honoured_and_checked() {
 #[test]
 fn assimp_sees_the_take_as_monocap_does() {
     let Some(m) = cmu(24) else { return };
-    if common::assimp().is_none() {
+    if !monocap_testkit::have_tool("assimp", "version") {
         return;
     }
     let tmp = tempfile::tempdir().unwrap();
@@ -199,20 +201,17 @@ fn assimp_sees_the_take_as_monocap_does() {
         write_take(&m, "take", &TakeOptions::default()).unwrap(),
     )
     .unwrap();
-    let info = common::assimp_info(&path);
+    let info = assimp::info(&path);
     // assimp's nodes: the scene frame, one per joint, the body frame.
-    assert_eq!(
-        common::info_value(&info, "Nodes"),
-        (m.skeleton.len() + 2).to_string()
-    );
-    assert_eq!(common::info_value(&info, "Animations"), "1");
-    assert_eq!(common::info_value(&info, "Meshes"), "1");
-    let dump = common::assimp_dump(&path);
+    assert_eq!(info.value("Nodes"), (m.skeleton.len() + 2).to_string());
+    assert_eq!(info.value("Animations"), "1");
+    assert_eq!(info.value("Meshes"), "1");
+    let dump = assimp::dump(&path);
     assert_eq!(dump.animations.len(), 1);
-    let (_, duration, tps) = &dump.animations[0];
+    let anim = &dump.animations[0];
     // Duration in ticks: the last key is frame 23; 120 ticks per second.
-    assert_eq!(*duration, 23.0);
-    assert_eq!(*tps, 120.0);
+    assert_eq!(anim.duration, 23.0);
+    assert_eq!(anim.ticks_per_second, 120.0);
     // assimp's local rotations (right-handed after its MakeLeftHanded step, printed x y z w)
     // composed down the chain give each joint's world rotation; compare with monocap's FK.
     let mut worst: f64 = 0.0;
@@ -220,7 +219,7 @@ fn assimp_sees_the_take_as_monocap_does() {
         let fk = m.skeleton.world_transforms(&m.frames[f]);
         let mut world: Vec<DQuat> = Vec::new();
         for (j, joint) in m.skeleton.joints().iter().enumerate() {
-            let ch = &dump.channels[0][&joint.name];
+            let ch = &dump.animations[0].channels[&joint.name];
             let (t, [x, y, z, w]) = ch.rotations[f];
             assert_eq!(t, f as f64);
             let local = DQuat::from_xyzw(x, y, z, w).normalize();
@@ -238,7 +237,7 @@ fn assimp_sees_the_take_as_monocap_does() {
             );
         }
         // The root's position track, back in right-handed space.
-        let (_, p) = dump.channels[0][&m.skeleton.joint(0).name].positions[f];
+        let (_, p) = dump.animations[0].channels[&m.skeleton.joint(0).name].positions[f];
         assert!((DVec3::from_array(p) - fk[0].position).length() < 1e-3);
     }
     println!("assimp vs monocap FK: worst world-rotation difference {worst:.4}°");
@@ -247,7 +246,7 @@ fn assimp_sees_the_take_as_monocap_does() {
 #[test]
 fn assimp_sees_outward_faces() {
     let Some(m) = cmu(2) else { return };
-    if common::assimp().is_none() {
+    if !monocap_testkit::have_tool("assimp", "version") {
         return;
     }
     let tmp = tempfile::tempdir().unwrap();
@@ -258,16 +257,11 @@ fn assimp_sees_outward_faces() {
     )
     .unwrap();
     let obj = tmp.path().join("take.obj");
-    let out = std::process::Command::new("assimp")
-        .arg("export")
-        .arg(&path)
-        .arg(&obj)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    monocap_testkit::run(
+        std::process::Command::new("assimp")
+            .arg("export")
+            .arg(&path)
+            .arg(&obj),
     );
     // The signed volume of closed counter-clockwise-outward meshes is positive; each
     // octahedron of length L and half-width wL encloses 2(wL)²L/3.

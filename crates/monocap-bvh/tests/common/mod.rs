@@ -4,23 +4,11 @@
 use monocap_core::Motion;
 use monocap_core::glam::DVec3;
 use monocap_core::rotation::angle_between;
-use std::path::PathBuf;
 
 /// Rotations must survive write→read within this many degrees (the brief's tolerance).
 pub const ROTATION_TOL_DEG: f64 = 1e-6;
 /// World positions must survive write→read within this many skeleton units.
 pub const POSITION_TOL: f64 = 1e-6;
-
-/// The shared real-data folder, or `None` (with a printed note) when it is absent.
-pub fn bvh_dir() -> Option<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/bvh");
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        eprintln!("note: {} is absent; skipping this test", dir.display());
-        None
-    }
-}
 
 /// Asserts that `b` is `a` after a write→read round trip: same hierarchy and frame time,
 /// rotations and world positions (every joint and end site, every frame) within tolerance.

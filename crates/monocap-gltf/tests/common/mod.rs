@@ -1,32 +1,17 @@
-//! Helpers shared by the integration tests: test motions and the tool probes.
+//! Helpers shared by this crate's integration tests: test motions (tools and shared data come
+//! from monocap-testkit).
 #![allow(dead_code)]
 
 use monocap_core::glam::{DQuat, DVec3};
 use monocap_core::{Channel, Joint, Motion, Pose, Skeleton};
-use std::path::{Path, PathBuf};
-use std::process::Command;
 
-/// Metres per unit of the CMU BVH conversion: the CMU ASF files measure lengths in
-/// inches / 0.45, and the cgspeed BVH files keep that unit (hips ≈ 17.9 units ≈ 1.0 m high).
-pub const CMU_METRES_PER_UNIT: f64 = 0.0254 / 0.45;
 /// Frames of the CMU clip the tests use: half a second at 120 fps keeps every importer run
 /// short while still covering real, changing motion.
 pub const CMU_WINDOW: usize = 60;
 
-/// The shared real-data BVH folder, or `None` (with a printed note) when it is absent.
-pub fn bvh_dir() -> Option<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/bvh");
-    if dir.is_dir() {
-        Some(dir)
-    } else {
-        eprintln!("note: {} is absent; skipping this test", dir.display());
-        None
-    }
-}
-
 /// A short window of the real CMU clip 01_01 (31 joints, 120 fps), read with monocap's reader.
 pub fn cmu_window() -> Option<Motion> {
-    let dir = bvh_dir()?;
+    let dir = monocap_testkit::shared_data("bvh")?;
     let mut m = monocap_bvh::read(&dir.join("cmu_01_01.bvh")).unwrap_or_else(|e| panic!("{e}"));
     // Start a little into the take so the first frame is not the calibration T-pose.
     let start = 100.min(m.frames.len().saturating_sub(CMU_WINDOW));
@@ -93,18 +78,6 @@ pub fn hand_made() -> Motion {
     }
 }
 
-/// True when `program --version` (or `version`) runs; prints a note otherwise.
-pub fn have_tool(program: &str, version_arg: &str) -> bool {
-    let ok = Command::new(program)
-        .arg(version_arg)
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !ok {
-        eprintln!("note: {program} is not installed; skipping this test");
-    }
-    ok
-}
-
 /// World transforms in metres for a motion in skeleton units.
 pub fn fk_metres(m: &Motion, frame: usize, scale: f64) -> Vec<(DVec3, DQuat)> {
     m.skeleton
@@ -112,27 +85,4 @@ pub fn fk_metres(m: &Motion, frame: usize, scale: f64) -> Vec<(DVec3, DQuat)> {
         .iter()
         .map(|w| (w.position * scale, w.rotation))
         .collect()
-}
-
-/// A fresh temporary folder for a test's files.
-pub fn temp_dir() -> tempfile::TempDir {
-    tempfile::tempdir().unwrap_or_else(|e| panic!("temporary folder: {e}"))
-}
-
-/// Runs a command and returns stdout, failing the test with stderr when it does not succeed.
-pub fn run(cmd: &mut Command) -> String {
-    let out = cmd.output().unwrap_or_else(|e| panic!("run {cmd:?}: {e}"));
-    assert!(
-        out.status.success(),
-        "{cmd:?} failed ({}):\n{}\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
-/// Path helper for messages.
-pub fn show(p: &Path) -> String {
-    p.display().to_string()
 }
