@@ -305,8 +305,9 @@ struct Acc {
     sxy: f64,
 }
 
-/// Pixels per chunk in the fast skip over dark pixels (48 bytes: three SSE registers).
-const SKIP_CHUNK_PX: usize = 16;
+/// Pixels per chunk in the fast skip over dark pixels (96 bytes: six SSE registers, one
+/// horizontal reduction); the row's tail is skipped as one shorter chunk.
+const SKIP_CHUNK_PX: usize = 32;
 
 impl Detector {
     fn find(&mut self, mut i: u32) -> u32 {
@@ -470,10 +471,11 @@ fn extract_runs(row: &[u8], t: u8, x_offset: u32, y: u32, runs: &mut Vec<Run>) {
     let mut start: Option<usize> = None;
     while x < npx {
         // Fast skip: a whole chunk of dark pixels while no run is open (the common case).
-        if start.is_none() && x + SKIP_CHUNK_PX <= npx {
-            let chunk = &row[x * 3..(x + SKIP_CHUNK_PX) * 3];
+        if start.is_none() {
+            let end = (x + SKIP_CHUNK_PX).min(npx);
+            let chunk = &row[x * 3..end * 3];
             if chunk.iter().fold(0u8, |m, &b| m.max(b)) <= t {
-                x += SKIP_CHUNK_PX;
+                x = end;
                 continue;
             }
         }
