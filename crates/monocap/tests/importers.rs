@@ -11,6 +11,7 @@ use monocap_core::Motion;
 use monocap_core::glam::DQuat;
 use monocap_core::rotation::angle_between;
 use monocap_testkit::{assimp, blender, gltf_validator, have_tool, run};
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
@@ -169,35 +170,96 @@ fn gltf_validator_finds_no_error_in_take_glb() {
     assert_eq!(report["info"]["animationCount"], 1);
 }
 
+/// Frames at which take.glb has a rotation key, per joint name (read with the gltf crate).
+/// take.glb keeps only the key frames the split reduction chose (within the take's key
+/// tolerance); between keys an importer interpolates, so only keyed values are exact.
+fn glb_rotation_keys(file: &Path, fps: f64) -> HashMap<String, HashSet<usize>> {
+    let g = gltf::Gltf::open(file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+    let blob = g.blob.as_deref().expect("a BIN chunk");
+    let anim = g.document.animations().next().expect("an animation");
+    let mut keys: HashMap<String, HashSet<usize>> = HashMap::new();
+    for ch in anim.channels() {
+        if ch.target().property() != gltf::animation::Property::Rotation {
+            continue;
+        }
+        let name = ch.target().node().name().unwrap_or_default().to_string();
+        let times = ch.reader(|_| Some(blob)).read_inputs().expect("key times");
+        keys.entry(name)
+            .or_default()
+            .extend(times.map(|t| (f64::from(t) * fps).round() as usize));
+    }
+    keys
+}
+
 /// Blender's world rotation of every joint at a few frames against monocap's FK of take.bvh.
-fn blender_matches_fk(kind: &str) {
-    let Some(t) = take() else { return };
+/// For take.glb a row is exact only where the joint and all its ancestors have a key at that
+/// frame; those rows must agree within the tolerance, the others (interpolated by Blender
+/// between reduced keys) are reported. Returns (exact rows, worst exact, worst interpolated).
+fn blender_matches_fk(kind: &str) -> Option<(usize, f64, f64)> {
+    let t = take()?;
     if !have_tool("blender", "--version") {
-        return;
+        return None;
     }
     let m = &t.motion;
+    let s = &m.skeleton;
     let last = m.frames.len() - 1;
-    let frames = [0, last / 3, 2 * last / 3, last];
     let fps = m.fps().round();
     assert!((m.fps() - fps).abs() < 1e-6, "an integer frame rate");
-    let rows = blender::pose(kind, &t.dir.join(format!("take.{kind}")), &frames, fps as u32);
+    let file = t.dir.join(format!("take.{kind}"));
+    // Whether joint j's world rotation at frame f is stored exactly in the file.
+    let exact: Box<dyn Fn(usize, usize) -> bool> = if kind == "glb" {
+        let keys = glb_rotation_keys(&file, fps);
+        Box::new(move |j: usize, f: usize| {
+            let mut k = Some(j);
+            while let Some(i) = k {
+                if !keys
+                    .get(&s.joint(i).name)
+                    .is_some_and(|set| set.contains(&f))
+                {
+                    return false;
+                }
+                k = s.joint(i).parent;
+            }
+            true
+        })
+    } else {
+        Box::new(|_, _| true)
+    };
+    // The ends, and in each half of the take the inner frame where the most joints are exact
+    // (ties: the one nearest the middle of that half).
+    let best = |range: std::ops::Range<usize>| {
+        let mid = (range.start + range.end) / 2;
+        range
+            .max_by_key(|&f| {
+                let n = (0..s.len()).filter(|&j| exact(j, f)).count();
+                (n, std::cmp::Reverse(f.abs_diff(mid)))
+            })
+            .unwrap_or(0)
+    };
+    let frames = [0, best(1..last / 2), best(last / 2..last), last];
+    let rows = blender::pose(kind, &file, &frames, fps as u32);
     assert_eq!(
         rows.len(),
-        m.skeleton.len() * frames.len(),
+        s.len() * frames.len(),
         "{kind}: one row per joint and frame"
     );
     // Both importers turn the files' +Y up into Blender's +Z up: +90° about x.
     let a = DQuat::from_rotation_x(std::f64::consts::FRAC_PI_2);
-    let (mut worst, mut largest) = (0.0f64, 0.0f64);
+    let (mut n_exact, mut worst_exact, mut worst_between, mut largest) =
+        (0, 0.0f64, 0.0f64, 0.0f64);
     for r in &rows {
-        let j = m
-            .skeleton
+        let j = s
             .find(&r.bone)
             .unwrap_or_else(|| panic!("{kind}: Blender bone {} is no joint", r.bone));
-        let w = m.skeleton.world_transforms(&m.frames[r.frame])[j];
+        let w = s.world_transforms(&m.frames[r.frame])[j];
         let expected = a * w.rotation * a.inverse();
         let deg = angle_between(expected, r.rotation).to_degrees();
-        worst = worst.max(deg);
+        if !exact(j, r.frame) {
+            worst_between = worst_between.max(deg);
+            continue;
+        }
+        n_exact += 1;
+        worst_exact = worst_exact.max(deg);
         largest = largest.max(angle_between(w.rotation, DQuat::IDENTITY).to_degrees());
         assert!(
             deg < ROTATION_TOL_DEG,
@@ -207,11 +269,16 @@ fn blender_matches_fk(kind: &str) {
         );
     }
     eprintln!(
-        "take.{kind} in Blender: {} joints × frames {frames:?}: worst rotation difference \
-         {worst:.2e}°, largest world rotation checked {largest:.1}°",
-        m.skeleton.len()
+        "take.{kind} in Blender: {} joints × frames {frames:?}: {n_exact} keyed rows, worst \
+         {worst_exact:.2e}°; {} rows between keys, worst {worst_between:.2}°; largest world \
+         rotation checked {largest:.1}°",
+        s.len(),
+        rows.len() - n_exact
     );
+    // Most rows must be exact checks, on a take that really moves.
+    assert!(2 * n_exact > rows.len(), "{kind}: too few keyed rows");
     assert!(largest > MIN_LARGEST_ROTATION_DEG, "the take hardly moves");
+    Some((n_exact, worst_exact, worst_between))
 }
 
 #[test]
@@ -251,7 +318,11 @@ fn assimp_loads_the_take_applied_to_a_real_character() {
     assert_eq!(after.meshes, before.meshes, "meshes");
     assert_eq!(after.bones, before.bones, "bones");
     assert_eq!(after.nodes, before.nodes, "nodes");
-    assert_eq!(after.animations, before.animations + 1, "one more animation");
+    assert_eq!(
+        after.animations,
+        before.animations + 1,
+        "one more animation"
+    );
     // The added animation is the last one and lasts as long as the take.
     let added = after.dump.animations.last().expect("an animation");
     assert_duration("bcn.x", added.duration_s(), &t.motion);
