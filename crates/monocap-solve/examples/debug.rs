@@ -1,3 +1,5 @@
+//! Per-limb breakdown of the solver's errors on one scene (a development aid):
+//! `cargo run --release -p monocap-solve --example debug -- walk full12`.
 #[path = "../tests/common/mod.rs"]
 mod common;
 fn main() {
@@ -5,72 +7,52 @@ fn main() {
     let scene = args.get(1).map(String::as_str).unwrap_or("walk");
     let set = args.get(2).map(String::as_str).unwrap_or("full12");
     let sc = common::scene(scene, set, None).unwrap();
-    let tracks = common::tracks(&sc, 0.0, 7);
+    let tracks = common::tracks(&sc, 0.2, 7);
     let lengths = common::init_lengths(&tracks, &sc.set);
     let cfg = common::config(&sc);
     let sol = monocap_solve::solve(&tracks, &sc.set, &lengths, &cfg).unwrap();
-    println!(
-        "px/m {:.2} focal {:.1}",
-        sol.px_per_m_init,
-        sc.renderer.camera().focal_px
-    );
-    for l in &sol.limbs {
-        let t = &sc.truth[0];
+    let from = common::init_frames(&sc);
+    for (i, l) in sol.limbs.iter().enumerate() {
+        let (mut dmae, mut ok, mut nf, mut cnt) = (0.0, 0, 0, 0);
+        for t in from..sc.truth.len() {
+            let g = sc.truth[t][l.child].cam - sc.truth[t][l.parent].cam;
+            let s = sol.joints_cam[t][l.child] - sol.joints_cam[t][l.parent];
+            let (gd, sd) = (
+                monocap_core::angles::depth_deg(g),
+                monocap_core::angles::depth_deg(s),
+            );
+            dmae += (gd - sd).abs();
+            cnt += 1;
+            if gd.abs() > 15.0 {
+                nf += 1;
+                if gd.signum() == sd.signum() {
+                    ok += 1;
+                }
+            }
+        }
         println!(
-            "{} len {:.3} true {:.3}",
+            "{i} {:28} depth MAE {:5.1}  sign {:3}/{:3}",
             l.name,
-            l.length_m,
-            (t[l.child].cam - t[l.parent].cam).length()
+            dmae / cnt as f64,
+            ok,
+            nf
         );
     }
-    let f = sc.renderer.camera().focal_px;
-    for l in &sol.limbs {
-        let a = tracks.frames[0][l.parent];
-        let b = tracks.frames[0][l.child];
-        let lp = (a.x - b.x).hypot(a.y - b.y);
-        let pc = sol.joints_cam[0][l.parent];
-        let cc = sol.joints_cam[0][l.child];
+    let hip = |p: &[monocap_core::glam::DVec3]| match (
+        sc.set.find("l_hip"),
+        sc.set.find("r_hip"),
+        sc.set.find("hip"),
+    ) {
+        (Some(a), Some(b), _) => 0.5 * (p[a] + p[b]),
+        (_, _, Some(h)) => p[h],
+        _ => p[0],
+    };
+    for t in (from..sc.truth.len()).step_by(10) {
+        let tc: Vec<_> = sc.truth[t].iter().map(|x| x.cam).collect();
         println!(
-            "{} l {:.1} bound {:.3} zp {:.3} zc {:.3} truth zp {:.3} zc {:.3}",
-            l.name,
-            lp,
-            f * l.length_m / lp,
-            pc.z,
-            cc.z,
-            sc.truth[0][l.parent].cam.z,
-            sc.truth[0][l.child].cam.z
-        );
-    }
-    println!("signs t0 {:?}", sol.signs[0]);
-    println!("signs t30 {:?}", sol.signs[30]);
-    println!(
-        "conf t0 {:?}",
-        sol.confidences[0]
-            .iter()
-            .map(|c| format!("{c:.2}"))
-            .collect::<Vec<_>>()
-    );
-    for t in (0..sc.truth.len()).step_by(5) {
-        let tr = &sc.truth[t];
-        let hip = sc.set.find("l_hip").or(sc.set.find("hip")).unwrap();
-        let lines: Vec<String> = sc
-            .set
-            .limbs
-            .iter()
-            .enumerate()
-            .map(|(k, l)| {
-                let a = sol.angles[t * sc.set.limbs.len() + k];
-                let td = monocap_core::angles::depth_deg(tr[l.child].cam - tr[l.parent].cam);
-                format!("{:.0}/{:.0}", a.depth_deg, td)
-            })
-            .collect();
-        println!(
-            "t{t} z0 {:.3} true {:.3} | {}",
-            sol.root_depth_m[t],
-            -tr[hip].cam.z,
-            lines.join(" ")
+            "t{t} root z {:.3} true {:.3}",
+            hip(&sol.joints_cam[t]).z,
+            hip(&tc).z
         );
     }
 }
-#[allow(dead_code)]
-fn unused() {}

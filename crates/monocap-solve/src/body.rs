@@ -137,6 +137,14 @@ pub const ARM_DOWN_DEG: f64 = 50.0;
 /// How far (degrees, as the bend's backward component) a hanging arm's elbow may seem to bend
 /// the hand backward before the prior objects: marker noise and carrying angle.
 pub const ELBOW_BACK_DEG: f64 = 10.0;
+/// Knee bends (as |thigh − shank| of unit directions, ~2 sin(flexion / 2)) below this say
+/// nothing about where the actor faces: about 12° of flexion.
+pub const BEND_MIN: f64 = 0.2;
+/// The hip line may turn this far from perpendicular to the knees' forward direction (pelvic
+/// rotation in walking is ±5–10°, hip rotation adds some).
+pub const HIP_LINE_TOL_DEG: f64 = 15.0;
+/// The shoulder line may turn this far (shoulders counter-rotate against the pelvis).
+pub const SHOULDER_LINE_TOL_DEG: f64 = 30.0;
 /// Weight of a prior violation, per radian squared: a 20° knee hyperextension costs about as
 /// much as ten frames of a wrong-sign kink, so anatomy wins over smoothness.
 pub const PRIOR_WEIGHT: f64 = 1.0;
@@ -283,6 +291,27 @@ impl BodyIndex {
                         let back = (-perp.dot(fr.forward)).clamp(-1.0, 1.0).asin();
                         cost += 0.5 * over(back, ELBOW_BACK_DEG);
                     }
+                }
+            }
+        }
+        // The legs' bends say where the actor faces, whatever the hip line says: a bent knee
+        // points forward. The hip and shoulder lines stay near-perpendicular to that.
+        let mut bend = DVec3::ZERO;
+        for s in 0..2 {
+            if let (Some(t), Some(k)) = (on(self.thigh[s]), on(self.shank[s])) {
+                let d = dirs[t] - dirs[k];
+                bend += d - fr.up * d.dot(fr.up);
+            }
+        }
+        if bend.length() > BEND_MIN {
+            let f = bend.normalize();
+            for (line, tol) in [
+                (self.hip_line, HIP_LINE_TOL_DEG),
+                (self.shoulder_line, SHOULDER_LINE_TOL_DEG),
+            ] {
+                if let Some((i, _)) = line.filter(|l| active[l.0]) {
+                    let off = dirs[i].dot(f).abs().clamp(0.0, 1.0).asin();
+                    cost += over(off, tol);
                 }
             }
         }

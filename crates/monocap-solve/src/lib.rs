@@ -41,8 +41,11 @@
 //!    and the confidence drops.
 //! 5. Signs: groups of up to six limbs (lower body with torso; shoulders and arms) get a
 //!    second-order Viterbi over their joint sign states for the whole take ([`signs`]),
-//!    minimising angular acceleration plus anatomical priors (knee hinge, hip and shoulder
-//!    extension, elbow, torso twist), with a sign change only near the image plane.
+//!    minimising angular acceleration plus anatomical priors ([`body`]: knee hinge, hip and
+//!    shoulder extension, elbow, torso twist, hip and shoulder lines square to the knees'
+//!    forward direction, every limb in the plane while the actor holds the init T-pose), with
+//!    a sign change only where the two solutions nearly meet; groups are solved in turn
+//!    (coordinate descent, two rounds).
 //! 6. Exact reconstruction with the chosen signs; steps 3–6 run three times.
 //! 7. Confidence per limb-frame from the sign margin (min-marginal), clamping and the tracks'
 //!    states; low-confidence runs are listed for [`Solution::flip`].
@@ -104,21 +107,24 @@ pub enum Smoothing {
     },
 }
 
-/// Default cut-off of the track smoothing: human limb motion has little above 6 Hz, and at
-/// 25 fps this removes tracking jitter without rounding off steps. Chosen by measurement (see
+/// Suggested cut-off when track smoothing is switched on: human limb motion has little above
+/// 6 Hz. Smoothing is off by default because measurement said so: at 0.2 px noise it made
+/// depth worse on 4 of 6 scenes (arms 4.8° → 9.3° depth MAE) and in-plane angles worse on all
+/// (0.29° → 0.41° on the walk); at 0.5 px it helps the in-plane angle slightly (see
 /// /work/notes/solve-bench.md).
 pub const DEFAULT_CUTOFF_HZ: f64 = 6.0;
 /// Vertical field of view assumed by default (degrees): a camcorder at its wide end, the same
-/// as the renderer's default. Measured: the perspective model beats the orthographic one on
-/// every scene, and a fov off by ±10° still beats it (see the bench notes).
+/// as the renderer's default. Measured against the orthographic model (`None`): lower depth
+/// MAE on 4 of 6 scenes (occlusion 14.8° vs 22.4°) and lower median direction error on all 6;
+/// the orthographic model gets more signs right on the arm scenes (see the bench notes).
 pub const DEFAULT_FOV_DEG: f64 = 40.0;
 
 /// Default cut-off of the depth-fraction low-pass (Hz): limb swings reach 1–2 Hz, so their
 /// squared depth up to ~4 Hz; chosen by measurement (see the bench notes).
 pub const DEFAULT_DEPTH_CUTOFF_HZ: f64 = 4.0;
 
-/// A sign a person fixed: limb `limb` has depth sign `sign` (+1 child nearer, −1 farther) in
-/// frames `first_frame..=last_frame`.
+/// A sign a person fixed: limb `limb` takes solution `sign` (+1 the nearer child position, −1
+/// the farther) in frames `first_frame..=last_frame`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ForcedSign {
     /// Solver limb index.
@@ -157,9 +163,7 @@ impl Default for SolveConfig {
     fn default() -> Self {
         SolveConfig {
             height_m: 1.75,
-            smoothing: Smoothing::Butterworth {
-                cutoff_hz: DEFAULT_CUTOFF_HZ,
-            },
+            smoothing: Smoothing::Off,
             key_tolerance_deg: 0.5,
             fov_deg: Some(DEFAULT_FOV_DEG),
             image_size: (720, 576),
@@ -241,7 +245,9 @@ pub struct Solution {
     pub fps: f64,
     /// The solver's limbs (the set's, then added links).
     pub limbs: Vec<SolvedLimb>,
-    /// Depth sign per frame per solver limb (+1 child nearer).
+    /// Which of the two solutions each limb-frame took: +1 the nearer child position, −1 the
+    /// farther (in the orthographic limit exactly the sign of the depth angle; under
+    /// perspective an off-centre limb in the image plane can be either).
     pub signs: Vec<Vec<i8>>,
     /// Confidence in [0, 1] per frame per solver limb.
     pub confidences: Vec<Vec<f64>>,

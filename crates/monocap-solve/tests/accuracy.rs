@@ -130,13 +130,16 @@ fn flip_changes_the_run_and_flipping_back_restores_it() {
 
 #[test]
 fn smoothing_is_measured_not_assumed() {
-    // With 0.5 px noise the default low-pass must not make depth worse than no smoothing.
+    // At 0.5 px noise the optional low-pass must not make the in-plane angle worse.
     let Some(scene) = common::scene("walk", "full12", Some(SECONDS)) else {
         return;
     };
     let tracks = common::tracks(&scene, 0.5, 3);
     let lengths = common::init_lengths(&tracks, &scene.set);
     let mut cfg = common::config(&scene);
+    cfg.smoothing = Smoothing::Butterworth {
+        cutoff_hz: monocap_solve::DEFAULT_CUTOFF_HZ,
+    };
     let on = solve(&tracks, &scene.set, &lengths, &cfg).expect("solve");
     cfg.smoothing = Smoothing::Off;
     let off = solve(&tracks, &scene.set, &lengths, &cfg).expect("solve");
