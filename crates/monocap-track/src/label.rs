@@ -51,6 +51,53 @@ impl Calibration {
         median(&self.marker_area)
     }
 
+    /// Checks that the per-marker tables match the marker set (a calibration built by hand or
+    /// loaded from elsewhere); [`label_init`] always returns a consistent one.
+    pub fn check(&self) -> Result<(), TrackError> {
+        let n = self.marker_set.markers.len();
+        let bad = |what: &str, len: usize, want: usize| {
+            TrackError::Invalid(format!(
+                "calibration of marker set {:?}: {what} has {len} entries, expected {want}",
+                self.marker_set.name
+            ))
+        };
+        if self.marker_class.len() != n {
+            return Err(bad("marker_class", self.marker_class.len(), n));
+        }
+        if self.init_positions.len() != n {
+            return Err(bad("init_positions", self.init_positions.len(), n));
+        }
+        if self.marker_area.len() != n {
+            return Err(bad("marker_area", self.marker_area.len(), n));
+        }
+        let limbs = self.marker_set.limbs.len();
+        if self.limb_lengths_px.len() != limbs {
+            return Err(bad("limb_lengths_px", self.limb_lengths_px.len(), limbs));
+        }
+        if let Some(&c) = self.marker_class.iter().find(|&&c| c >= self.classes.len()) {
+            return Err(TrackError::Invalid(format!(
+                "calibration: colour class {c} does not exist ({} classes)",
+                self.classes.len()
+            )));
+        }
+        if self
+            .marker_set
+            .limbs
+            .iter()
+            .any(|l| l.parent >= n || l.child >= n)
+        {
+            return Err(TrackError::Invalid(
+                "calibration: a limb names a marker outside the set".into(),
+            ));
+        }
+        if self.init_positions.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(TrackError::Invalid(
+                "calibration: an init position is not finite".into(),
+            ));
+        }
+        Ok(())
+    }
+
     /// The noise filter's minimum blob area for this take.
     pub fn min_area(&self) -> u32 {
         ((self.median_area() * MIN_AREA_FRACTION).floor() as u32)
@@ -514,6 +561,16 @@ pub(crate) mod tests {
             let rh = set.find("r_hand").unwrap();
             assert!(cal.init_positions[lh][0] > cal.init_positions[rh][0]);
             assert_eq!(cal.limb_lengths_px.len(), set.limbs.len());
+            cal.check().unwrap();
+            let mut broken = cal.clone();
+            broken.marker_class.pop();
+            assert!(
+                broken
+                    .check()
+                    .unwrap_err()
+                    .to_string()
+                    .contains("marker_class")
+            );
             // Same-coloured markers share a class; differently coloured ones do not.
             let cols = set.colours();
             for a in 0..set.markers.len() {

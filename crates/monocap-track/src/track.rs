@@ -273,7 +273,8 @@ pub struct SearchStats {
 }
 
 impl Tracker {
-    /// A tracker starting at the calibration's init positions (all `tracked`, at rest).
+    /// A tracker starting at the calibration's init positions (all `tracked`, at rest). The
+    /// calibration must be consistent ([`Calibration::check`]; [`track_all`] checks it).
     pub fn new(calibration: Calibration, config: TrackConfig) -> Tracker {
         let set = &calibration.marker_set;
         let n = set.markers.len();
@@ -1113,6 +1114,7 @@ where
     I: IntoIterator<Item = F>,
     F: Borrow<RgbImage>,
 {
+    calibration.check()?;
     let tracker = Tracker::new(calibration.clone(), config.clone());
     run_tracker(tracker, frames, corrections, Vec::new())
 }
@@ -1136,6 +1138,14 @@ where
         .min()
         .unwrap_or(previous.frames.len())
         .min(previous.frames.len());
+    calibration.check()?;
+    if previous.markers.len() != calibration.marker_set.markers.len() {
+        return Err(TrackError::Invalid(format!(
+            "previous tracks have {} markers, the calibration {}",
+            previous.markers.len(),
+            calibration.marker_set.markers.len()
+        )));
+    }
     let tracker = Tracker::resume(calibration.clone(), config.clone(), previous, start);
     let kept = previous.frames[..start].to_vec();
     run_tracker(tracker, frames_from, corrections, kept)
