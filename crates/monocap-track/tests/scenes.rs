@@ -213,6 +213,14 @@ fn assert_clean(rep: &Report, what: &str) {
         &rep.identity_errors[..rep.identity_errors.len().min(10)]
     );
     assert_eq!(rep.lost, 0, "{what}: lost frames");
+    // Visible markers left unmeasured (half-hidden behind a limb, merged with a same-coloured
+    // one) must stay rare: under 5 % of all marker-frames.
+    let total: usize = rep.states.iter().sum();
+    assert!(
+        rep.visible_untracked * 20 < total,
+        "{what}: {} of {total} visible marker-frames not tracked",
+        rep.visible_untracked
+    );
 }
 
 #[test]
