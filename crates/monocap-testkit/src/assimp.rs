@@ -179,34 +179,34 @@ pub fn parse_dump(text: &str) -> Dump {
         } else if l.starts_with("<NodeAnim node=") {
             current = Some(attr(l, "node"));
         } else if let (Some(node), Some(anim)) = (&current, dump.animations.last_mut()) {
-            if l.starts_with("<PositionKey time=") {
+            const KEYS: [&str; 3] = [
+                "<PositionKey time=",
+                "<RotationKey time=",
+                "<ScalingKey time=",
+            ];
+            if let Some(kind) = KEYS.iter().position(|p| l.starts_with(p)) {
                 let t = num(&attr(l, "time"));
                 let v = nums(lines.next());
-                anim.channels
-                    .entry(node.clone())
-                    .or_default()
-                    .positions
-                    .push((t, [v[0], v[1], v[2]]));
-            } else if l.starts_with("<ScalingKey time=") {
-                let t = num(&attr(l, "time"));
-                let v = nums(lines.next());
-                anim.channels
-                    .entry(node.clone())
-                    .or_default()
-                    .scalings
-                    .push((t, [v[0], v[1], v[2]]));
-            } else if l.starts_with("<RotationKey time=") {
-                let t = num(&attr(l, "time"));
-                let v = nums(lines.next());
-                anim.channels
-                    .entry(node.clone())
-                    .or_default()
-                    .rotations
-                    .push((t, [v[0], v[1], v[2], v[3]]));
+                assert!(
+                    v.len() >= 3 + usize::from(kind == 1),
+                    "short key {l:?}: {v:?}"
+                );
+                let c = anim.channels.entry(node.clone()).or_default();
+                match kind {
+                    0 => c.positions.push((t, [v[0], v[1], v[2]])),
+                    1 => c.rotations.push((t, [v[0], v[1], v[2], v[3]])),
+                    _ => c.scalings.push((t, [v[0], v[1], v[2]])),
+                }
             }
         }
     }
     dump
+}
+
+/// Key `k` of a key list, or its last key when it has fewer; `None` when it is empty.
+fn key_at<T: Copy>(keys: &[(f64, T)], k: usize) -> Option<T> {
+    keys.get(k.min(keys.len().saturating_sub(1)))
+        .map(|(_, v)| *v)
 }
 
 impl Dump {
@@ -217,21 +217,11 @@ impl Dump {
         for n in &self.nodes {
             let local = match self.animations[anim].channels.get(&n.name) {
                 Some(c) => {
-                    let (mut s, mut r, mut t) = n.matrix.to_scale_rotation_translation();
-                    if let Some((_, p)) =
-                        c.positions.get(k.min(c.positions.len().saturating_sub(1)))
-                    {
-                        t = DVec3::from_array(*p);
-                    }
-                    if let Some((_, q)) =
-                        c.rotations.get(k.min(c.rotations.len().saturating_sub(1)))
-                    {
-                        r = DQuat::from_xyzw(q[0], q[1], q[2], q[3]).normalize();
-                    }
-                    if let Some((_, v)) = c.scalings.get(k.min(c.scalings.len().saturating_sub(1)))
-                    {
-                        s = DVec3::from_array(*v);
-                    }
+                    let (s, r, t) = n.matrix.to_scale_rotation_translation();
+                    let s = key_at(&c.scalings, k).map_or(s, DVec3::from_array);
+                    let r = key_at(&c.rotations, k)
+                        .map_or(r, |q| DQuat::from_xyzw(q[0], q[1], q[2], q[3]).normalize());
+                    let t = key_at(&c.positions, k).map_or(t, DVec3::from_array);
                     DMat4::from_scale_rotation_translation(s, r, t)
                 }
                 None => n.matrix,
