@@ -585,6 +585,19 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn extra_blobs_are_left_out() {
+        let set = MarkerSet::full12();
+        let (mut im, truth) = tpose(&set, 200.0, 200.0, 210.0);
+        // A lamp of a marker colour in a corner and a speck of noise.
+        draw_disc(&mut im, 380.0, 20.0, 4.5, set.colours()[0].to_array());
+        im.put(5, 390, [255, 255, 255]);
+        let cal = label_init(&im, 0, &set, &LabelConfig::default()).unwrap();
+        for (i, p) in cal.init_positions.iter().enumerate() {
+            assert!((p[0] - truth[i][0]).hypot(p[1] - truth[i][1]) < 0.2);
+        }
+    }
+
+    #[test]
     fn missing_marker_error_lists_blobs_and_writes_png() {
         let set = MarkerSet::full12();
         let (mut im, truth) = tpose(&set, 200.0, 200.0, 210.0);
