@@ -38,7 +38,11 @@ impl Info {
 
 /// Runs `assimp info FILE` and reads its summary.
 pub fn info(file: &Path) -> Info {
-    let raw = run(Command::new("assimp").arg("info").arg(file));
+    parse_info(&run(Command::new("assimp").arg("info").arg(file)))
+}
+
+/// Parses the output of `assimp info`.
+pub fn parse_info(raw: &str) -> Info {
     // Keep the summary, not the progress percentages or the listings that follow it.
     let text: String = raw
         .lines()
@@ -290,5 +294,66 @@ pub fn view(file: &Path) -> AssimpView {
         node_names: dump.node_names(),
         info,
         dump,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn info_keeps_the_summary_and_its_first_values() {
+        // Trimmed from `assimp info BCN_Epileptic.X` (assimp 5.2).
+        let raw = "Launching asset import ...           OK\n0 %\n51.5152 %\n\
+            Nodes:              58\nMaximum depth       14\nMeshes:             3\n\
+            Animation Channels: 57\n\nMeshes:  (name) [vertices / bones / faces]\n\
+            \x20   0 (Torso): [1448 / 24 / 1966 | triangle]\nNamed Animations:\n\
+            \x20    'Epileptisch'\nNodes: 99\n";
+        let info = parse_info(raw);
+        assert_eq!(info.count("Nodes"), 58);
+        assert_eq!(info.count("Meshes"), 3);
+        assert_eq!(info.count("Animation Channels"), 57);
+        assert!(!info.text.contains('%'));
+        assert!(!info.text.contains("Epileptisch"));
+    }
+
+    #[test]
+    fn dump_reads_hierarchy_animation_and_keys() {
+        // The ASSXML layout `assimp dump` writes, cut to two nodes and one channel.
+        let xml = r#"<Node name="root">
+<Matrix4>
+1 0 0 0
+0 1 0 2
+0 0 1 0
+0 0 0 1
+</Matrix4>
+<Node name="arm">
+<Matrix4>
+1 0 0 0.5
+0 1 0 0
+0 0 1 0
+0 0 0 1
+</Matrix4>
+</Node>
+</Node>
+<Animation name="walk" duration="4.000000e+01" tick_cnt="2.000000e+01">
+<NodeAnim node="arm">
+<RotationKey time="0.000000e+00">
+0 0 0.7071068 0.7071068
+</RotationKey>
+<PositionKey time="4.000000e+01">
+0.5 0 0
+</PositionKey>
+</NodeAnim>
+</Animation>"#;
+        let d = parse_dump(xml);
+        assert_eq!(d.node_names(), ["root", "arm"]);
+        assert_eq!(d.nodes[1].parent, Some(0));
+        assert_eq!(d.animations.len(), 1);
+        assert_eq!(d.animations[0].duration_s(), 2.0);
+        let world = d.world_at(0, 0);
+        // The arm turned 90° about z (x y z w), its offset (0.5, 0, 0) under root's (0, 2, 0).
+        let p = world[d.node("arm")].transform_point3(DVec3::new(1.0, 0.0, 0.0));
+        assert!((p - DVec3::new(0.5, 3.0, 0.0)).length() < 1e-6, "{p:?}");
     }
 }

@@ -30,7 +30,12 @@ pub fn tools_required() -> bool {
 /// Reports that `what` is missing: fails the test (naming `how` to install it) when tools are
 /// required, otherwise prints a note so the caller can skip.
 pub fn missing(what: &str, how: &str) {
-    if tools_required() {
+    missing_as(tools_required(), what, how);
+}
+
+/// [`missing`] with the requirement given (testable without touching the environment).
+fn missing_as(required: bool, what: &str, how: &str) {
+    if required {
         panic!("{REQUIRE_TOOLS_VAR}=1 but {what} is missing; {how}");
     }
     eprintln!("note: {what} is missing ({how}); skipping this test");
@@ -110,4 +115,27 @@ fn script(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("scripts")
         .join(name)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    #[should_panic(expected = "MONOCAP_REQUIRE_TOOLS=1 but the tool `x` is missing; install x")]
+    fn a_required_missing_tool_fails_with_its_install_hint() {
+        missing_as(true, "the tool `x`", "install x");
+    }
+
+    #[test]
+    fn an_optional_missing_tool_only_notes() {
+        missing_as(false, "the tool `x`", "install x");
+    }
+
+    #[test]
+    fn run_returns_stdout_and_fails_on_a_failing_command() {
+        assert_eq!(run(Command::new("sh").args(["-c", "echo hi"])), "hi\n");
+        let failed = std::panic::catch_unwind(|| run(Command::new("sh").args(["-c", "exit 3"])));
+        assert!(failed.is_err());
+    }
 }
