@@ -98,11 +98,146 @@ impl Calibration {
         Ok(())
     }
 
+    /// The calibration as JSON text (calibration.json of a take folder), so later stages and
+    /// re-tracking can reuse it without the init frame.
+    pub fn to_json(&self) -> String {
+        let file = CalibrationFile {
+            marker_set: SetFile {
+                name: self.marker_set.name.clone(),
+                markers: self
+                    .marker_set
+                    .markers
+                    .iter()
+                    .map(|m| MarkerFile {
+                        name: m.name.clone(),
+                        joints: m.joints.clone(),
+                        colour: m.colour.map(|c| c.to_array()),
+                    })
+                    .collect(),
+                limbs: self
+                    .marker_set
+                    .limbs
+                    .iter()
+                    .map(|l| [l.parent, l.child])
+                    .collect(),
+            },
+            class_centres: self.classes.centres.clone(),
+            class_rgb: self.classes.rgb.clone(),
+            marker_class: self.marker_class.clone(),
+            init_positions: self.init_positions.clone(),
+            marker_area: self.marker_area.clone(),
+            limb_lengths_px: self.limb_lengths_px.clone(),
+            frame: self.frame,
+            threshold: self.threshold,
+            width: self.width,
+            height: self.height,
+        };
+        serde_json::to_string_pretty(&file).unwrap_or_default()
+    }
+
+    /// Reads [`Calibration::to_json`] text back; `source` names the file in errors. The result
+    /// is checked with [`Calibration::check`].
+    pub fn from_json(text: &str, source: &str) -> Result<Calibration, TrackError> {
+        let f: CalibrationFile = serde_json::from_str(text).map_err(|e| TrackError::Parse {
+            path: source.into(),
+            line: e.line(),
+            message: e.to_string(),
+        })?;
+        let n = f.marker_set.markers.len();
+        let mut limbs = Vec::new();
+        for [p, c] in f.marker_set.limbs {
+            if p >= n || c >= n {
+                return Err(TrackError::Invalid(format!(
+                    "{source}: limb {p} -> {c} names a marker outside the {n} markers"
+                )));
+            }
+            limbs.push(monocap_core::Limb {
+                parent: p,
+                child: c,
+            });
+        }
+        let marker_set = MarkerSet {
+            name: f.marker_set.name,
+            markers: f
+                .marker_set
+                .markers
+                .into_iter()
+                .map(|m| monocap_core::Marker {
+                    name: m.name,
+                    joints: m.joints,
+                    colour: m.colour.map(|[r, g, b]| monocap_core::Colour::rgb(r, g, b)),
+                })
+                .collect(),
+            limbs,
+        };
+        marker_set
+            .check_forest()
+            .map_err(|e| TrackError::Invalid(format!("{source}: {e}")))?;
+        if f.class_centres.len() != f.class_rgb.len() {
+            return Err(TrackError::Invalid(format!(
+                "{source}: {} class centres but {} class colours",
+                f.class_centres.len(),
+                f.class_rgb.len()
+            )));
+        }
+        let cal = Calibration {
+            marker_set,
+            classes: ColourClasses {
+                centres: f.class_centres,
+                rgb: f.class_rgb,
+            },
+            marker_class: f.marker_class,
+            init_positions: f.init_positions,
+            marker_area: f.marker_area,
+            limb_lengths_px: f.limb_lengths_px,
+            frame: f.frame,
+            threshold: f.threshold,
+            width: f.width,
+            height: f.height,
+        };
+        cal.check()?;
+        Ok(cal)
+    }
+
     /// The noise filter's minimum blob area for this take.
     pub fn min_area(&self) -> u32 {
         ((self.median_area() * MIN_AREA_FRACTION).floor() as u32)
             .max(crate::detect::MIN_AREA_ABSOLUTE)
     }
+}
+
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CalibrationFile {
+    marker_set: SetFile,
+    class_centres: Vec<[f32; 2]>,
+    class_rgb: Vec<[u8; 3]>,
+    marker_class: Vec<usize>,
+    init_positions: Vec<[f64; 2]>,
+    marker_area: Vec<f64>,
+    limb_lengths_px: Vec<f64>,
+    frame: usize,
+    threshold: u8,
+    width: u32,
+    height: u32,
+}
+
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SetFile {
+    name: String,
+    markers: Vec<MarkerFile>,
+    limbs: Vec<[usize; 2]>,
+}
+
+#[derive(serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MarkerFile {
+    name: String,
+    #[serde(default)]
+    joints: Vec<String>,
+    #[serde(default)]
+    colour: Option<[u8; 3]>,
 }
 
 /// Where a marker sits in the canonical T-pose facing the camera, in metres: x toward the
@@ -562,6 +697,24 @@ pub(crate) mod tests {
             assert!(cal.init_positions[lh][0] > cal.init_positions[rh][0]);
             assert_eq!(cal.limb_lengths_px.len(), set.limbs.len());
             cal.check().unwrap();
+            let back = Calibration::from_json(&cal.to_json(), "cal.json").unwrap();
+            // serde_json parses floats to within an ulp or so: compare to 1e-9 px.
+            assert_eq!(back.marker_set, cal.marker_set);
+            assert_eq!(back.marker_class, cal.marker_class);
+            assert_eq!(back.classes.rgb, cal.classes.rgb);
+            let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9);
+            let flat = |v: &[[f64; 2]]| v.iter().flatten().copied().collect::<Vec<f64>>();
+            assert!(close(
+                &flat(&back.init_positions),
+                &flat(&cal.init_positions)
+            ));
+            assert!(close(&back.limb_lengths_px, &cal.limb_lengths_px));
+            assert_eq!(
+                (back.threshold, back.width, back.height),
+                (cal.threshold, cal.width, cal.height)
+            );
+            let e = Calibration::from_json("{\"nope\": 1}", "bad.json").unwrap_err();
+            assert!(e.to_string().starts_with("bad.json:1:"), "{e}");
             let mut broken = cal.clone();
             broken.marker_class.pop();
             assert!(
