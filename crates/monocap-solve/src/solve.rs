@@ -18,8 +18,10 @@ pub const ORTHO_FOCAL_PX: f64 = 1e6;
 /// unknown: a typical distance for a full-body shot.
 pub const ORTHO_NOMINAL_DEPTH_M: f64 = 3.5;
 /// Period (s) below which the root-depth curve is smoothed away: walking toward the camera is
-/// slow next to the limbs' swings, which move the per-frame depth bounds at 1–2 Hz.
-pub const DEPTH_SMOOTHING_PERIOD_S: f64 = 0.6;
+/// slow next to the limbs' swings, which move the per-frame depth bounds at 1–2 Hz. Measured
+/// over 0.6–2 s: 0.8 s was best on walk and hop and level elsewhere (walk depth MAE 9.8° at
+/// 0.6 s, 6.5° at 0.8 s, 12.2° at 1.5 s; the solve is sensitive to it, see the bench notes).
+pub const DEPTH_SMOOTHING_PERIOD_S: f64 = 0.8;
 /// Asymmetry of the depth envelope: bounds that the curve exceeds pull this much harder
 /// (relative) than bounds it stays under, because every limb only gives an upper bound.
 pub const ENVELOPE_ASYMMETRY: f64 = 0.99;

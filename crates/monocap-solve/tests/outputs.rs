@@ -86,11 +86,26 @@ fn skeleton_takes_the_cmu_rig_map_and_survives_bvh_and_the_renderer() {
         }
     }
     assert!(worst < 0.08, "worst FK vs reconstruction {worst} m");
-    // Root at the hip midpoint; arms and legs exact.
+    // Root at the hip midpoint: hips and legs agree except in clamped limb-frames (there the
+    // reconstruction keeps its point on the ray, the skeleton its length), so the median is
+    // tight; the arms hang from the rigid torso, so their positions shift with it but their
+    // directions are exact.
+    let mut leg_errors: Vec<f64> = Vec::new();
+    for (t, pose) in m.frames.iter().enumerate() {
+        let p = marker_positions(&m.skeleton.world_positions(pose), &sites);
+        for k in [6, 7, 8, 9, 10, 11] {
+            leg_errors.push((p[k] - sol.joints_cam[t][k]).length());
+        }
+    }
+    leg_errors.sort_by(f64::total_cmp);
+    let median = leg_errors[leg_errors.len() / 2];
+    assert!(median < 0.005, "median leg marker error {median} m");
     let w = m.skeleton.world_positions(&m.frames[50]);
     let p = marker_positions(&w, &sites);
-    for k in [0, 1, 2, 3, 6, 7, 8, 9, 10, 11] {
-        assert!((p[k] - sol.joints_cam[50][k]).length() < 0.02, "marker {k}");
+    let j = &sol.joints_cam[50];
+    for (a, b) in [(4, 2), (2, 0), (5, 3), (3, 1)] {
+        let angle = (p[b] - p[a]).angle_between(j[b] - j[a]).to_degrees();
+        assert!(angle < 0.5, "limb {a}->{b}: {angle}°");
     }
     // BVH round trip.
     let text = monocap_bvh::write(m);
