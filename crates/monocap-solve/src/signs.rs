@@ -27,8 +27,27 @@ pub struct GroupSolution {
 
 const INF: f64 = f64::INFINITY;
 
+/// The subsets of `mask`, `mask` itself first and 0 last.
+fn subsets(mask: usize) -> impl Iterator<Item = usize> {
+    let mut next = Some(mask);
+    std::iter::from_fn(move || {
+        let cur = next?;
+        next = if cur == 0 {
+            None
+        } else {
+            Some((cur - 1) & mask)
+        };
+        Some(cur)
+    })
+}
+
 /// Solves one group. `unary[t][state]` is the per-frame cost of a joint state (priors, forced
 /// signs as infinity).
+///
+/// Only sign changes of limbs that may switch at a frame are feasible, so from a state `b` the
+/// next states are `b ^ sub` for the subsets `sub` of that frame's switch mask: enumerating
+/// those instead of all 2^k states makes a frame where no limb is near the image plane cost
+/// 2^k instead of 2^3k (the same optimum; `tests::matches_the_exhaustive_search` checks it).
 pub fn solve_group(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>]) -> GroupSolution {
     let k = limbs.len();
     let s = 1usize << k;
@@ -39,10 +58,6 @@ pub fn solve_group(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>]) -> GroupSolution
             margin: Vec::new(),
         };
     }
-    let switch_ok = |t: usize, a: usize, b: usize| -> bool {
-        let diff = a ^ b;
-        (0..k).all(|j| diff & (1 << j) == 0 || limbs[j].may_switch[t])
-    };
     if n == 1 {
         let best = argmin(&unary[0]);
         let margin = vec![(0..k).map(|j| bit_margin(&unary[0], best, j)).collect()];
@@ -51,6 +66,16 @@ pub fn solve_group(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>]) -> GroupSolution
             margin,
         };
     }
+    // mask[t]: the limbs whose sign may change between frame t and t + 1.
+    let mask: Vec<usize> = (0..n)
+        .map(|t| {
+            limbs
+                .iter()
+                .enumerate()
+                .filter(|(_, l)| l.may_switch[t])
+                .fold(0, |m, (j, _)| m | (1 << j))
+        })
+        .collect();
     let accel = |t: usize, a: usize, b: usize, c: usize| -> f64 {
         let mut sum = 0.0;
         for (j, l) in limbs.iter().enumerate() {
@@ -64,21 +89,22 @@ pub fn solve_group(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>]) -> GroupSolution
     let mut alpha = vec![vec![INF as f32; ps]; n];
     let mut back = vec![vec![0u8; ps]; n];
     for a in 0..s {
-        for b in 0..s {
-            if switch_ok(0, a, b) {
-                alpha[1][a * s + b] = (unary[0][a] + unary[1][b]) as f32;
-            }
+        for d in subsets(mask[0]) {
+            let b = a ^ d;
+            alpha[1][a * s + b] = (unary[0][a] + unary[1][b]) as f32;
         }
     }
     for t in 1..n - 1 {
         for b in 0..s {
-            for c in 0..s {
-                if !switch_ok(t, b, c) || unary[t + 1][c] == INF {
+            for dc in subsets(mask[t]) {
+                let c = b ^ dc;
+                if unary[t + 1][c] == INF {
                     continue;
                 }
                 let mut best = INF;
                 let mut arg = 0;
-                for a in 0..s {
+                for da in subsets(mask[t - 1]) {
+                    let a = b ^ da;
                     let v = f64::from(alpha[t][a * s + b]);
                     if v == INF {
                         continue;
@@ -94,17 +120,20 @@ pub fn solve_group(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>]) -> GroupSolution
             }
         }
     }
-    // beta[t][(a, b)]: best cost of frames t+1.. given states a at t-1, b at t.
+    // beta[t][(a, b)]: best cost of frames t+1.. given states a at t-1, b at t (only pairs a
+    // step can reach; the others stay infinite, as their alpha is).
     let mut beta = vec![vec![INF as f32; ps]; n];
     for v in beta[n - 1].iter_mut() {
         *v = 0.0;
     }
     for t in (1..n - 1).rev() {
-        for a in 0..s {
-            for b in 0..s {
+        for b in 0..s {
+            for da in subsets(mask[t - 1]) {
+                let a = b ^ da;
                 let mut best = INF;
-                for c in 0..s {
-                    if !switch_ok(t, b, c) || unary[t + 1][c] == INF {
+                for dc in subsets(mask[t]) {
+                    let c = b ^ dc;
+                    if unary[t + 1][c] == INF {
                         continue;
                     }
                     let v = f64::from(beta[t + 1][b * s + c]);
@@ -130,35 +159,31 @@ pub fn solve_group(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>]) -> GroupSolution
         b = a;
         a = prev;
     }
-    // Min-marginals per limb-frame.
-    let total: Vec<f64> = (1..n)
-        .map(|t| {
-            alpha[t]
-                .iter()
-                .zip(&beta[t])
-                .map(|(x, y)| f64::from(*x) + f64::from(*y))
-                .fold(INF, f64::min)
-        })
-        .collect();
+    // Min-marginals per limb-frame, over the pairs a step can reach.
     let mut margin = vec![vec![0.0; k]; n];
     for t in 0..n {
         // Frame t is the second of pair t (t ≥ 1) or the first of pair 1 (t = 0).
         let pt = t.max(1);
-        let best_total = total[pt - 1];
-        for (j, m) in margin[t].iter_mut().enumerate() {
-            let want = ((states[t] >> j) & 1) ^ 1;
-            let mut best = INF;
-            for a in 0..s {
-                for b in 0..s {
-                    let st = if t == 0 { a } else { b };
-                    if (st >> j) & 1 != want {
-                        continue;
+        let mut best_total = INF;
+        let mut best_other = vec![INF; k];
+        for b in 0..s {
+            for d in subsets(mask[pt - 1]) {
+                let a = b ^ d;
+                let v = f64::from(alpha[pt][a * s + b]) + f64::from(beta[pt][a * s + b]);
+                if v == INF {
+                    continue;
+                }
+                best_total = best_total.min(v);
+                let st = if t == 0 { a } else { b };
+                for (j, o) in best_other.iter_mut().enumerate() {
+                    if (st >> j) & 1 != (states[t] >> j) & 1 {
+                        *o = o.min(v);
                     }
-                    let v = f64::from(alpha[pt][a * s + b]) + f64::from(beta[pt][a * s + b]);
-                    best = best.min(v);
                 }
             }
-            *m = (best - best_total).max(0.0);
+        }
+        for (m, o) in margin[t].iter_mut().zip(best_other) {
+            *m = (o - best_total).max(0.0);
         }
     }
     GroupSolution { states, margin }
@@ -198,6 +223,185 @@ fn bit_margin(u: &[f64], best: usize, j: usize) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The original exhaustive search over all state triples (the reference). `unary[t][state]` is the per-frame cost of a joint state (priors, forced
+    /// signs as infinity).
+    fn solve_group_exhaustive(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>]) -> GroupSolution {
+        let k = limbs.len();
+        let s = 1usize << k;
+        let n = unary.len();
+        if n == 0 {
+            return GroupSolution {
+                states: Vec::new(),
+                margin: Vec::new(),
+            };
+        }
+        let switch_ok = |t: usize, a: usize, b: usize| -> bool {
+            let diff = a ^ b;
+            (0..k).all(|j| diff & (1 << j) == 0 || limbs[j].may_switch[t])
+        };
+        if n == 1 {
+            let best = argmin(&unary[0]);
+            let margin = vec![(0..k).map(|j| bit_margin(&unary[0], best, j)).collect()];
+            return GroupSolution {
+                states: vec![best],
+                margin,
+            };
+        }
+        let accel = |t: usize, a: usize, b: usize, c: usize| -> f64 {
+            let mut sum = 0.0;
+            for (j, l) in limbs.iter().enumerate() {
+                let idx = (((a >> j) & 1) << 2) | (((b >> j) & 1) << 1) | ((c >> j) & 1);
+                sum += l.accel[t][idx];
+            }
+            sum
+        };
+        let ps = s * s;
+        // alpha[t][(a, b)]: best cost of frames 0..=t ending in states a at t-1, b at t.
+        let mut alpha = vec![vec![INF as f32; ps]; n];
+        let mut back = vec![vec![0u8; ps]; n];
+        for a in 0..s {
+            for b in 0..s {
+                if switch_ok(0, a, b) {
+                    alpha[1][a * s + b] = (unary[0][a] + unary[1][b]) as f32;
+                }
+            }
+        }
+        for t in 1..n - 1 {
+            for b in 0..s {
+                for c in 0..s {
+                    if !switch_ok(t, b, c) || unary[t + 1][c] == INF {
+                        continue;
+                    }
+                    let mut best = INF;
+                    let mut arg = 0;
+                    for a in 0..s {
+                        let v = f64::from(alpha[t][a * s + b]);
+                        if v == INF {
+                            continue;
+                        }
+                        let v = v + accel(t, a, b, c);
+                        if v < best {
+                            best = v;
+                            arg = a;
+                        }
+                    }
+                    alpha[t + 1][b * s + c] = (best + unary[t + 1][c]) as f32;
+                    back[t + 1][b * s + c] = arg as u8;
+                }
+            }
+        }
+        // beta[t][(a, b)]: best cost of frames t+1.. given states a at t-1, b at t.
+        let mut beta = vec![vec![INF as f32; ps]; n];
+        for v in beta[n - 1].iter_mut() {
+            *v = 0.0;
+        }
+        for t in (1..n - 1).rev() {
+            for a in 0..s {
+                for b in 0..s {
+                    let mut best = INF;
+                    for c in 0..s {
+                        if !switch_ok(t, b, c) || unary[t + 1][c] == INF {
+                            continue;
+                        }
+                        let v = f64::from(beta[t + 1][b * s + c]);
+                        if v == INF {
+                            continue;
+                        }
+                        let v = v + accel(t, a, b, c) + unary[t + 1][c];
+                        best = best.min(v);
+                    }
+                    beta[t][a * s + b] = best as f32;
+                }
+            }
+        }
+        // Decode.
+        let last = argmin_f32(&alpha[n - 1]);
+        let mut states = vec![0; n];
+        let (mut a, mut b) = (last / s, last % s);
+        states[n - 1] = b;
+        states[n - 2] = a;
+        for t in (2..n).rev() {
+            let prev = back[t][a * s + b] as usize;
+            states[t - 2] = prev;
+            b = a;
+            a = prev;
+        }
+        // Min-marginals per limb-frame.
+        let total: Vec<f64> = (1..n)
+            .map(|t| {
+                alpha[t]
+                    .iter()
+                    .zip(&beta[t])
+                    .map(|(x, y)| f64::from(*x) + f64::from(*y))
+                    .fold(INF, f64::min)
+            })
+            .collect();
+        let mut margin = vec![vec![0.0; k]; n];
+        for t in 0..n {
+            // Frame t is the second of pair t (t ≥ 1) or the first of pair 1 (t = 0).
+            let pt = t.max(1);
+            let best_total = total[pt - 1];
+            for (j, m) in margin[t].iter_mut().enumerate() {
+                let want = ((states[t] >> j) & 1) ^ 1;
+                let mut best = INF;
+                for a in 0..s {
+                    for b in 0..s {
+                        let st = if t == 0 { a } else { b };
+                        if (st >> j) & 1 != want {
+                            continue;
+                        }
+                        let v = f64::from(alpha[pt][a * s + b]) + f64::from(beta[pt][a * s + b]);
+                        best = best.min(v);
+                    }
+                }
+                *m = (best - best_total).max(0.0);
+            }
+        }
+        GroupSolution { states, margin }
+    }
+
+    #[test]
+    fn matches_the_exhaustive_search() {
+        // A small deterministic pseudo-random generator: no test dependency needed.
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for case in 0..20 {
+            let k = 1 + case % 3;
+            let n = 3 + case % 9;
+            let accel: Vec<Vec<[f64; 8]>> = (0..k)
+                .map(|_| (0..n).map(|_| std::array::from_fn(|_| rnd())).collect())
+                .collect();
+            let may: Vec<Vec<bool>> = (0..k)
+                .map(|_| (0..n).map(|_| rnd() < 0.3).collect())
+                .collect();
+            let limbs: Vec<GroupLimb<'_>> = (0..k)
+                .map(|j| GroupLimb {
+                    accel: &accel[j],
+                    may_switch: &may[j],
+                })
+                .collect();
+            let unary: Vec<Vec<f64>> = (0..n)
+                .map(|_| (0..1 << k).map(|_| rnd()).collect())
+                .collect();
+            let fast = solve_group(&limbs, &unary);
+            let slow = solve_group_exhaustive(&limbs, &unary);
+            assert_eq!(fast.states, slow.states, "case {case}");
+            for (a, b) in fast
+                .margin
+                .iter()
+                .flatten()
+                .zip(slow.margin.iter().flatten())
+            {
+                assert!((a - b).abs() < 1e-4, "case {case}: margin {a} vs {b}");
+            }
+        }
+    }
 
     /// A limb whose depth goes +30° → −30° through the image plane: the acceleration cost must
     /// choose the crossing, and the hard switch rule must forbid a change away from the plane.

@@ -47,6 +47,7 @@ fn run(name: &str, set: &str, force_near: bool) -> Option<Run> {
 }
 
 #[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
 fn walk_full12_against_ground_truth() {
     let Some(r) = run("walk", "full12", false) else {
         return;
@@ -61,6 +62,7 @@ fn walk_full12_against_ground_truth() {
 }
 
 #[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
 fn all_signs_near_fails_the_sign_test() {
     let (Some(good), Some(bad)) = (run("walk", "full12", false), run("walk", "full12", true))
     else {
@@ -82,6 +84,7 @@ fn all_signs_near_fails_the_sign_test() {
 }
 
 #[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
 fn arms_and_upper7_against_ground_truth() {
     for (scene, set) in [("arms", "full12"), ("walk", "upper7")] {
         let Some(r) = run(scene, set, false) else {
@@ -96,6 +99,7 @@ fn arms_and_upper7_against_ground_truth() {
 }
 
 #[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
 fn flip_changes_the_run_and_flipping_back_restores_it() {
     let Some(r) = run("walk", "full12", false) else {
         return;
@@ -129,6 +133,7 @@ fn flip_changes_the_run_and_flipping_back_restores_it() {
 }
 
 #[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
 fn smoothing_is_measured_not_assumed() {
     // At 0.5 px noise the optional low-pass must not make the in-plane angle worse.
     let Some(scene) = common::scene("walk", "full12", Some(SECONDS)) else {

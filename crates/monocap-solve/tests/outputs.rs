@@ -18,6 +18,7 @@ fn walk() -> Option<(common::Scene, monocap_solve::Solution)> {
 }
 
 #[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
 fn csv_layouts_match_the_renderers_ground_truth_files() {
     let Some((scene, sol)) = walk() else {
         return;
@@ -66,6 +67,7 @@ fn csv_layouts_match_the_renderers_ground_truth_files() {
 }
 
 #[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
 fn skeleton_takes_the_cmu_rig_map_and_survives_bvh_and_the_renderer() {
     let Some((scene, sol)) = walk() else {
         return;
@@ -126,6 +128,7 @@ fn skeleton_takes_the_cmu_rig_map_and_survives_bvh_and_the_renderer() {
 }
 
 #[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
 fn key_frames_hold_the_bound_at_every_frame() {
     let Some((scene, sol)) = walk() else {
         return;
@@ -169,6 +172,7 @@ fn key_frames_hold_the_bound_at_every_frame() {
 }
 
 #[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
 fn key_frames_on_the_true_walk_keep_few_frames() {
     // The real CMU walk resampled to 25 fps (the renderer's pose of every frame).
     let Some(scene) = common::scene("walk", "full12", Some(3.0)) else {
@@ -248,6 +252,7 @@ fn bad_inputs_are_typed_errors_with_the_details() {
 }
 
 #[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
 fn end_to_end_through_the_real_tracker() {
     let Some(scene) = common::scene("walk", "full12", Some(1.0)) else {
         return;
