@@ -394,7 +394,7 @@ fn main() -> Result<()> {
     let _ = writeln!(md, "## Machine\n\n```");
     for line in [
         "nproc",
-        "lscpu | head -n 16",
+        "lscpu | grep -v ^Flags | head -n 15",
         "grep MemTotal /proc/meminfo",
         "ffmpeg -version | head -n 1",
         "python3 -c 'import cv2; print(\"opencv\", cv2.__version__)'",
