@@ -137,6 +137,9 @@ pub const ARM_DOWN_DEG: f64 = 50.0;
 /// How far (degrees, as the bend's backward component) a hanging arm's elbow may seem to bend
 /// the hand backward before the prior objects: marker noise and carrying angle.
 pub const ELBOW_BACK_DEG: f64 = 10.0;
+/// The trunk may lean back this far from vertical (lumbar extension is ~25°; the camera is
+/// assumed roughly level, so camera y stands for vertical).
+pub const TRUNK_EXTENSION_DEG: f64 = 25.0;
 /// Knee bends (as |thigh − shank| of unit directions, ~2 sin(flexion / 2)) below this say
 /// nothing about where the actor faces: about 12° of flexion.
 pub const BEND_MIN: f64 = 0.2;
@@ -293,6 +296,14 @@ impl BodyIndex {
                     }
                 }
             }
+        }
+        // The trunk bends forward far more than back: with the camera about level, lean is the
+        // torso's tilt toward the horizontal forward direction.
+        let fwd_h = fr.left.cross(DVec3::Y);
+        if fwd_h.length() > 0.3 && self.frame_limbs().iter().all(|&i| active[i]) {
+            let f = fwd_h.normalize();
+            let lean_back = (-fr.up.dot(f)).atan2(fr.up.dot(DVec3::Y));
+            cost += over(lean_back, TRUNK_EXTENSION_DEG);
         }
         // The legs' bends say where the actor faces, whatever the hip line says: a bent knee
         // points forward. The hip and shoulder lines stay near-perpendicular to that.

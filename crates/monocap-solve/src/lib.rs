@@ -42,7 +42,8 @@
 //! 5. Signs: groups of up to six limbs (lower body with torso; shoulders and arms) get a
 //!    second-order Viterbi over their joint sign states for the whole take ([`signs`]),
 //!    minimising angular acceleration plus anatomical priors ([`body`]: knee hinge, hip and
-//!    shoulder extension, elbow, torso twist, hip and shoulder lines square to the knees'
+//!    shoulder extension, elbow, torso twist, trunk lean-back limit (camera about level),
+//!    hip and shoulder lines square to the knees'
 //!    forward direction, every limb in the plane while the actor holds the init T-pose), with
 //!    a sign change only where the two solutions nearly meet; groups are solved in turn
 //!    (coordinate descent, two rounds).

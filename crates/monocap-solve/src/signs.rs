@@ -41,6 +41,35 @@ fn subsets(mask: usize) -> impl Iterator<Item = usize> {
     })
 }
 
+/// In place, `val[x]` becomes `min over y of val[y] + Σ_j g(j, y_j, x_j)` over k-bit states:
+/// the acceleration cost is a sum over limbs, so the minimum can be taken one bit at a time
+/// (k · 2^k steps instead of 4^k). `arg`, when given, follows the winning `y` of each entry.
+fn min_plus_transform(
+    val: &mut [f64],
+    mut arg: Option<&mut [u8]>,
+    k: usize,
+    g: impl Fn(usize, usize, usize) -> f64,
+) {
+    for j in 0..k {
+        let bit = 1usize << j;
+        let (g00, g10, g01, g11) = (g(j, 0, 0), g(j, 1, 0), g(j, 0, 1), g(j, 1, 1));
+        for x0 in (0..val.len()).filter(|x| x & bit == 0) {
+            let x1 = x0 | bit;
+            // Entry x0/x1 held source bit 0/1; afterwards they hold target bit 0/1.
+            let (v0, v1) = (val[x0], val[x1]);
+            let (to0_from0, to0_from1) = (v0 + g00, v1 + g10);
+            let (to1_from0, to1_from1) = (v0 + g01, v1 + g11);
+            val[x0] = to0_from0.min(to0_from1);
+            val[x1] = to1_from0.min(to1_from1);
+            if let Some(arg) = arg.as_deref_mut() {
+                let (a0, a1) = (arg[x0], arg[x1]);
+                arg[x0] = if to0_from1 < to0_from0 { a1 } else { a0 };
+                arg[x1] = if to1_from1 < to1_from0 { a1 } else { a0 };
+            }
+        }
+    }
+}
+
 /// Solves one group. `unary[t][state]` is the per-frame cost of a joint state (priors, forced
 /// signs as infinity).
 ///
@@ -94,29 +123,26 @@ pub fn solve_group(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>]) -> GroupSolution
             alpha[1][a * s + b] = (unary[0][a] + unary[1][b]) as f32;
         }
     }
+    let mut val = vec![INF; s];
+    let mut arg = vec![0u8; s];
     for t in 1..n - 1 {
         for b in 0..s {
+            // min over a of alpha[t][(a, b)] + accel(t, a, b, c), for every c at once.
+            for (a, (v, g)) in val.iter_mut().zip(arg.iter_mut()).enumerate() {
+                *v = f64::from(alpha[t][a * s + b]);
+                *g = a as u8;
+            }
+            min_plus_transform(&mut val, Some(&mut arg), k, |j, src, dst| {
+                let bj = (b >> j) & 1;
+                limbs[j].accel[t][(src << 2) | (bj << 1) | dst]
+            });
             for dc in subsets(mask[t]) {
                 let c = b ^ dc;
-                if unary[t + 1][c] == INF {
+                if unary[t + 1][c] == INF || val[c] == INF {
                     continue;
                 }
-                let mut best = INF;
-                let mut arg = 0;
-                for da in subsets(mask[t - 1]) {
-                    let a = b ^ da;
-                    let v = f64::from(alpha[t][a * s + b]);
-                    if v == INF {
-                        continue;
-                    }
-                    let v = v + accel(t, a, b, c);
-                    if v < best {
-                        best = v;
-                        arg = a;
-                    }
-                }
-                alpha[t + 1][b * s + c] = (best + unary[t + 1][c]) as f32;
-                back[t + 1][b * s + c] = arg as u8;
+                alpha[t + 1][b * s + c] = (val[c] + unary[t + 1][c]) as f32;
+                back[t + 1][b * s + c] = arg[c];
             }
         }
     }
@@ -128,22 +154,22 @@ pub fn solve_group(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>]) -> GroupSolution
     }
     for t in (1..n - 1).rev() {
         for b in 0..s {
+            // min over c of beta[t+1][(b, c)] + unary[t+1][c] + accel(t, a, b, c), every a.
+            val.fill(INF);
+            for dc in subsets(mask[t]) {
+                let c = b ^ dc;
+                let v = f64::from(beta[t + 1][b * s + c]);
+                if unary[t + 1][c] != INF && v != INF {
+                    val[c] = v + unary[t + 1][c];
+                }
+            }
+            min_plus_transform(&mut val, None, k, |j, src, dst| {
+                let bj = (b >> j) & 1;
+                limbs[j].accel[t][(dst << 2) | (bj << 1) | src]
+            });
             for da in subsets(mask[t - 1]) {
                 let a = b ^ da;
-                let mut best = INF;
-                for dc in subsets(mask[t]) {
-                    let c = b ^ dc;
-                    if unary[t + 1][c] == INF {
-                        continue;
-                    }
-                    let v = f64::from(beta[t + 1][b * s + c]);
-                    if v == INF {
-                        continue;
-                    }
-                    let v = v + accel(t, a, b, c) + unary[t + 1][c];
-                    best = best.min(v);
-                }
-                beta[t][a * s + b] = best as f32;
+                beta[t][a * s + b] = val[a] as f32;
             }
         }
     }
