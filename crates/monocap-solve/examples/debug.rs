@@ -47,6 +47,26 @@ fn main() {
         (_, _, Some(h)) => p[h],
         _ => p[0],
     };
+    if let Some(lk) = std::env::var("LIMB")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        let l = &sol.limbs[lk];
+        for t in (from..sc.truth.len()).step_by(3) {
+            let g = sc.truth[t][l.child].cam - sc.truth[t][l.parent].cam;
+            let s = sol.joints_cam[t][l.child] - sol.joints_cam[t][l.parent];
+            println!(
+                "t{t} {} true {:.0} solved {:.0} sign {} conf {:.2} len {:.3}/{:.3}",
+                l.name,
+                monocap_core::angles::depth_deg(g),
+                monocap_core::angles::depth_deg(s),
+                sol.signs[t][lk],
+                sol.confidences[t][lk],
+                s.length(),
+                g.length()
+            );
+        }
+    }
     for t in (from..sc.truth.len()).step_by(10) {
         let tc: Vec<_> = sc.truth[t].iter().map(|x| x.cam).collect();
         println!(

@@ -78,6 +78,62 @@ fn min_plus_transform(
 /// those instead of all 2^k states makes a frame where no limb is near the image plane cost
 /// 2^k instead of 2^3k (the same optimum; `tests::matches_the_exhaustive_search` checks it).
 pub fn solve_group(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>]) -> GroupSolution {
+    let n = unary.len();
+    if n <= WINDOW_FRAMES {
+        return solve_window(limbs, unary);
+    }
+    // Long takes: overlapping windows, each pinned at its start to the two frames its
+    // predecessor decided there, so the result is continuous and the memory (alpha, beta and
+    // back-pointers: ~36 KB per frame for six limbs) stays bounded whatever the take's length.
+    let mut states = Vec::with_capacity(n);
+    let mut margin: Vec<Vec<f64>> = Vec::with_capacity(n);
+    let mut start = 0;
+    loop {
+        let end = (start + WINDOW_FRAMES).min(n);
+        let window: Vec<GroupLimb<'_>> = limbs
+            .iter()
+            .map(|l| GroupLimb {
+                accel: &l.accel[start..end],
+                may_switch: &l.may_switch[start..end],
+            })
+            .collect();
+        let mut u: Vec<Vec<f64>> = unary[start..end].to_vec();
+        // Frames start and start+1 repeat the last two frames already decided.
+        let pinned = if start == 0 { 0 } else { 2 };
+        for (t, row) in u.iter_mut().enumerate().take(pinned) {
+            let keep = states[start + t];
+            for (state, cost) in row.iter_mut().enumerate() {
+                if state != keep {
+                    *cost = INF;
+                }
+            }
+        }
+        let sol = solve_window(&window, &u);
+        let keep_to = if end == n {
+            end
+        } else {
+            end - WINDOW_OVERLAP / 2
+        };
+        for t in (start + pinned)..keep_to {
+            states.push(sol.states[t - start]);
+            margin.push(sol.margin[t - start].clone());
+        }
+        if end == n {
+            break;
+        }
+        start = keep_to - 2;
+    }
+    GroupSolution { states, margin }
+}
+
+/// Longest stretch solved in one piece (≈ 20 s at 25 fps, 18 MB for a six-limb group).
+pub const WINDOW_FRAMES: usize = 512;
+/// Frames shared by consecutive windows: a sign decision depends on a few frames around it,
+/// so a window's last 32 frames are left to the next window, which sees what follows them.
+pub const WINDOW_OVERLAP: usize = 64;
+
+/// [`solve_group`] on one window held entirely in memory.
+fn solve_window(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>]) -> GroupSolution {
     let k = limbs.len();
     let s = 1usize << k;
     let n = unary.len();
@@ -388,6 +444,43 @@ mod tests {
     }
 
     #[test]
+    fn long_takes_are_solved_in_windows_that_agree_with_one_piece() {
+        // A limb crossing the image plane every 150 frames, over 1500 frames.
+        let n = 1500;
+        let zs: Vec<f64> = (0..n)
+            .map(|t| 0.5 * (t as f64 * std::f64::consts::PI / 150.0).cos())
+            .collect();
+        let cand = |t: usize, bit: usize| {
+            let z = zs[t].abs() * if bit == 0 { 1.0 } else { -1.0 };
+            [(1.0 - z * z).sqrt(), 0.0, z]
+        };
+        let mut accel = vec![[0.0; 8]; n];
+        for t in 1..n - 1 {
+            for idx in 0..8 {
+                let (a, b, c) = ((idx >> 2) & 1, (idx >> 1) & 1, idx & 1);
+                let (p, q, r) = (cand(t - 1, a), cand(t, b), cand(t + 1, c));
+                accel[t][idx] = (0..3).map(|i| (r[i] - 2.0 * q[i] + p[i]).powi(2)).sum();
+            }
+        }
+        let may: Vec<bool> = zs.iter().map(|z| z.abs() < 0.1).collect();
+        let limbs = [GroupLimb {
+            accel: &accel,
+            may_switch: &may,
+        }];
+        let mut unary = vec![vec![0.0; 2]; n];
+        unary[0][1] = 1.0;
+        let windowed = solve_group(&limbs, &unary);
+        let whole = solve_window(&limbs, &unary);
+        assert_eq!(windowed.states.len(), n);
+        assert_eq!(windowed.states, whole.states);
+        for t in 0..n {
+            if zs[t].abs() > 1e-9 {
+                assert_eq!(windowed.states[t], usize::from(zs[t] < 0.0), "frame {t}");
+            }
+        }
+    }
+
+    #[test]
     fn matches_the_exhaustive_search() {
         // A small deterministic pseudo-random generator: no test dependency needed.
         let mut seed = 0x2545_f491_4f6c_dd1du64;
@@ -398,8 +491,8 @@ mod tests {
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
         for case in 0..20 {
-            let k = 1 + case % 3;
-            let n = 3 + case % 9;
+            let k = 1 + case % 6;
+            let n = 3 + case % 7;
             let accel: Vec<Vec<[f64; 8]>> = (0..k)
                 .map(|_| (0..n).map(|_| std::array::from_fn(|_| rnd())).collect())
                 .collect();
@@ -415,7 +508,7 @@ mod tests {
             let unary: Vec<Vec<f64>> = (0..n)
                 .map(|_| (0..1 << k).map(|_| rnd()).collect())
                 .collect();
-            let fast = solve_group(&limbs, &unary);
+            let fast = solve_window(&limbs, &unary);
             let slow = solve_group_exhaustive(&limbs, &unary);
             assert_eq!(fast.states, slow.states, "case {case}");
             for (a, b) in fast
