@@ -161,14 +161,6 @@ fn solve_window(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>]) -> GroupSolution {
                 .fold(0, |m, (j, _)| m | (1 << j))
         })
         .collect();
-    let accel = |t: usize, a: usize, b: usize, c: usize| -> f64 {
-        let mut sum = 0.0;
-        for (j, l) in limbs.iter().enumerate() {
-            let idx = (((a >> j) & 1) << 2) | (((b >> j) & 1) << 1) | ((c >> j) & 1);
-            sum += l.accel[t][idx];
-        }
-        sum
-    };
     let ps = s * s;
     // alpha[t][(a, b)]: best cost of frames 0..=t ending in states a at t-1, b at t.
     let mut alpha = vec![vec![INF as f32; ps]; n];
