@@ -10,14 +10,9 @@ use monocap_track::{
 };
 use std::path::PathBuf;
 
+/// The CMU BVH files of ../shared/data (a skip, or a failure under MONOCAP_REQUIRE_TOOLS=1).
 fn bvh_dir() -> Option<PathBuf> {
-    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/bvh");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        println!("note: {} is absent; scene test skipped", d.display());
-        None
-    }
+    monocap_testkit::shared_data("bvh")
 }
 
 /// A marker counts as visible for identity checks when this much of its disc is drawn.
