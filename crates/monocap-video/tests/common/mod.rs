@@ -27,15 +27,17 @@ pub fn synthetic_frame(w: u32, h: u32, index: u32) -> RgbImage {
     img
 }
 
-/// The ffmpeg on PATH, or `None` with a printed note (the caller then skips).
+/// The ffmpeg on PATH, or `None` with a printed note (the caller then skips); under
+/// MONOCAP_REQUIRE_TOOLS=1 a missing ffmpeg fails the test instead (see monocap-testkit).
 pub fn ffmpeg_or_skip(test: &str) -> Option<PathBuf> {
-    match monocap_video::FfmpegLocation::Auto.find() {
-        Some(p) => Some(p),
-        None => {
-            eprintln!("SKIP {test}: ffmpeg not on PATH (install ffmpeg to run this comparison)");
-            None
-        }
+    let found = monocap_video::FfmpegLocation::Auto.find();
+    if found.is_none() {
+        monocap_testkit::missing(
+            &format!("the tool `ffmpeg` (needed by {test})"),
+            "install it with `apt-get install ffmpeg`",
+        );
     }
+    found
 }
 
 /// Every frame ffmpeg decodes from `path` as rgb24.
