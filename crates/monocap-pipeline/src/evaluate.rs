@@ -8,6 +8,9 @@ use serde::Serialize;
 use std::collections::HashMap;
 use std::path::Path;
 
+/// A tracked point closer than this to its own marker is right whatever else is near.
+pub const IDENTITY_MIN_ERROR_PX: f64 = 3.0;
+
 /// A marker counts as visible in the truth when at least this fraction of it is drawn.
 pub const VISIBLE_FRACTION: f64 = 0.5;
 
@@ -18,8 +21,10 @@ pub struct TrackScore {
     pub compared: usize,
     /// Root mean square position error over those, pixels.
     pub rmse_px: f64,
-    /// Marker-frames where the tracked point is nearer another marker's true position than
-    /// its own and more than 3 px off: an identity switch.
+    /// Marker-frames where the tracked point is more than [`IDENTITY_MIN_ERROR_PX`] from its
+    /// own marker and less than half as far from another one: it follows the wrong marker.
+    /// (A point midway between two touching markers, a merged blob, is not counted here; it
+    /// shows in the RMSE.)
     pub identity_errors: usize,
     /// Marker-frames in state `lost`.
     pub lost: usize,
@@ -110,7 +115,7 @@ pub fn score_tracks(tracks: &Tracks, truth: &[Vec<TruthPoint>]) -> TrackScore {
                 .filter(|(j, o)| *j != k && o.visible >= VISIBLE_FRACTION)
                 .map(|(_, o)| (p.x - o.x).hypot(p.y - o.y))
                 .fold(f64::INFINITY, f64::min);
-            if e > 3.0 && nearest_other < e {
+            if e > IDENTITY_MIN_ERROR_PX && nearest_other < 0.5 * e {
                 s.identity_errors += 1;
                 continue;
             }

@@ -13,15 +13,9 @@ use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use std::path::PathBuf;
 
-/// The CMU BVH folder, or `None` (with a note) when it is absent.
+/// The CMU BVH folder of ../shared/data (a skip, or a failure under MONOCAP_REQUIRE_TOOLS=1).
 pub fn bvh_dir() -> Option<PathBuf> {
-    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/bvh");
-    if d.is_dir() {
-        Some(d)
-    } else {
-        eprintln!("skipping: {} is absent", d.display());
-        None
-    }
+    monocap_testkit::shared_data("bvh")
 }
 
 /// One marker's truth in one frame.
