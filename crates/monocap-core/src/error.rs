@@ -20,5 +20,8 @@ pub enum CoreError {
     Skeleton(String),
     /// A marker set that cannot be used (unknown marker, cycle, unknown joint, bad TOML).
     #[error("marker set {source_name}: {message}")]
-    MarkerSet { source_name: String, message: String },
+    MarkerSet {
+        source_name: String,
+        message: String,
+    },
 }

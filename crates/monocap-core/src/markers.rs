@@ -599,7 +599,9 @@ mod tests {
 
     #[test]
     fn unknown_builtin_lists_the_known_ones() {
-        let e = MarkerSet::builtin_by_name("full13").unwrap_err().to_string();
+        let e = MarkerSet::builtin_by_name("full13")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("full12, upper7"), "{e}");
     }
 
@@ -622,7 +624,13 @@ child = "b"
         let s = MarkerSet::from_toml_str(text, "arm.toml").unwrap();
         assert_eq!(s.markers[1].joints, vec!["B", "C"]);
         assert_eq!(s.markers[1].colour, Some(Colour::rgb(0, 255, 0)));
-        assert_eq!(s.limbs, vec![Limb { parent: 0, child: 1 }]);
+        assert_eq!(
+            s.limbs,
+            vec![Limb {
+                parent: 0,
+                child: 1
+            }]
+        );
 
         let cyc = r#"
 [[markers]]
@@ -636,15 +644,21 @@ child = "b"
 parent = "b"
 child = "a"
 "#;
-        let e = MarkerSet::from_toml_str(cyc, "cyc.toml").unwrap_err().to_string();
+        let e = MarkerSet::from_toml_str(cyc, "cyc.toml")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("cyc.toml") && e.contains("cycle"), "{e}");
 
         let unknown = "[[markers]]\nname = \"a\"\n[[limbs]]\nparent = \"a\"\nchild = \"zz\"\n";
-        let e = MarkerSet::from_toml_str(unknown, "u.toml").unwrap_err().to_string();
+        let e = MarkerSet::from_toml_str(unknown, "u.toml")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("unknown marker \"zz\""), "{e}");
 
         let bad_colour = "[[markers]]\nname = \"a\"\ncolour = \"mauve\"\n";
-        let e = MarkerSet::from_toml_str(bad_colour, "c.toml").unwrap_err().to_string();
+        let e = MarkerSet::from_toml_str(bad_colour, "c.toml")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("mauve"), "{e}");
     }
 

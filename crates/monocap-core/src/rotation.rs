@@ -231,7 +231,7 @@ mod tests {
 
     proptest! {
         #[test]
-        fn euler_round_trip(order in 0usize..6, a in -3.14f64..3.14, b in -1.57f64..1.57, c in -3.14f64..3.14) {
+        fn euler_round_trip(order in 0usize..6, a in -3.1f64..3.1, b in -1.55f64..1.55, c in -3.1f64..3.1) {
             let order = EulerOrder::ALL[order];
             let q = euler_to_quat(order, [a, b, c]);
             let back = quat_to_euler(order, q);

@@ -137,7 +137,9 @@ impl Skeleton {
             match (i, j.parent) {
                 (0, None) => {}
                 (0, Some(_)) => {
-                    return Err(CoreError::Skeleton("the first joint must be the root".into()));
+                    return Err(CoreError::Skeleton(
+                        "the first joint must be the root".into(),
+                    ));
                 }
                 (_, None) => {
                     return Err(CoreError::Skeleton(format!(
@@ -431,7 +433,9 @@ mod tests {
         };
         let p = m.sample(0.25);
         assert!((p.translations[0].x - 1.0).abs() < 1e-12);
-        assert!((crate::rotation::angle_between(p.rotations[1], DQuat::from_rotation_z(0.5))) < 1e-9);
+        assert!(
+            (crate::rotation::angle_between(p.rotations[1], DQuat::from_rotation_z(0.5))) < 1e-9
+        );
         assert_eq!(m.sample(9.0), m.frames[1]);
     }
 }
