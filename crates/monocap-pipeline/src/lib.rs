@@ -59,6 +59,8 @@ pub struct CaptureConfig {
     pub force: bool,
     /// Longest gap (frames) that gap filling bridges.
     pub max_gap_frames: usize,
+    /// Stop after tracking (tracks.csv, preview.png, report.json): `monocap track`.
+    pub track_only: bool,
 }
 
 /// Gaps up to a second at 25 fps are bridged by interpolation; longer ones stay predicted.
@@ -84,6 +86,7 @@ impl CaptureConfig {
             key_tolerance_deg: 0.5,
             force: false,
             max_gap_frames: DEFAULT_MAX_GAP_FRAMES,
+            track_only: false,
         }
     }
 }
@@ -148,12 +151,6 @@ fn internal(e: impl std::fmt::Display) -> CaptureError {
 /// Decoded frames queued ahead of the tracker: enough to ride out a slow frame, few enough
 /// that memory stays flat (8 PAL frames are 10 MB).
 pub const DECODE_QUEUE_FRAMES: usize = 8;
-
-/// Help requests at or above this importance make a capture end with "needs correction": the
-/// tracker rates a lost marker 1000 and a doubtful identity (two same-colour markers that may
-/// have swapped) about 10; a re-acquisition after a short gap is rated by the gap's length in
-/// frames and stays a note in report.json, worth a look but not a stop.
-pub const NEEDS_CORRECTION_IMPORTANCE: f64 = 10.0;
 
 /// Runs the whole pipeline and writes the take folder; see the crate docs.
 pub fn capture(
@@ -307,6 +304,7 @@ pub fn capture(
         .map(|h| report::Help {
             frame: h.frame,
             marker: h.marker.clone(),
+            kind: h.kind,
             reason: h.reason.clone(),
             importance: h.importance,
         })
@@ -314,14 +312,16 @@ pub fn capture(
     let mut report = Report::new(&config.video, &info, &window, &tracks, filled, help);
     report.stage_times = times;
     report.tracked_from_frame = restart.unwrap_or(0);
-    export::solve_and_export(
-        config,
-        &take,
-        &tracks,
-        &calibration.limb_lengths_px,
-        (info.width, info.height),
-        &mut report,
-    )?;
+    if !config.track_only {
+        export::solve_and_export(
+            config,
+            &take,
+            &tracks,
+            &calibration.limb_lengths_px,
+            (info.width, info.height),
+            &mut report,
+        )?;
+    }
     report.total_s = t_all.elapsed().as_secs_f64();
     take.write_json("report.json", &report)?;
     take.write_manifest(config, &info, &window)?;
@@ -329,7 +329,7 @@ pub fn capture(
     let urgent: Vec<&report::Help> = report
         .corrections_needed
         .iter()
-        .filter(|h| h.importance >= NEEDS_CORRECTION_IMPORTANCE)
+        .filter(|h| h.kind.needs_correction())
         .collect();
     if !urgent.is_empty() {
         let list: Vec<String> = urgent

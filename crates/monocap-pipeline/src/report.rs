@@ -31,6 +31,8 @@ pub struct Help {
     pub frame: usize,
     /// Marker name.
     pub marker: String,
+    /// Lost, identity doubtful (both need a correction) or re-acquired (a look).
+    pub kind: monocap_track::HelpKind,
     /// Why.
     pub reason: String,
     /// Higher is more urgent.

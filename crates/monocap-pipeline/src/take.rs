@@ -206,6 +206,7 @@ impl TakeDir {
                 "smooth_hz": c.smooth_hz,
                 "key_tolerance_deg": c.key_tolerance_deg,
                 "max_gap_frames": c.max_gap_frames,
+                "track_only": c.track_only,
                 "video_container": info.container,
                 "video_codec": info.codec,
                 "decoder": info.decoder,

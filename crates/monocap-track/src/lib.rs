@@ -47,6 +47,6 @@ pub use error::TrackError;
 pub use fill::fill_gaps;
 pub use label::{Calibration, LabelConfig, label_init};
 pub use track::{
-    Correction, HelpRequest, TrackConfig, TrackPoint, TrackRun, TrackState, Tracker, Tracks,
-    retrack, track_all,
+    Correction, HelpKind, HelpRequest, TrackConfig, TrackPoint, TrackRun, TrackState, Tracker,
+    Tracks, retrack, track_all,
 };

@@ -82,6 +82,25 @@ pub struct Tracks {
     pub frames: Vec<Vec<TrackPoint>>,
 }
 
+/// What kind of help a [`HelpRequest`] asks for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HelpKind {
+    /// The marker is gone for longer than the tracker bridges: it needs a correction.
+    Lost,
+    /// Two same-colour markers may have swapped: it needs a correction if they did.
+    IdentityDoubtful,
+    /// The marker came back after a gap and was re-acquired: worth a look, usually right.
+    Reacquired,
+}
+
+impl HelpKind {
+    /// True for the kinds that need a correction rather than a look.
+    pub fn needs_correction(self) -> bool {
+        !matches!(self, HelpKind::Reacquired)
+    }
+}
+
 /// A frame where the tracker needs a person to look.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HelpRequest {
@@ -89,6 +108,8 @@ pub struct HelpRequest {
     pub frame: usize,
     /// Marker name.
     pub marker: String,
+    /// What kind of help.
+    pub kind: HelpKind,
     /// Why (identity doubtful, lost, re-acquired after a long gap).
     pub reason: String,
     /// Bigger is more important; requests are reported in decreasing order.
@@ -585,6 +606,7 @@ impl Tracker {
                     self.help.push(HelpRequest {
                         frame,
                         marker: self.calib.marker_set.markers[i].name.clone(),
+                        kind: HelpKind::Reacquired,
                         reason: format!(
                             "re-acquired after {gap} frames unseen: check its identity"
                         ),
@@ -694,6 +716,7 @@ impl Tracker {
                             self.help.push(HelpRequest {
                                 frame,
                                 marker: self.calib.marker_set.markers[i].name.clone(),
+                                kind: HelpKind::Lost,
                                 reason: format!("lost: unseen for {missed} frames"),
                                 importance: 1000.0,
                             });
@@ -1015,6 +1038,7 @@ impl Tracker {
                     self.help.push(HelpRequest {
                         frame,
                         marker: names[i].name.clone(),
+                        kind: HelpKind::IdentityDoubtful,
                         reason: format!(
                             "identity doubtful: {} and {} are the same colour and could be swapped",
                             names[i].name, names[k].name

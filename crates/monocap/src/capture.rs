@@ -178,7 +178,7 @@ pub fn summary_line(r: &Report, out: &std::path::Path) -> String {
     let urgent = r
         .corrections_needed
         .iter()
-        .filter(|h| h.importance >= monocap_pipeline::NEEDS_CORRECTION_IMPORTANCE)
+        .filter(|h| h.kind.needs_correction())
         .count();
     format!(
         "captured {} frames ({} markers) in {:.1} s ({:.0} frames/s): {} predicted/occluded, {} lost marker-frames, {} places need correction, {} to check → {}",

@@ -7,6 +7,7 @@ mod demo;
 mod inspect;
 mod progress;
 mod synth;
+mod track;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -37,6 +38,8 @@ enum Command {
     Apply(apply::ApplyArgs),
     /// Render the bundled CMU walk, capture it and print the accuracy against the ground truth.
     Demo(demo::DemoArgs),
+    /// Track the markers of a video (no solve, no exports) and list where help is needed.
+    Track(track::TrackArgs),
     /// Capture a take from a video: tracks, 3-D joints, animation (BVH, .x, glTF, TRC), report.
     Capture(capture::CaptureArgs),
 }
@@ -64,6 +67,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Synth(args) => synth::run(args, cli.quiet),
         Command::Capture(args) => capture::run(args, cli.quiet),
+        Command::Track(args) => track::run(args, cli.quiet),
         Command::Demo(args) => demo::run(args, cli.quiet),
         Command::Apply(args) => apply::run(args, cli.quiet),
         Command::Inspect(args) => inspect::run(args, cli.quiet),

@@ -300,3 +300,33 @@ fn bad_windows_and_marker_sets_are_refused() {
         text(&o)
     );
 }
+
+#[test]
+fn track_lists_where_it_needs_help() {
+    let tmp = tempfile::tempdir().unwrap();
+    let r = tmp.path().join("r");
+    // l_hand is forced out of the picture for 15 frames, then comes back.
+    render(&r, 2.0, &["--dropout", "l_hand:40-54"]);
+    let take = tmp.path().join("t");
+    let o = monocap(&[
+        "track",
+        r.join("video.y4m").to_str().unwrap(),
+        "--out",
+        take.to_str().unwrap(),
+    ]);
+    let t = text(&o);
+    // A re-acquisition is a place to look at, not a correction: exit 0.
+    assert_eq!(o.status.code(), Some(0), "{t}");
+    assert!(t.contains("where the tracker needs help"), "{t}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(take.join("report.json")).unwrap()).unwrap();
+    let help = report["corrections_needed"].as_array().unwrap();
+    let back = help
+        .iter()
+        .find(|h| h["marker"] == "l_hand" && h["kind"] == "reacquired")
+        .unwrap_or_else(|| panic!("no l_hand re-acquisition in {help:?}"));
+    let f = back["frame"].as_u64().unwrap();
+    assert!((55..=58).contains(&f), "re-acquired at frame {f}");
+    // Tracking only: no solve, no exports.
+    assert!(take.join("tracks.csv").is_file() && !take.join("take.bvh").exists());
+}
