@@ -34,7 +34,6 @@ pub use reader::{MAX_CHANNELS_PER_JOINT, parse};
 pub use writer::{MOTION_DECIMALS, write};
 
 use monocap_core::Motion;
-use std::io::Write as _;
 use std::path::Path;
 
 /// Reads and parses a BVH file; messages name the path.
@@ -66,26 +65,11 @@ pub fn read(path: &Path) -> Result<Motion, BvhError> {
 /// renamed into place once complete, so an interrupted write never leaves a file that looks
 /// whole.
 pub fn write_to(path: &Path, motion: &Motion) -> Result<(), BvhError> {
-    let io = |action: &'static str| {
-        move |error: std::io::Error| BvhError::Io {
+    monocap_core::fsutil::write_atomic(path, write(motion).as_bytes()).map_err(|error| {
+        BvhError::Io {
             path: path.to_path_buf(),
-            action,
+            action: "write",
             error,
         }
-    };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let text = write(motion);
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".monocap-bvh-")
-        .suffix(".tmp")
-        .tempfile_in(dir)
-        .map_err(io("create a temporary file beside"))?;
-    tmp.write_all(text.as_bytes()).map_err(io("write"))?;
-    tmp.as_file().sync_all().map_err(io("write"))?;
-    tmp.persist(path)
-        .map_err(|e| io("rename into place")(e.error))?;
-    Ok(())
+    })
 }

@@ -41,12 +41,8 @@ use monocap_core::glam::{DMat4, DQuat, DVec3};
 use monocap_core::rotation::make_hemisphere_consistent;
 use monocap_core::{Motion, Pose};
 use std::collections::{BTreeMap, HashMap};
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Permissions of written files on Unix: rw-r--r--, like any file a user saves.
-#[cfg(unix)]
-const OUTPUT_FILE_MODE: u32 = 0o644;
 /// GLB magic "glTF" as a little-endian u32 (glTF 2.0 spec, section "GLB File Format").
 const GLB_MAGIC: u32 = 0x4654_6C67;
 /// GLB container version.
@@ -132,36 +128,11 @@ pub fn write_glb_to(
     options: &GlbOptions,
 ) -> Result<(), GltfError> {
     let bytes = write_glb(motion, name, options)?;
-    let io = |action: &'static str| {
-        move |error: std::io::Error| GltfError::Io {
-            path: path.to_path_buf(),
-            action,
-            error,
-        }
-    };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".monocap-gltf-")
-        .suffix(".tmp")
-        .tempfile_in(dir)
-        .map_err(io("create a temporary file beside"))?;
-    tmp.write_all(&bytes).map_err(io("write"))?;
-    tmp.as_file().sync_all().map_err(io("write"))?;
-    // Temporary files are created owner-only; the result is an ordinary user file.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt as _;
-        let mode = std::fs::Permissions::from_mode(OUTPUT_FILE_MODE);
-        tmp.as_file()
-            .set_permissions(mode)
-            .map_err(io("set permissions on"))?;
-    }
-    tmp.persist(path)
-        .map_err(|e| io("rename into place")(e.error))?;
-    Ok(())
+    monocap_core::fsutil::write_atomic(path, &bytes).map_err(|error| GltfError::Io {
+        path: path.to_path_buf(),
+        action: "write",
+        error,
+    })
 }
 
 /// Packs a JSON chunk and a BIN chunk into a GLB container: 12-byte header, JSON padded with

@@ -423,8 +423,5 @@ fn write_glb_to_replaces_the_file_whole() {
         &GlbOptions::default(),
     )
     .unwrap_err();
-    assert!(
-        err.to_string()
-            .contains("missing/take.glb: cannot create a temporary file")
-    );
+    assert!(err.to_string().contains("missing/take.glb: cannot write"));
 }

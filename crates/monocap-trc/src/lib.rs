@@ -40,12 +40,8 @@
 use monocap_core::Motion;
 use monocap_core::glam::DVec3;
 use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Permissions of written files on Unix: rw-r--r--, like any file a user saves.
-#[cfg(unix)]
-const OUTPUT_FILE_MODE: u32 = 0o644;
 /// Decimals written for positions in metres: 1 µm, far below any camera's accuracy.
 pub const METRE_DECIMALS: usize = 6;
 /// Decimals written for positions in millimetres: also 1 µm.
@@ -261,36 +257,11 @@ pub fn write_to(path: &Path, data: &TrcData) -> Result<(), TrcError> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let text = write(data, &file_name)?;
-    let io = |action: &'static str| {
-        move |error: std::io::Error| TrcError::Io {
-            path: path.to_path_buf(),
-            action,
-            error,
-        }
-    };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".monocap-trc-")
-        .suffix(".tmp")
-        .tempfile_in(dir)
-        .map_err(io("create a temporary file beside"))?;
-    tmp.write_all(text.as_bytes()).map_err(io("write"))?;
-    tmp.as_file().sync_all().map_err(io("write"))?;
-    // Temporary files are created owner-only; the result is an ordinary user file.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt as _;
-        let mode = std::fs::Permissions::from_mode(OUTPUT_FILE_MODE);
-        tmp.as_file()
-            .set_permissions(mode)
-            .map_err(io("set permissions on"))?;
-    }
-    tmp.persist(path)
-        .map_err(|e| io("rename into place")(e.error))?;
-    Ok(())
+    monocap_core::fsutil::write_atomic(path, text.as_bytes()).map_err(|error| TrcError::Io {
+        path: path.to_path_buf(),
+        action: "write",
+        error,
+    })
 }
 
 /// Reads and parses a TRC file; messages name the path.
