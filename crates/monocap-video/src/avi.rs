@@ -539,13 +539,7 @@ impl AviWriter {
         codec: AviCodec,
     ) -> Result<Self, VideoError> {
         let path = path.as_ref().to_path_buf();
-        if width == 0 || height == 0 || width > MAX_DIMENSION || height > MAX_DIMENSION {
-            return Err(VideoError::Dimensions {
-                path,
-                width: width.into(),
-                height: height.into(),
-            });
-        }
+        crate::writers::check_size(&path, width, height)?;
         if codec == AviCodec::Bgr32 || !fps.is_valid() {
             return Err(VideoError::Write {
                 path,
@@ -684,18 +678,8 @@ impl AviWriter {
 
     /// Encodes and appends one RGB frame.
     pub fn write_frame(&mut self, img: &RgbImage) -> Result<(), VideoError> {
-        if img.width() != self.width || img.height() != self.height {
-            return Err(VideoError::Write {
-                path: self.path.clone(),
-                message: format!(
-                    "frame is {}x{}, the file is {}x{}",
-                    img.width(),
-                    img.height(),
-                    self.width,
-                    self.height
-                ),
-            });
-        }
+        let index = self.index.len() as u64;
+        crate::writers::check_frame(&self.path, index, img, self.width, self.height)?;
         let data = match self.codec {
             AviCodec::Mjpeg => {
                 let mut buf = Vec::new();

@@ -548,13 +548,7 @@ impl FfmpegWriter {
         location: &FfmpegLocation,
     ) -> Result<Self, VideoError> {
         let path = path.as_ref().to_path_buf();
-        if width == 0 || height == 0 || width > MAX_DIMENSION || height > MAX_DIMENSION {
-            return Err(VideoError::Dimensions {
-                path,
-                width: width.into(),
-                height: height.into(),
-            });
-        }
+        crate::writers::check_size(&path, width, height)?;
         if !fps.is_valid() {
             return Err(VideoError::Write {
                 path,
@@ -612,19 +606,7 @@ impl FfmpegWriter {
 
     /// Sends one frame to the encoder.
     pub fn write_frame(&mut self, img: &RgbImage) -> Result<(), VideoError> {
-        if img.width() != self.width || img.height() != self.height {
-            return Err(VideoError::Write {
-                path: self.path.clone(),
-                message: format!(
-                    "frame {} is {}x{}, the file is {}x{}",
-                    self.frames,
-                    img.width(),
-                    img.height(),
-                    self.width,
-                    self.height
-                ),
-            });
-        }
+        crate::writers::check_frame(&self.path, self.frames, img, self.width, self.height)?;
         let Some((_, stdin, tail)) = self.child.as_mut() else {
             return Err(VideoError::Write {
                 path: self.path.clone(),

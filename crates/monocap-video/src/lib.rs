@@ -33,6 +33,7 @@ pub mod mp4;
 pub mod sniff;
 pub mod source;
 pub mod threaded;
+mod writers;
 pub mod y4m;
 pub mod yuv;
 

@@ -415,13 +415,7 @@ impl Y4mWriter {
         chroma: Chroma,
     ) -> Result<Self, VideoError> {
         let path = path.as_ref().to_path_buf();
-        if width == 0 || height == 0 || width > MAX_DIMENSION || height > MAX_DIMENSION {
-            return Err(VideoError::Dimensions {
-                path,
-                width: width.into(),
-                height: height.into(),
-            });
-        }
+        crate::writers::check_size(&path, width, height)?;
         if !fps.is_valid() {
             return Err(VideoError::Write {
                 path,
@@ -456,19 +450,7 @@ impl Y4mWriter {
 
     /// Appends one frame (converted to limited-range BT.601).
     pub fn write_frame(&mut self, img: &RgbImage) -> Result<(), VideoError> {
-        if img.width() != self.width || img.height() != self.height {
-            return Err(VideoError::Write {
-                path: self.path.clone(),
-                message: format!(
-                    "frame {} is {}x{}, the file is {}x{}",
-                    self.frames,
-                    img.width(),
-                    img.height(),
-                    self.width,
-                    self.height
-                ),
-            });
-        }
+        crate::writers::check_frame(&self.path, self.frames, img, self.width, self.height)?;
         let planes = rgb_to_planes(img, self.chroma).map_err(|message| VideoError::Write {
             path: self.path.clone(),
             message,
