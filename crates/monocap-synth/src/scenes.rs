@@ -4,7 +4,7 @@
 
 use crate::actor;
 use crate::{CameraConfig, Dash, Distractor, Dropout, SceneConfig, SynthError};
-use monocap_core::glam::{DQuat, DVec3};
+use monocap_core::glam::DQuat;
 use monocap_core::{MarkerSet, Motion, Pose, Skeleton};
 use std::path::Path;
 
@@ -303,14 +303,9 @@ pub fn crossing_motion(
         [
             DQuat::from_rotation_z(abd) * DQuat::from_rotation_y(-forward),
             DQuat::IDENTITY,
-            DQuat::from_rotation_z(-abd) * DQuat::from_rotation_y(-forward * 0.0),
+            // Only the left arm swings forward, so the hands pass at different depths.
+            DQuat::from_rotation_z(-abd),
             DQuat::IDENTITY,
         ]
     })
-}
-
-/// World-space direction helper used by tests: where limb (a→b) of a pose points.
-pub fn limb_direction(skeleton: &Skeleton, pose: &Pose, a: usize, b: usize) -> DVec3 {
-    let w = skeleton.world_positions(pose);
-    (w[b] - w[a]).normalize()
 }
