@@ -30,18 +30,18 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render a marker video with exact ground truth from a BVH motion (the test renderer).
-    Synth(synth::SynthArgs),
-    /// Show a video's container, codec, size, fps, frame count and the decoder monocap uses.
-    Inspect(inspect::InspectArgs),
-    /// Apply a take onto a DirectX .x character as a new animation set.
-    Apply(apply::ApplyArgs),
     /// Render the bundled CMU walk, capture it and print the accuracy against the ground truth.
     Demo(demo::DemoArgs),
-    /// Track the markers of a video (no solve, no exports) and list where help is needed.
-    Track(track::TrackArgs),
     /// Capture a take from a video: tracks, 3-D joints, animation (BVH, .x, glTF, TRC), report.
     Capture(capture::CaptureArgs),
+    /// Track the markers of a video (no solve, no exports) and list where help is needed.
+    Track(track::TrackArgs),
+    /// Apply a take onto a DirectX .x character as a new animation set.
+    Apply(apply::ApplyArgs),
+    /// Show a video's container, codec, size, fps, frame count and the decoder monocap uses.
+    Inspect(inspect::InspectArgs),
+    /// Render a marker video with exact ground truth from a BVH motion (the test renderer).
+    Synth(synth::SynthArgs),
 }
 
 /// An error with the exit code it maps to.
