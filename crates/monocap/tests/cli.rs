@@ -211,7 +211,7 @@ fn an_init_pose_not_held_is_reported_with_the_blobs_found() {
     let r = tmp.path().join("r");
     render(&r, 1.5, &[]);
     let take = tmp.path().join("take");
-    // 1.3 s into the render the actor is walking, not holding the T-pose.
+    // 1.8 s into the render (0.3 s after the blend) the actor is walking, not in the T-pose.
     let o = monocap(&[
         "capture",
         r.join("video.y4m").to_str().unwrap(),
