@@ -53,7 +53,12 @@ fn min_plus_transform(
     for j in 0..k {
         let bit = 1usize << j;
         let (g00, g10, g01, g11) = (g(j, 0, 0), g(j, 1, 0), g(j, 0, 1), g(j, 1, 1));
-        for x0 in (0..val.len()).filter(|x| x & bit == 0) {
+        // Blocks of `bit` entries with bit j clear, each followed by its partners: plain
+        // strided loops the compiler can unroll.
+        for x0 in (0..val.len())
+            .step_by(2 * bit)
+            .flat_map(|base| base..base + bit)
+        {
             let x1 = x0 | bit;
             // Entry x0/x1 held source bit 0/1; afterwards they hold target bit 0/1.
             let (v0, v1) = (val[x0], val[x1]);
@@ -78,9 +83,19 @@ fn min_plus_transform(
 /// those instead of all 2^k states makes a frame where no limb is near the image plane cost
 /// 2^k instead of 2^3k (the same optimum; `tests::matches_the_exhaustive_search` checks it).
 pub fn solve_group(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>]) -> GroupSolution {
+    solve_group_with(limbs, unary, true)
+}
+
+/// [`solve_group`], with the margins only when `margins` is set (they need the backward
+/// pass, half the work); without them `GroupSolution::margin` is empty.
+pub fn solve_group_with(
+    limbs: &[GroupLimb<'_>],
+    unary: &[Vec<f64>],
+    margins: bool,
+) -> GroupSolution {
     let n = unary.len();
     if n <= WINDOW_FRAMES {
-        return solve_window(limbs, unary);
+        return solve_window(limbs, unary, margins);
     }
     // Long takes: overlapping windows, each pinned at its start to the two frames its
     // predecessor decided there, so the result is continuous and the memory (alpha, beta and
@@ -108,7 +123,7 @@ pub fn solve_group(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>]) -> GroupSolution
                 }
             }
         }
-        let sol = solve_window(&window, &u);
+        let sol = solve_window(&window, &u, margins);
         let keep_to = if end == n {
             end
         } else {
@@ -116,7 +131,9 @@ pub fn solve_group(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>]) -> GroupSolution
         };
         for t in (start + pinned)..keep_to {
             states.push(sol.states[t - start]);
-            margin.push(sol.margin[t - start].clone());
+            if margins {
+                margin.push(sol.margin[t - start].clone());
+            }
         }
         if end == n {
             break;
@@ -133,9 +150,13 @@ pub const WINDOW_FRAMES: usize = 512;
 pub const WINDOW_OVERLAP: usize = 64;
 
 /// [`solve_group`] on one window held entirely in memory.
-fn solve_window(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>]) -> GroupSolution {
+///
+/// Pair tables (`alpha`, `beta`, back-pointers) hold only the pairs a step can reach: for
+/// frame t ≥ 1, states (a at t-1, b at t) with a ^ b inside `mask[t-1]`, stored at
+/// `b * width + x` where x is a ^ b compressed to the bits of that mask. Most frames have no
+/// limb near the image plane, so a frame costs 2^k entries instead of 4^k.
+fn solve_window(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>], margins: bool) -> GroupSolution {
     let k = limbs.len();
-    let s = 1usize << k;
     let n = unary.len();
     if n == 0 {
         return GroupSolution {
@@ -145,7 +166,11 @@ fn solve_window(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>]) -> GroupSolution {
     }
     if n == 1 {
         let best = argmin(&unary[0]);
-        let margin = vec![(0..k).map(|j| bit_margin(&unary[0], best, j)).collect()];
+        let margin = if margins {
+            vec![(0..k).map(|j| bit_margin(&unary[0], best, j)).collect()]
+        } else {
+            Vec::new()
+        };
         return GroupSolution {
             states: vec![best],
             margin,
@@ -161,98 +186,89 @@ fn solve_window(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>]) -> GroupSolution {
                 .fold(0, |m, (j, _)| m | (1 << j))
         })
         .collect();
-    let ps = s * s;
-    // alpha[t][(a, b)]: best cost of frames 0..=t ending in states a at t-1, b at t.
-    let mut alpha = vec![vec![INF as f32; ps]; n];
-    let mut back = vec![vec![0u8; ps]; n];
-    for a in 0..s {
-        for d in subsets(mask[0]) {
-            let b = a ^ d;
-            alpha[1][a * s + b] = (unary[0][a] + unary[1][b]) as f32;
+    if std::env::var("MONOCAP_DEBUG_MASK").is_ok() {
+        let mut h = [0usize; 8];
+        for (t, m) in mask.iter().enumerate() {
+            let u = m | if t > 0 { mask[t - 1] } else { 0 };
+            h[u.count_ones() as usize] += 1;
         }
+        eprintln!("k={k} n={n} union popcounts {h:?}");
     }
-    let mut val = vec![INF; s];
-    let mut arg = vec![0u8; s];
-    for t in 1..n - 1 {
-        for b in 0..s {
-            // min over a of alpha[t][(a, b)] + accel(t, a, b, c), for every c at once.
-            for (a, (v, g)) in val.iter_mut().zip(arg.iter_mut()).enumerate() {
-                *v = f64::from(alpha[t][a * s + b]);
-                *g = a as u8;
+    // pairs[t]: the layout of frame t's pair tables (entry 0 unused).
+    let pairs: Vec<Subspace> = (0..n)
+        .map(|t| Subspace::new(if t == 0 { 0 } else { mask[t - 1] }, k))
+        .collect();
+    let ctx = Passes {
+        limbs,
+        unary,
+        mask: &mask,
+        pairs: &pairs,
+        k,
+    };
+    // The forward and backward passes are independent, so they run on two threads: the
+    // solve is the longest stage of a capture and by then the decoder's core is idle.
+    let (alpha, back, beta) = if !margins {
+        let (alpha, back) = ctx.forward();
+        (alpha, back, Vec::new())
+    } else if n >= PARALLEL_MIN_FRAMES {
+        std::thread::scope(|scope| {
+            let backward = scope.spawn(|| ctx.backward());
+            let (alpha, back) = ctx.forward();
+            match backward.join() {
+                Ok(beta) => (alpha, back, beta),
+                Err(panic) => std::panic::resume_unwind(panic),
             }
-            min_plus_transform(&mut val, Some(&mut arg), k, |j, src, dst| {
-                let bj = (b >> j) & 1;
-                limbs[j].accel[t][(src << 2) | (bj << 1) | dst]
-            });
-            for dc in subsets(mask[t]) {
-                let c = b ^ dc;
-                if unary[t + 1][c] == INF || val[c] == INF {
-                    continue;
-                }
-                alpha[t + 1][b * s + c] = (val[c] + unary[t + 1][c]) as f32;
-                back[t + 1][b * s + c] = arg[c];
-            }
-        }
-    }
-    // beta[t][(a, b)]: best cost of frames t+1.. given states a at t-1, b at t (only pairs a
-    // step can reach; the others stay infinite, as their alpha is).
-    let mut beta = vec![vec![INF as f32; ps]; n];
-    for v in beta[n - 1].iter_mut() {
-        *v = 0.0;
-    }
-    for t in (1..n - 1).rev() {
-        for b in 0..s {
-            // min over c of beta[t+1][(b, c)] + unary[t+1][c] + accel(t, a, b, c), every a.
-            val.fill(INF);
-            for dc in subsets(mask[t]) {
-                let c = b ^ dc;
-                let v = f64::from(beta[t + 1][b * s + c]);
-                if unary[t + 1][c] != INF && v != INF {
-                    val[c] = v + unary[t + 1][c];
-                }
-            }
-            min_plus_transform(&mut val, None, k, |j, src, dst| {
-                let bj = (b >> j) & 1;
-                limbs[j].accel[t][(dst << 2) | (bj << 1) | src]
-            });
-            for da in subsets(mask[t - 1]) {
-                let a = b ^ da;
-                beta[t][a * s + b] = val[a] as f32;
-            }
-        }
-    }
+        })
+    } else {
+        let (alpha, back) = ctx.forward();
+        (alpha, back, ctx.backward())
+    };
     // Decode.
+    let w_last = pairs[n - 1].width();
     let last = argmin_f32(&alpha[n - 1]);
     let mut states = vec![0; n];
-    let (mut a, mut b) = (last / s, last % s);
+    let (mut b, x) = (last / w_last, last % w_last);
+    let mut a = b ^ pairs[n - 1].expand(x);
     states[n - 1] = b;
     states[n - 2] = a;
     for t in (2..n).rev() {
-        let prev = back[t][a * s + b] as usize;
+        let prev = back[t][pairs[t].index(a, b)] as usize;
         states[t - 2] = prev;
         b = a;
         a = prev;
     }
+    if !margins {
+        return GroupSolution {
+            states,
+            margin: Vec::new(),
+        };
+    }
     // Min-marginals per limb-frame, over the pairs a step can reach.
     let mut margin = vec![vec![0.0; k]; n];
+    let s = 1usize << k;
+    let mut state_best = vec![INF; s];
     for t in 0..n {
         // Frame t is the second of pair t (t ≥ 1) or the first of pair 1 (t = 0).
         let pt = t.max(1);
-        let mut best_total = INF;
-        let mut best_other = vec![INF; k];
-        for b in 0..s {
-            for d in subsets(mask[pt - 1]) {
-                let a = b ^ d;
-                let v = f64::from(alpha[pt][a * s + b]) + f64::from(beta[pt][a * s + b]);
-                if v == INF {
-                    continue;
-                }
-                best_total = best_total.min(v);
-                let st = if t == 0 { a } else { b };
-                for (j, o) in best_other.iter_mut().enumerate() {
-                    if (st >> j) & 1 != (states[t] >> j) & 1 {
-                        *o = o.min(v);
-                    }
+        let sub = &pairs[pt];
+        let w = sub.width();
+        // Best total per state of frame t, then per limb over the states with the other sign.
+        state_best.fill(INF);
+        for (i, (al, be)) in alpha[pt].iter().zip(&beta[pt]).enumerate() {
+            let v = f64::from(*al) + f64::from(*be);
+            let b = i / w;
+            let st = if t == 0 { b ^ sub.expand(i % w) } else { b };
+            if v < state_best[st] {
+                state_best[st] = v;
+            }
+        }
+        let best_total = state_best.iter().copied().fold(INF, f64::min);
+        let mut best_other = [INF; MAX_GROUP];
+        for (st, v) in state_best.iter().enumerate() {
+            let differ = st ^ states[t];
+            for (j, o) in best_other.iter_mut().enumerate().take(k) {
+                if (differ >> j) & 1 == 1 {
+                    *o = o.min(*v);
                 }
             }
         }
@@ -261,6 +277,210 @@ fn solve_window(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>]) -> GroupSolution {
         }
     }
     GroupSolution { states, margin }
+}
+
+/// Windows shorter than this run both passes on the calling thread (a thread costs more).
+const PARALLEL_MIN_FRAMES: usize = 64;
+
+/// The bits of `mask` in ascending order, and for every pattern over them (compressed index
+/// `x`) the state bits it stands for: the passes work only on the limbs that may switch.
+/// Fixed-size tables (a group has at most [`MAX_GROUP`] limbs) so making one allocates nothing.
+struct Subspace {
+    bits: [usize; MAX_GROUP],
+    len: usize,
+    expand: [u8; 1 << MAX_GROUP],
+    /// `compress[state]`: the compressed index of `state`'s bits inside the subspace.
+    compress: [u8; 1 << MAX_GROUP],
+}
+
+impl Subspace {
+    fn new(mask: usize, k: usize) -> Self {
+        let mut bits = [0; MAX_GROUP];
+        let mut len = 0;
+        for j in (0..k).filter(|j| mask >> j & 1 == 1) {
+            bits[len] = j;
+            len += 1;
+        }
+        let mut expand = [0u8; 1 << MAX_GROUP];
+        for (x, e) in expand.iter_mut().enumerate().take(1 << len) {
+            *e = bits[..len]
+                .iter()
+                .enumerate()
+                .fold(0, |m, (i, &j)| m | (((x >> i) & 1) << j)) as u8;
+        }
+        let mut compress = [0u8; 1 << MAX_GROUP];
+        for (state, c) in compress.iter_mut().enumerate().take(1 << k) {
+            *c = bits[..len]
+                .iter()
+                .enumerate()
+                .fold(0, |x, (i, &j)| x | (((state >> j) & 1) << i)) as u8;
+        }
+        Self {
+            bits,
+            len,
+            expand,
+            compress,
+        }
+    }
+
+    /// Patterns over the subspace's bits.
+    fn width(&self) -> usize {
+        1 << self.len
+    }
+
+    /// The state bits of compressed pattern `x`.
+    fn expand(&self, x: usize) -> usize {
+        usize::from(self.expand[x])
+    }
+
+    /// The compressed index of the bits of `state` inside the subspace.
+    fn compress(&self, state: usize) -> usize {
+        usize::from(self.compress[state])
+    }
+
+    /// Where pair (a, b) sits in a pair table laid out over this subspace.
+    fn index(&self, a: usize, b: usize) -> usize {
+        (b << self.len) | self.compress(a ^ b)
+    }
+}
+
+/// What both passes read.
+struct Passes<'a, 'b> {
+    limbs: &'a [GroupLimb<'b>],
+    unary: &'a [Vec<f64>],
+    mask: &'a [usize],
+    pairs: &'a [Subspace],
+    k: usize,
+}
+
+impl Passes<'_, '_> {
+    /// Acceleration cost of the limbs outside `u`, which keep b's sign over the step.
+    fn constant(&self, t: usize, b: usize, u: usize) -> f64 {
+        let mut c = 0.0;
+        for (j, l) in self.limbs.iter().enumerate() {
+            if u >> j & 1 == 0 {
+                let bj = (b >> j) & 1;
+                c += l.accel[t][(bj << 2) | (bj << 1) | bj];
+            }
+        }
+        c
+    }
+
+    fn empty_tables<T: Copy>(&self, fill: T) -> Vec<Vec<T>> {
+        let s = 1usize << self.k;
+        self.pairs
+            .iter()
+            .map(|p| vec![fill; s * p.width()])
+            .collect()
+    }
+
+    /// Pair costs of frames 0..=t (`alpha`) and the back-pointers to decode the best path.
+    ///
+    /// A step from pair (a, b) to (b, c) lets a differ from b only on `mask[t-1]` and c only
+    /// on `mask[t]`; every other limb keeps its sign, so its acceleration cost is a constant
+    /// and the min-plus transform runs over the union of the two masks alone.
+    fn forward(&self) -> (Vec<Vec<f32>>, Vec<Vec<u8>>) {
+        let (k, n, unary, pairs) = (self.k, self.unary.len(), self.unary, self.pairs);
+        let s = 1usize << k;
+        let mut alpha = self.empty_tables(INF as f32);
+        let mut back = self.empty_tables(0u8);
+        for a in 0..s {
+            for d in subsets(self.mask[0]) {
+                let b = a ^ d;
+                alpha[1][pairs[1].index(a, b)] = (unary[0][a] + unary[1][b]) as f32;
+            }
+        }
+        let mut val = vec![INF; s];
+        let mut arg = vec![0u8; s];
+        for t in 1..n - 1 {
+            let (p, q) = (self.mask[t - 1], self.mask[t]);
+            let u = p | q;
+            let sub = Subspace::new(u, k);
+            let m = sub.len;
+            let width = sub.width();
+            let (here, next) = (&pairs[t], &pairs[t + 1]);
+            for b in 0..s {
+                // min over a of alpha[t][(a, b)] + accel(t, a, b, c), for every c at once.
+                let rest = b & !u;
+                let constant = self.constant(t, b, u);
+                for (x, (v, g)) in val[..width].iter_mut().zip(arg.iter_mut()).enumerate() {
+                    let a = rest | sub.expand(x);
+                    *v = if (a ^ b) & !p == 0 {
+                        f64::from(alpha[t][here.index(a, b)])
+                    } else {
+                        INF
+                    };
+                    *g = a as u8;
+                }
+                min_plus_transform(
+                    &mut val[..width],
+                    Some(&mut arg[..width]),
+                    m,
+                    |i, src, dst| {
+                        let j = sub.bits[i];
+                        let bj = (b >> j) & 1;
+                        self.limbs[j].accel[t][(src << 2) | (bj << 1) | dst]
+                    },
+                );
+                for dc in subsets(q) {
+                    let c = b ^ dc;
+                    let x = sub.compress(c);
+                    if unary[t + 1][c] == INF || val[x] == INF {
+                        continue;
+                    }
+                    let at = next.index(b, c);
+                    alpha[t + 1][at] = (val[x] + constant + unary[t + 1][c]) as f32;
+                    back[t + 1][at] = arg[x];
+                }
+            }
+        }
+        (alpha, back)
+    }
+
+    /// Pair costs of the frames after t (`beta`), for the min-marginals; the same restriction
+    /// to the limbs that may switch as [`Passes::forward`].
+    fn backward(&self) -> Vec<Vec<f32>> {
+        let (k, n, unary, pairs) = (self.k, self.unary.len(), self.unary, self.pairs);
+        let s = 1usize << k;
+        let mut val = vec![INF; s];
+        // beta[t][(a, b)]: best cost of frames t+1.. given states a at t-1, b at t.
+        let mut beta = self.empty_tables(INF as f32);
+        for v in beta[n - 1].iter_mut() {
+            *v = 0.0;
+        }
+        for t in (1..n - 1).rev() {
+            let (p, q) = (self.mask[t - 1], self.mask[t]);
+            let u = p | q;
+            let sub = Subspace::new(u, k);
+            let m = sub.len;
+            let width = sub.width();
+            let (here, next) = (&pairs[t], &pairs[t + 1]);
+            for b in 0..s {
+                // min over c of beta[t+1][(b, c)] + unary[t+1][c] + accel(t, a, b, c), every a.
+                let rest = b & !u;
+                let constant = self.constant(t, b, u);
+                for (x, v) in val[..width].iter_mut().enumerate() {
+                    let c = rest | sub.expand(x);
+                    *v = if (c ^ b) & !q == 0 && unary[t + 1][c] != INF {
+                        let bc = f64::from(beta[t + 1][next.index(b, c)]);
+                        if bc != INF { bc + unary[t + 1][c] } else { INF }
+                    } else {
+                        INF
+                    };
+                }
+                min_plus_transform(&mut val[..width], None, m, |i, src, dst| {
+                    let j = sub.bits[i];
+                    let bj = (b >> j) & 1;
+                    self.limbs[j].accel[t][(dst << 2) | (bj << 1) | src]
+                });
+                for da in subsets(p) {
+                    let a = b ^ da;
+                    beta[t][here.index(a, b)] = (val[sub.compress(a)] + constant) as f32;
+                }
+            }
+        }
+        beta
+    }
 }
 
 fn argmin(v: &[f64]) -> usize {
@@ -462,7 +682,7 @@ mod tests {
         let mut unary = vec![vec![0.0; 2]; n];
         unary[0][1] = 1.0;
         let windowed = solve_group(&limbs, &unary);
-        let whole = solve_window(&limbs, &unary);
+        let whole = solve_window(&limbs, &unary, true);
         assert_eq!(windowed.states.len(), n);
         assert_eq!(windowed.states, whole.states);
         for t in 0..n {
@@ -482,9 +702,18 @@ mod tests {
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
-        for case in 0..20 {
-            let k = 1 + case % 6;
-            let n = 3 + case % 7;
+        // Cases 20.. are long enough for the two passes to run on their own threads.
+        for case in 0..26 {
+            let k = if case < 20 {
+                1 + case % 6
+            } else {
+                1 + case % 4
+            };
+            let n = if case < 20 {
+                3 + case % 7
+            } else {
+                60 + 3 * case
+            };
             let accel: Vec<Vec<[f64; 8]>> = (0..k)
                 .map(|_| (0..n).map(|_| std::array::from_fn(|_| rnd())).collect())
                 .collect();
@@ -500,9 +729,15 @@ mod tests {
             let unary: Vec<Vec<f64>> = (0..n)
                 .map(|_| (0..1 << k).map(|_| rnd()).collect())
                 .collect();
-            let fast = solve_window(&limbs, &unary);
+            let fast = solve_window(&limbs, &unary, true);
             let slow = solve_group_exhaustive(&limbs, &unary);
             assert_eq!(fast.states, slow.states, "case {case}");
+            let states_only = solve_window(&limbs, &unary, false);
+            assert_eq!(
+                states_only.states, slow.states,
+                "case {case}: without margins"
+            );
+            assert!(states_only.margin.is_empty());
             for (a, b) in fast
                 .margin
                 .iter()

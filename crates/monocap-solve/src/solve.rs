@@ -93,6 +93,10 @@ fn track_weight(s: TrackState) -> f64 {
     }
 }
 
+/// What a group's sign solve reads besides the candidates: which limbs are active and the
+/// other limbs' signs.
+type GroupInputs = (Vec<bool>, Vec<Vec<usize>>);
+
 pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveError> {
     let Inputs {
         tracks,
@@ -276,14 +280,32 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                 gap[t][i] = cand[t][i][0].angle_between(cand[t][i][1]);
             }
         }
-        // 3. Signs, group by group.
+        // 3. Signs, group by group. Margins (the confidences) are only read after the last
+        // outer iteration, so earlier solves skip the backward pass that yields them. A group
+        // whose inputs — the other limbs' signs and which limbs are active — are what they were
+        // at its last solve in this iteration would get the same answer, so it is not re-solved.
+        let want_margins = outer + 1 == OUTER_ITERATIONS;
         let mut active = vec![false; limbs.len()];
-        for round in 0..SIGN_ROUNDS {
-            for g in &groups {
+        let mut last_inputs: Vec<Option<GroupInputs>> = vec![None; groups.len()];
+        for _round in 0..SIGN_ROUNDS {
+            for (gi, g) in groups.iter().enumerate() {
                 for &i in g {
                     active[i] = true;
                 }
-                let _ = round;
+                let others: Vec<Vec<usize>> = signs_bits
+                    .iter()
+                    .map(|f| {
+                        f.iter()
+                            .enumerate()
+                            .map(|(i, b)| if g.contains(&i) { 0 } else { *b })
+                            .collect()
+                    })
+                    .collect();
+                let inputs = (active.clone(), others);
+                if last_inputs[gi].as_ref() == Some(&inputs) {
+                    continue;
+                }
+                last_inputs[gi] = Some(inputs);
                 let sol = solve_signs(
                     g,
                     &cand,
@@ -295,11 +317,14 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                     &active,
                     &states,
                     &still,
+                    want_margins,
                 );
                 for t in 0..n {
                     for (j, &i) in g.iter().enumerate() {
                         signs_bits[t][i] = (sol.states[t] >> j) & 1;
-                        margins[t][i] = sol.margin[t][j];
+                        if want_margins {
+                            margins[t][i] = sol.margin[t][j];
+                        }
                     }
                 }
             }
@@ -334,7 +359,6 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
             }
         }
         joints = p;
-        let _ = outer;
     }
 
     // Confidences and runs.
@@ -655,6 +679,7 @@ fn solve_signs(
     active: &[bool],
     states: &[Vec<TrackState>],
     still: &[bool],
+    margins: bool,
 ) -> signs::GroupSolution {
     let n = cand.len();
     let k = group.len();
@@ -714,7 +739,7 @@ fn solve_signs(
             may_switch: &may[j],
         })
         .collect();
-    signs::solve_group(&gl, &unary)
+    signs::solve_group_with(&gl, &unary, margins)
 }
 
 /// Child positions on `ray` (z = −1 scaled) at distance `len` from `parent`: (near, far,
