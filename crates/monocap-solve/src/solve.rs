@@ -309,6 +309,7 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                 let sol = solve_signs(
                     g,
                     &cand,
+                    &gap,
                     &signs_bits,
                     &forced,
                     &index,
@@ -667,10 +668,13 @@ fn forced_bits(
     Ok(f)
 }
 
+/// One group's sign Viterbi: acceleration tables from the candidates `cand`, switches allowed
+/// where the candidates' angle `gap` is small, priors from the other limbs' `current` signs.
 #[allow(clippy::too_many_arguments)]
 fn solve_signs(
     group: &[usize],
     cand: &[Vec<[DVec3; 2]>],
+    gap: &[Vec<f64>],
     current: &[Vec<usize>],
     forced: &[Vec<Option<usize>>],
     index: &BodyIndex,
@@ -699,7 +703,7 @@ fn solve_signs(
         for t in 0..n.saturating_sub(1) {
             // The two solutions meet where the limb crosses the plane perpendicular to the
             // child's ray (the image plane in the orthographic limit).
-            let near = |t: usize| cand[t][i][0].angle_between(cand[t][i][1]) <= max_gap;
+            let near = |t: usize| gap[t][i] <= max_gap;
             let unsure =
                 |t: usize| !(states[t][l.parent].is_measured() && states[t][l.child].is_measured());
             may[j][t] = near(t) || near(t + 1) || unsure(t) || unsure(t + 1);
