@@ -180,20 +180,26 @@ impl ImageSequence {
     }
 }
 
-/// Decodes one image file to RGB8.
+/// Decodes one image file to RGB8. JPEGs go through the MJPEG decoder, so their chroma is
+/// upsampled as ffmpeg does it (a still decoder's smooth filter differs by 5-7 levels).
 pub(crate) fn load_rgb(path: &Path, index: u64) -> Result<RgbImage, VideoError> {
-    let img = image::open(path).map_err(|e| VideoError::CorruptFrame {
+    let corrupt = |message: String| VideoError::CorruptFrame {
         path: path.to_path_buf(),
         index,
-        message: e.to_string(),
-    })?;
+        message,
+    };
+    let is_jpeg = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("jpg") || e.eq_ignore_ascii_case("jpeg"));
+    if is_jpeg {
+        let data = std::fs::read(path).map_err(|e| corrupt(e.to_string()))?;
+        return crate::mjpeg::decode_jpeg(&data).map_err(corrupt);
+    }
+    let img = image::open(path).map_err(|e| corrupt(e.to_string()))?;
     let rgb = img.to_rgb8();
     let (w, h) = rgb.dimensions();
-    RgbImage::from_vec(w, h, rgb.into_raw()).map_err(|e| VideoError::CorruptFrame {
-        path: path.to_path_buf(),
-        index,
-        message: e.to_string(),
-    })
+    RgbImage::from_vec(w, h, rgb.into_raw()).map_err(|e| corrupt(e.to_string()))
 }
 
 impl FrameSource for ImageSequence {

@@ -1,8 +1,22 @@
 //! Motion-JPEG frames: webcams and capture cards often omit the Huffman tables (the AVI1 MJPEG
 //! convention says "use the standard ones"), which a still-image decoder refuses. The standard
 //! tables of ITU-T T.81 Annex K.3 are inserted before the scan when a frame has none.
+//!
+//! Pixels follow ffmpeg's decode (`-pix_fmt rgb24`): its MJPEG decoder hands yuvj420p/yuvj422p
+//! planes to swscale, whose unscaled converter for those formats repeats each chroma sample
+//! over 2x2 (or 2x1) pixels and applies the full-range BT.601 matrix; there is no smoothing
+//! (4:4:4 has nothing to upsample).
+//! So the component planes are taken from zune-jpeg before its upsampling and converted by
+//! [`crate::yuv`], which repeats chroma the same way.
 
+use crate::yuv::{Chroma, Matrix, Planes};
 use monocap_core::RgbImage;
+use monocap_core::image::MAX_DIMENSION;
+use zune_jpeg::errors::DecodeErrors;
+use zune_jpeg::zune_core::bytestream::ZCursor;
+use zune_jpeg::zune_core::colorspace::ColorSpace;
+use zune_jpeg::zune_core::options::DecoderOptions;
+use zune_jpeg::{JpegDecoder, PlaneInfo};
 
 /// Annex K.3 tables as (class/id byte, 16 code-length counts, symbols).
 const DC_LUMA_BITS: [u8; 16] = [0, 1, 5, 1, 1, 1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0];
@@ -153,15 +167,101 @@ pub fn strip_huffman_tables(data: &[u8]) -> Result<Vec<u8>, String> {
 /// Decodes one MJPEG frame to RGB8, inserting the standard tables when needed.
 pub fn decode(data: &[u8], expect_w: u32, expect_h: u32) -> Result<RgbImage, String> {
     let fixed = with_huffman_tables(data)?;
-    let img = image::load_from_memory_with_format(&fixed, image::ImageFormat::Jpeg)
-        .map_err(|e| format!("JPEG decode failed: {e}"))?;
-    let rgb = img.to_rgb8();
-    let (w, h) = rgb.dimensions();
+    let rgb = decode_jpeg(&fixed)?;
+    let (w, h) = (rgb.width(), rgb.height());
     if (w, h) != (expect_w, expect_h) {
         return Err(format!(
             "JPEG is {w}x{h}, the stream header says {expect_w}x{expect_h}"
         ));
     }
+    Ok(rgb)
+}
+
+/// Decodes a complete JPEG to RGB8 the way ffmpeg does: the component planes come out of the
+/// decoder at their own (subsampled) resolution and go through [`Planes`], which replicates
+/// chroma and uses JPEG's full-range BT.601 matrix. A still-image decoder's smooth chroma
+/// upsampling would differ from ffmpeg by 5-7 levels on sharp colour edges. Other layouts
+/// (CMYK, RGB-coded, sampling other than 4:4:4, 4:2:2, 4:2:0 or grey) go through the image
+/// crate instead.
+pub fn decode_jpeg(data: &[u8]) -> Result<RgbImage, String> {
+    let max = MAX_DIMENSION as usize;
+    let options = DecoderOptions::default()
+        .set_strict_mode(false)
+        .set_max_width(max)
+        .set_max_height(max);
+    let mut dec = JpegDecoder::new_with_options(ZCursor::new(data), options);
+    dec.decode_headers()
+        .map_err(|e| format!("JPEG decode failed: {e}"))?;
+    let (Some(info), Some(space)) = (dec.info(), dec.input_colorspace()) else {
+        return Err("JPEG decode failed: no frame header".into());
+    };
+    let (w, h) = (u32::from(info.width), u32::from(info.height));
+    let mut raw = dec.raw_output();
+    let (Some(layout), Some(n)) = (raw.layout(), raw.num_components()) else {
+        return Err("JPEG decode failed: no component layout".into());
+    };
+    let chroma = match (space, n) {
+        (ColorSpace::Luma, 1) => Some(Chroma::Mono),
+        (ColorSpace::YCbCr, 3) => chroma_of(&layout[..3]),
+        _ => None,
+    };
+    let Some(chroma) = chroma else {
+        return decode_with_image_crate(data);
+    };
+    let mut buffers: Vec<Vec<u8>> = layout[..n].iter().map(|p| vec![0; p.byte_size]).collect();
+    let mut planes: Vec<&mut [u8]> = buffers.iter_mut().map(Vec::as_mut_slice).collect();
+    match raw.decode_into_planes(&mut planes) {
+        Ok(()) => {}
+        // A frame cut short (a webcam dropping bytes): the rows that arrived are in the planes
+        // and the rest stay zero (green). ffmpeg shows the same rows; below the cut it decodes
+        // zero bits instead, which is no better a picture.
+        Err(DecodeErrors::ExhaustedData) => {}
+        // The still decoder is more lenient about some damage; its error names the problem.
+        Err(_) => return decode_with_image_crate(data),
+    }
+    let empty: &[u8] = &[];
+    let p = Planes {
+        y: &buffers[0],
+        y_stride: layout[0].stride,
+        u: buffers.get(1).map_or(empty, Vec::as_slice),
+        v: buffers.get(2).map_or(empty, Vec::as_slice),
+        c_stride: if n == 3 { layout[1].stride } else { 0 },
+        width: w,
+        height: h,
+        chroma,
+        full_range: true,
+        matrix: Matrix::Bt601,
+    };
+    p.to_rgb()
+}
+
+/// The subsampling of a three-component YCbCr frame, if it is one the planar path handles:
+/// luma at the highest sampling and both chroma planes sampled alike at 4:4:4, 4:2:2 or 4:2:0.
+/// The ratio of the factors is what counts: ffmpeg writes 4:2:2 as luma 2x2, chroma 1x2.
+fn chroma_of(layout: &[PlaneInfo]) -> Option<Chroma> {
+    let (y, cb, cr) = (&layout[0], &layout[1], &layout[2]);
+    let f = |p: &PlaneInfo| (p.horizontal_sampling_factor, p.vertical_sampling_factor);
+    let ((yh, yv), (ch, cv)) = (f(y), f(cb));
+    if f(cb) != f(cr) || cb.stride != cr.stride || ch == 0 || cv == 0 {
+        return None;
+    }
+    if yh % ch != 0 || yv % cv != 0 {
+        return None;
+    }
+    match (yh / ch, yv / cv) {
+        (1, 1) => Some(Chroma::C444),
+        (2, 1) => Some(Chroma::C422),
+        (2, 2) => Some(Chroma::C420),
+        _ => None,
+    }
+}
+
+/// The image crate's decode (smooth chroma upsampling), for layouts the planar path skips.
+fn decode_with_image_crate(data: &[u8]) -> Result<RgbImage, String> {
+    let img = image::load_from_memory_with_format(data, image::ImageFormat::Jpeg)
+        .map_err(|e| format!("JPEG decode failed: {e}"))?;
+    let rgb = img.to_rgb8();
+    let (w, h) = rgb.dimensions();
     RgbImage::from_vec(w, h, rgb.into_raw()).map_err(|e| e.to_string())
 }
 

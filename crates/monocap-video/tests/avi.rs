@@ -4,11 +4,16 @@
 mod common;
 
 use common::*;
-use monocap_video::mjpeg::strip_huffman_tables;
+use monocap_video::mjpeg::{decode_jpeg, strip_huffman_tables};
 use monocap_video::{AviCodec, AviWriter, FfmpegFormat, FfmpegWriter, Rational, VideoError, open};
 use std::path::Path;
 
 const FPS: Rational = Rational::new(25, 1);
+
+/// Mean absolute difference to ffmpeg's decode allowed for MJPEG (levels per channel, RGB8).
+/// Chroma is replicated as in ffmpeg's rgb24 path, so what is left is IDCT and conversion
+/// rounding: measured 0.04-1.1 here; a still decoder's smooth chroma filter gives 5-7.
+const MJPEG_TOLERANCE: f64 = 2.0;
 
 fn jpeg(img: &monocap_core::RgbImage) -> Vec<u8> {
     let mut buf = Vec::new();
@@ -77,7 +82,7 @@ fn mjpeg_without_huffman_tables_decodes_like_the_original() {
             "a still decoder refuses it"
         );
         wr.write_chunk(&stripped).unwrap();
-        originals.push(image::load_from_memory(&j).unwrap().to_rgb8().into_raw());
+        originals.push(decode_jpeg(&j).unwrap().into_vec());
     }
     wr.finish(FPS).unwrap();
     let ours = read_all(&path);
@@ -94,7 +99,7 @@ fn mjpeg_without_huffman_tables_decodes_like_the_original() {
         assert_eq!(theirs.len(), 6);
         for (i, (o, t)) in ours.iter().zip(&theirs).enumerate() {
             let d = mean_abs_diff(o.as_bytes(), t);
-            assert!(d <= 2.0, "frame {i}: mean diff to ffmpeg {d}");
+            assert!(d <= MJPEG_TOLERANCE, "frame {i}: mean diff to ffmpeg {d}");
         }
     }
 }
@@ -127,7 +132,7 @@ fn ffmpeg_written_mjpeg_matches_ffmpeg_decode() {
     assert_eq!(theirs.len(), 12);
     for (i, (o, t)) in ours.iter().zip(&theirs).enumerate() {
         let d = mean_abs_diff(o.as_bytes(), t);
-        assert!(d <= 2.0, "frame {i}: mean diff to ffmpeg {d}");
+        assert!(d <= MJPEG_TOLERANCE, "frame {i}: mean diff to ffmpeg {d}");
         // Order: frame i is closest to source frame i.
         let best = (0..12)
             .min_by(|&a, &b| {
@@ -346,8 +351,92 @@ fn interleaved_audio_chunks_are_skipped() {
     for (i, (o, t)) in ours.iter().zip(&theirs).enumerate() {
         let l = luma_mean_abs_diff(o.as_bytes(), t);
         let d = mean_abs_diff(o.as_bytes(), t);
-        // Chroma upsampling differs (see MJPEG_FULL_RES_TOLERANCE in tests/mp4.rs); luma not.
-        assert!(l <= 2.0, "frame {i}: luma diff {l}");
-        assert!(d <= 8.0, "frame {i}: rgb diff {d}");
+        // testsrc2's sharp colour edges at 4:2:0 are where a smooth chroma filter would show.
+        assert!(l <= MJPEG_TOLERANCE, "frame {i}: luma diff {l}");
+        assert!(d <= MJPEG_TOLERANCE, "frame {i}: rgb diff {d}");
+    }
+}
+
+/// Writes testsrc2 frames as JPEG files with ffmpeg's MJPEG encoder at `pix_fmt`.
+fn ffmpeg_jpegs(ff: &Path, dir: &Path, size: &str, pix_fmt: &str, n: u32) -> Vec<Vec<u8>> {
+    let st = std::process::Command::new(ff)
+        .args(["-v", "error", "-y", "-f", "lavfi", "-i"])
+        .arg(format!("testsrc2=size={size}:rate=25"))
+        .args(["-frames:v", &n.to_string(), "-c:v", "mjpeg", "-q:v", "3"])
+        .args(["-pix_fmt", pix_fmt])
+        .arg(dir.join(format!("{pix_fmt}_%03d.jpg")))
+        .status()
+        .unwrap();
+    assert!(st.success());
+    (1..=n)
+        .map(|i| std::fs::read(dir.join(format!("{pix_fmt}_{i:03}.jpg"))).unwrap())
+        .collect()
+}
+
+#[test]
+fn mjpeg_422_and_444_match_ffmpeg() {
+    let Some(ff) = ffmpeg_or_skip("MJPEG 4:2:2/4:4:4 vs ffmpeg") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    // Not whole MCUs (ffmpeg's encoder rounds odd sizes down to even at these formats).
+    let (w, h) = (98u32, 62u32);
+    // ffmpeg writes 4:2:2 as luma 2x2 / chroma 1x2 sampling factors: the ratio must count.
+    for pix_fmt in ["yuvj422p", "yuvj444p"] {
+        let frames = ffmpeg_jpegs(&ff, dir.path(), &format!("{w}x{h}"), pix_fmt, 4);
+        let path = dir.path().join(format!("{pix_fmt}.avi"));
+        let mut wr = AviWriter::new(&path, w, h, FPS, AviCodec::Mjpeg).unwrap();
+        for f in &frames {
+            wr.write_chunk(f).unwrap();
+        }
+        wr.finish(FPS).unwrap();
+        let ours = read_all(&path);
+        let theirs = ffmpeg_frames(&ff, &path, w, h);
+        assert_eq!((ours.len(), theirs.len()), (4, 4), "{pix_fmt}");
+        for (i, (o, t)) in ours.iter().zip(&theirs).enumerate() {
+            let d = mean_abs_diff(o.as_bytes(), t);
+            assert!(d <= MJPEG_TOLERANCE, "{pix_fmt} frame {i}: rgb diff {d}");
+        }
+    }
+}
+
+#[test]
+fn truncated_mjpeg_frame_keeps_the_rows_that_arrived() {
+    let Some(ff) = ffmpeg_or_skip("truncated MJPEG vs ffmpeg") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (160u32, 128u32);
+    let mut frames = ffmpeg_jpegs(&ff, dir.path(), "160x128", "yuvj420p", 3);
+    // Frame 1 loses the last 40 % of its bytes (scan data and EOI), as a dropped USB packet.
+    let keep = frames[1].len() * 6 / 10;
+    frames[1].truncate(keep);
+    let path = dir.path().join("cut.avi");
+    let mut wr = AviWriter::new(&path, w, h, FPS, AviCodec::Mjpeg).unwrap();
+    for f in &frames {
+        wr.write_chunk(f).unwrap();
+    }
+    wr.finish(FPS).unwrap();
+    let ours = read_all(&path);
+    let theirs = ffmpeg_frames(&ff, &path, w, h);
+    assert_eq!((ours.len(), theirs.len()), (3, 3));
+    // The rows that arrived agree with ffmpeg. Below the cut the two differ by design:
+    // ffmpeg goes on decoding zero bits, monocap leaves zero samples (green).
+    let row = (w * 3) as usize;
+    let (o, t) = (ours[1].as_bytes(), &theirs[1]);
+    let row_diffs: Vec<f64> = (0..h as usize)
+        .map(|y| mean_abs_diff(&o[y * row..][..row], &t[y * row..][..row]))
+        .collect();
+    let agreeing = row_diffs
+        .iter()
+        .take_while(|&&d| d <= MJPEG_TOLERANCE)
+        .count();
+    assert!(
+        agreeing >= h as usize / 4,
+        "only {agreeing} leading rows agree with ffmpeg: {row_diffs:?}"
+    );
+    for i in [0, 2] {
+        let d = mean_abs_diff(ours[i].as_bytes(), &theirs[i]);
+        assert!(d <= MJPEG_TOLERANCE, "whole frame {i}: {d}");
     }
 }

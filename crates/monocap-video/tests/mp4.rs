@@ -43,12 +43,6 @@ fn make_clip(
     Some(out)
 }
 
-/// MJPEG against ffmpeg at full resolution: the image crate's JPEG decoder (zune-jpeg)
-/// upsamples chroma with libjpeg's smooth "fancy" filter, ffmpeg's rgb24 path replicates
-/// samples, so on the test pattern's sharp colour edges RGB differs by 5-7 levels on average.
-/// The filter cancels out of luma, which is held to LOSSY_TOLERANCE (measured ~1.1).
-const MJPEG_FULL_RES_TOLERANCE: f64 = 8.0;
-
 /// 10-bit HEVC: monocap rounds samples to 8 bits before converting, ffmpeg converts from
 /// 10 bits through its generic scaler (interpolated chroma), which differs by ~2.6 levels on
 /// the test pattern's sharp edges.
@@ -60,11 +54,10 @@ fn compare_with_ffmpeg(ff: &Path, path: &Path, expect_decoder: &str) {
 }
 
 fn compare_with_ffmpeg_tol(ff: &Path, path: &Path, expect_decoder: &str, tol: Option<f64>) {
-    let tolerance = tol.unwrap_or(if expect_decoder.contains("AVI") {
-        MJPEG_FULL_RES_TOLERANCE
-    } else {
-        LOSSY_TOLERANCE
-    });
+    // MJPEG (the built-in AVI decoder) is held to this too: it replicates chroma as ffmpeg's
+    // rgb24 path does (measured ~0.6 on the fixture; the smooth still-image filter it replaced
+    // gave ~5.2).
+    let tolerance = tol.unwrap_or(LOSSY_TOLERANCE);
     let mut src = open(path).unwrap();
     let info = src.info().clone();
     assert!(

@@ -57,16 +57,55 @@ fn printf_pattern_bmp_tiff_and_jpeg() {
             );
         }
     }
-    // JPEG is lossy: compare with the image crate's own decode of the file.
+    // JPEG is lossy: close to its source, and to ffmpeg's decode of the file where present.
     let jp = dir.path().join("one.jpg");
     save(&frames[2], &jp);
     let mut src = open(&jp).unwrap();
     assert_eq!(src.info().container, "still image");
     let got = src.next_frame().unwrap().unwrap();
-    let reference = image::open(&jp).unwrap().to_rgb8().into_raw();
-    assert_eq!(got.image.as_bytes(), &reference[..]);
     assert!(mean_abs_diff(got.image.as_bytes(), frames[2].as_bytes()) < 8.0);
+    if let Some(ff) = ffmpeg_or_skip("JPEG still vs ffmpeg") {
+        let theirs = ffmpeg_frames(&ff, &jp, 24, 16);
+        let d = mean_abs_diff(got.image.as_bytes(), &theirs[0]);
+        assert!(d <= JPEG_TOLERANCE, "JPEG still vs ffmpeg: {d}");
+    }
     assert!(src.next_frame().unwrap().is_none());
+}
+
+/// Mean absolute difference to ffmpeg's decode allowed for JPEG files (levels per channel):
+/// chroma is replicated as in ffmpeg's rgb24 path; a still decoder's smooth filter gives 5-7
+/// on the test pattern at 4:2:0.
+const JPEG_TOLERANCE: f64 = 2.0;
+
+#[test]
+fn jpeg_sequence_from_ffmpeg_matches_ffmpeg() {
+    let Some(ff) = ffmpeg_or_skip("JPEG sequence vs ffmpeg") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (96u32, 64u32);
+    let pattern = dir.path().join("shot_%03d.jpg");
+    for (start, pix_fmt) in [(1, "yuvj420p"), (5, "yuvj422p")] {
+        let st = std::process::Command::new(&ff)
+            .args(["-v", "error", "-y", "-f", "lavfi", "-i"])
+            .arg(format!("testsrc2=size={w}x{h}:rate=25"))
+            .args(["-frames:v", "4", "-c:v", "mjpeg", "-q:v", "3"])
+            .args(["-pix_fmt", pix_fmt])
+            .args(["-start_number", &start.to_string()])
+            .arg(&pattern)
+            .status()
+            .unwrap();
+        assert!(st.success());
+    }
+    let theirs = ffmpeg_frames(&ff, &pattern, w, h);
+    assert_eq!(theirs.len(), 8);
+    let mut src = open(&pattern).unwrap();
+    assert_eq!(src.info().frame_count, Some(8));
+    for (i, t) in theirs.iter().enumerate() {
+        let f = src.next_frame().unwrap().unwrap();
+        let d = mean_abs_diff(f.image.as_bytes(), t);
+        assert!(d <= JPEG_TOLERANCE, "frame {i}: mean diff to ffmpeg {d}");
+    }
 }
 
 #[test]

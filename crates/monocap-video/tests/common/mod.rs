@@ -123,9 +123,9 @@ pub fn minimal_avi(fcc: &[u8; 4], w: u32, h: u32) -> Vec<u8> {
     chunk(b"RIFF", &riff)
 }
 
-/// Mean absolute difference of the Rec. 601 luma recomputed from two RGB buffers: the chroma
-/// upsampling filter (smooth in zune-jpeg, replication in ffmpeg) cancels out of luma, so this
-/// isolates everything else a decoder could get wrong.
+/// Mean absolute difference of the Rec. 601 luma recomputed from two RGB buffers: a chroma
+/// upsampling filter (smooth in a still-image decoder, replication in ffmpeg) cancels out of
+/// luma, so this isolates everything else a decoder could get wrong.
 pub fn luma_mean_abs_diff(a: &[u8], b: &[u8]) -> f64 {
     assert_eq!(a.len(), b.len());
     let y = |p: &[u8]| 0.299 * f64::from(p[0]) + 0.587 * f64::from(p[1]) + 0.114 * f64::from(p[2]);
