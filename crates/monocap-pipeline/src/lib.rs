@@ -286,18 +286,6 @@ pub fn capture(
     let filled = monocap_track::fill_gaps(&mut tracks, &config.markers, config.max_gap_frames);
     times.push(StageTime::new("fill", t));
 
-    // Write the tracking outputs.
-    let t = Instant::now();
-    take.write(
-        "tracks.csv",
-        monocap_track::io::tracks_to_csv(&tracks).as_bytes(),
-    )?;
-    take.write(
-        "preview.png",
-        &preview.strip(&config.markers, &tracks).map_err(internal)?,
-    )?;
-    times.push(StageTime::new("write", t));
-
     let help: Vec<report::Help> = run
         .help
         .iter()
@@ -312,16 +300,47 @@ pub fn capture(
     let mut report = Report::new(&config.video, &info, &window, &tracks, filled, help);
     report.stage_times = times;
     report.tracked_from_frame = restart.unwrap_or(0);
-    if !config.track_only {
-        export::solve_and_export(
-            config,
-            &take,
-            &tracks,
-            &calibration.limb_lengths_px,
-            (info.width, info.height),
-            &mut report,
-        )?;
-    }
+
+    // The tracking outputs need only the tracks, so a second thread writes them while the
+    // solve (the longest stage after tracking) runs.
+    let (written, solved) = std::thread::scope(|scope| {
+        let writer = scope.spawn(|| -> Result<StageTime, CaptureError> {
+            let t = Instant::now();
+            take.write(
+                "tracks.csv",
+                monocap_track::io::tracks_to_csv(&tracks).as_bytes(),
+            )?;
+            take.write(
+                "preview.png",
+                &preview.strip(&config.markers, &tracks).map_err(internal)?,
+            )?;
+            Ok(StageTime::new("write", t))
+        });
+        let solved = if config.track_only {
+            Ok(())
+        } else {
+            export::solve_and_export(
+                config,
+                &take,
+                &tracks,
+                &calibration.limb_lengths_px,
+                (info.width, info.height),
+                &mut report,
+            )
+        };
+        match writer.join() {
+            Ok(written) => (written, solved),
+            Err(panic) => std::panic::resume_unwind(panic),
+        }
+    });
+    // The write stage goes after fill, where it happened in the data flow.
+    let at = report
+        .stage_times
+        .iter()
+        .position(|s| s.stage == "fill")
+        .map_or(0, |i| i + 1);
+    report.stage_times.insert(at, written?);
+    solved?;
     report.total_s = t_all.elapsed().as_secs_f64();
     take.write_json("report.json", &report)?;
     take.write_manifest(config, &info, &window)?;
