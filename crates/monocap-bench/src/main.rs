@@ -190,6 +190,10 @@ impl Clip {
     fn mp4(&self) -> PathBuf {
         self.dir.join("video.mp4")
     }
+    /// The same picture as 4:2:0 Y4M, the layout ffmpeg and x264 pipelines hand over.
+    fn y4m420(&self) -> PathBuf {
+        self.dir.join("video420.y4m")
+    }
     fn truth(&self) -> PathBuf {
         self.dir.join("gt_tracks.csv")
     }
@@ -471,7 +475,29 @@ fn main() -> Result<()> {
         let mut stage_md = String::new();
         let mut mc_mp4_best: Option<f64> = None;
         let mut mc_mp4_tracking: Option<f64> = None;
-        for (label, video) in [("MP4 H.264", timing.mp4()), ("Y4M 4:4:4", timing.y4m())] {
+        if !(a.reuse && root().join(timing.y4m420()).exists()) {
+            let mut cmd = s(&[
+                "ffmpeg",
+                "-hide_banner",
+                "-nostdin",
+                "-v",
+                "error",
+                "-y",
+                "-i",
+            ]);
+            cmd.push(p(&timing.y4m()));
+            cmd.extend(s(&["-pix_fmt", "yuv420p"]));
+            cmd.push(p(&timing.y4m420()));
+            run_ok(&cmd)?;
+            let line = format!("4:2:0 Y4M for timing: {}", shell(&cmd));
+            println!("{line}");
+            let _ = writeln!(log, "{line}");
+        }
+        for (label, video) in [
+            ("MP4 H.264", timing.mp4()),
+            ("Y4M 4:4:4", timing.y4m()),
+            ("Y4M 4:2:0", timing.y4m420()),
+        ] {
             for cores in ["0", "0,1"] {
                 let take = work.join("takes").join(format!(
                     "timing-{}-{}",
