@@ -9,6 +9,12 @@
 //! key so interpolation never takes the long way) and a translation sampler for the root and
 //! any joint with position channels. Key times are seconds, `frame index × frame time`.
 //!
+//! With [`GlbOptions::cubic`] the rotations and the root translation are CUBICSPLINE samplers
+//! instead (glTF 2.0 spec, appendix C): per key the output holds in-tangent, value, out-tangent;
+//! the tangents are stored per second, so an importer's `key interval × tangent` is the
+//! per-frame tangent times the frames in the span. Joints other than the root with position
+//! channels keep a LINEAR translation sampler keyed at every frame.
+//!
 //! glTF is right-handed, +Y up, metres; monocap's motions are right-handed and +Y up as well,
 //! so only the unit changes: [`GlbOptions::scale`] gives metres per skeleton unit.
 //!
@@ -75,6 +81,9 @@ pub struct GlbOptions {
     /// and starting at frame 0 (the key-reduction stage provides them). `None` keys every
     /// frame. A joint whose list ends before the last frame holds its last key (glTF clamps).
     pub key_frames: Option<Vec<Vec<usize>>>,
+    /// Cubic Hermite curves to write as CUBICSPLINE samplers instead of LINEAR keys (the
+    /// key-reduction stage fits them); excludes `key_frames`.
+    pub cubic: Option<CubicAnimation>,
 }
 
 impl Default for GlbOptions {
@@ -82,8 +91,32 @@ impl Default for GlbOptions {
         Self {
             scale: 1.0,
             key_frames: None,
+            cubic: None,
         }
     }
+}
+
+/// A take's cubic Hermite curves, one per joint rotation plus the root translation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CubicAnimation {
+    /// Per joint (skeleton order), the local rotation as quaternion components x, y, z, w.
+    /// An importer normalises after interpolating; the key values should be unit.
+    pub rotations: Vec<CubicCurve<4>>,
+    /// The root's translation channel (skeleton units, as `Pose::translations[0]`).
+    pub root_translation: CubicCurve<3>,
+}
+
+/// One cubic Hermite curve: keys at frames, each with a value and in-/out-tangents per frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CubicCurve<const N: usize> {
+    /// Key frame indices, strictly increasing, starting at frame 0.
+    pub frames: Vec<usize>,
+    /// Value at each key.
+    pub values: Vec<[f64; N]>,
+    /// Tangent arriving at each key (units per frame).
+    pub in_tangents: Vec<[f64; N]>,
+    /// Tangent leaving each key (units per frame).
+    pub out_tangents: Vec<[f64; N]>,
 }
 
 /// Everything that can go wrong writing a glTF file.
@@ -348,29 +381,86 @@ fn check(motion: &Motion, options: &GlbOptions) -> Result<Vec<Vec<usize>>, GltfE
                 )));
             }
             for (j, list) in lists.iter().enumerate() {
-                let name = &joints[j].name;
-                if list.first() != Some(&0) {
-                    return Err(GltfError::Options(format!(
-                        "key frames of joint {name:?} must start at frame 0"
-                    )));
-                }
-                if let Some(w) = list.windows(2).find(|w| w[1] <= w[0]) {
-                    return Err(GltfError::Options(format!(
-                        "key frames of joint {name:?} are not strictly increasing ({} then {})",
-                        w[0], w[1]
-                    )));
-                }
-                if let Some(&last) = list.last().filter(|&&k| k >= frames) {
-                    return Err(GltfError::Options(format!(
-                        "key frame {last} of joint {name:?} is past the last frame ({})",
-                        frames - 1
-                    )));
-                }
+                check_list(list, frames, &format!("joint {:?}", joints[j].name))?;
             }
             lists.clone()
         }
     };
+    if let Some(c) = &options.cubic {
+        if options.key_frames.is_some() {
+            return Err(GltfError::Options(
+                "key_frames and cubic curves exclude each other".into(),
+            ));
+        }
+        if c.rotations.len() != n {
+            return Err(GltfError::Options(format!(
+                "{} cubic rotation curves for {n} joints",
+                c.rotations.len()
+            )));
+        }
+        for (j, curve) in c.rotations.iter().enumerate() {
+            let what = format!("cubic rotation of joint {:?}", joints[j].name);
+            check_curve(curve, frames, &what)?;
+            if let Some(k) = curve
+                .values
+                .iter()
+                .position(|v| v.iter().all(|&x| x == 0.0))
+            {
+                return Err(GltfError::Options(format!(
+                    "{what}: key {k} is the zero quaternion"
+                )));
+            }
+        }
+        check_curve(&c.root_translation, frames, "cubic root translation")?;
+    }
     Ok(keys)
+}
+
+/// A key list must start at frame 0, increase strictly and end within the motion.
+fn check_list(list: &[usize], frames: usize, what: &str) -> Result<(), GltfError> {
+    if list.first() != Some(&0) {
+        return Err(GltfError::Options(format!(
+            "key frames of {what} must start at frame 0"
+        )));
+    }
+    if let Some(w) = list.windows(2).find(|w| w[1] <= w[0]) {
+        return Err(GltfError::Options(format!(
+            "key frames of {what} are not strictly increasing ({} then {})",
+            w[0], w[1]
+        )));
+    }
+    if let Some(&last) = list.last().filter(|&&k| k >= frames) {
+        return Err(GltfError::Options(format!(
+            "key frame {last} of {what} is past the last frame ({})",
+            frames - 1
+        )));
+    }
+    Ok(())
+}
+
+/// A cubic curve: a good key list, one value and two tangents per key, all finite.
+fn check_curve<const N: usize>(
+    c: &CubicCurve<N>,
+    frames: usize,
+    what: &str,
+) -> Result<(), GltfError> {
+    check_list(&c.frames, frames, what)?;
+    let k = c.frames.len();
+    if c.values.len() != k || c.in_tangents.len() != k || c.out_tangents.len() != k {
+        return Err(GltfError::Options(format!(
+            "{what}: {k} key frames but {} values, {} in- and {} out-tangents",
+            c.values.len(),
+            c.in_tangents.len(),
+            c.out_tangents.len()
+        )));
+    }
+    let all = c.values.iter().chain(&c.in_tangents).chain(&c.out_tangents);
+    if all.flatten().any(|x| !x.is_finite()) {
+        return Err(GltfError::Options(format!(
+            "{what}: a value or tangent is not finite"
+        )));
+    }
+    Ok(())
 }
 
 /// Builds the glTF document and its binary buffer.
@@ -545,32 +635,47 @@ fn build(motion: &Motion, name: &str, options: &GlbOptions) -> Result<(Root, Vec
     });
     root.scene = Some(scene);
 
-    // Animation. Joints with the same key list share one time accessor.
-    let mut time_accessors: HashMap<Vec<usize>, Index<json::Accessor>> = HashMap::new();
+    // Animation. Samplers with the same key list share one time accessor.
+    let mut times = TimeInputs {
+        cache: HashMap::new(),
+        frame_time: motion.frame_time,
+    };
     let mut samplers = Vec::new();
     let mut channels = Vec::new();
+    let ft = motion.frame_time;
+    let rotation = json::animation::Property::Rotation;
+    let translation = json::animation::Property::Translation;
     for (j, joint) in joints.iter().enumerate() {
-        let list = &keys[j];
-        let input = match time_accessors.get(list) {
-            Some(&a) => a,
-            None => {
-                let times = key_times(list, motion.frame_time)?;
-                let lo = times[0];
-                let hi = times[times.len() - 1];
-                let a = accessor(
-                    &mut root,
-                    &mut bin,
-                    &f32_bytes(times),
-                    list.len(),
-                    F32_SCALAR,
-                    None,
-                    Some((vec![lo], vec![hi])),
-                    None,
-                );
-                time_accessors.insert(list.clone(), a);
-                a
+        let is_root = joint.parent.is_none();
+        if let Some(c) = &options.cubic {
+            // Rotations as the caller's spline: its values are already hemisphere-consistent
+            // (flipping a key here would change the spans on both sides of it).
+            let curve = &c.rotations[j];
+            let input = times.get(&mut root, &mut bin, &curve.frames)?;
+            let out = cubic_output(&mut root, &mut bin, curve, F32_VEC4, |v| v, 1.0 / ft);
+            let s = (input, out, json::animation::Interpolation::CubicSpline);
+            push_channel(&mut samplers, &mut channels, s, j, rotation);
+            if is_root {
+                let curve = &c.root_translation;
+                let input = times.get(&mut root, &mut bin, &curve.frames)?;
+                let scale = options.scale;
+                let off = joint.offset.to_array();
+                // Values are the joint's offset plus the channel; tangents only get the scale.
+                let value = |v: [f64; 3]| std::array::from_fn(|c| off[c] + v[c] * scale);
+                let out = cubic_output(&mut root, &mut bin, curve, F32_VEC3, value, scale / ft);
+                let s = (input, out, json::animation::Interpolation::CubicSpline);
+                push_channel(&mut samplers, &mut channels, s, j, translation);
+            } else if joint.has_position() {
+                let all: Vec<usize> = (0..motion.frames.len()).collect();
+                let input = times.get(&mut root, &mut bin, &all)?;
+                let out = linear_translations(&mut root, &mut bin, motion, j, joint, &all, options);
+                let s = (input, out, json::animation::Interpolation::Linear);
+                push_channel(&mut samplers, &mut channels, s, j, translation);
             }
-        };
+            continue;
+        }
+        let list = &keys[j];
+        let input = times.get(&mut root, &mut bin, list)?;
         let mut quats: Vec<DQuat> = list
             .iter()
             .map(|&k| motion.frames[k].rotations[j].normalize())
@@ -591,37 +696,12 @@ fn build(motion: &Motion, name: &str, options: &GlbOptions) -> Result<(Root, Vec
             None,
             None,
         );
-        push_channel(
-            &mut samplers,
-            &mut channels,
-            input,
-            rot_out,
-            j,
-            json::animation::Property::Rotation,
-        );
-        if joint.parent.is_none() || joint.has_position() {
-            let scale = options.scale;
-            let translations = list
-                .iter()
-                .flat_map(|&k| to_f32(joint.offset + motion.frames[k].translations[j] * scale));
-            let tr_out = accessor(
-                &mut root,
-                &mut bin,
-                &f32_bytes(translations),
-                list.len(),
-                F32_VEC3,
-                None,
-                None,
-                None,
-            );
-            push_channel(
-                &mut samplers,
-                &mut channels,
-                input,
-                tr_out,
-                j,
-                json::animation::Property::Translation,
-            );
+        let s = (input, rot_out, json::animation::Interpolation::Linear);
+        push_channel(&mut samplers, &mut channels, s, j, rotation);
+        if is_root || joint.has_position() {
+            let out = linear_translations(&mut root, &mut bin, motion, j, joint, list, options);
+            let s = (input, out, json::animation::Interpolation::Linear);
+            push_channel(&mut samplers, &mut channels, s, j, translation);
         }
     }
     root.push(json::Animation {
@@ -662,11 +742,104 @@ fn key_times(list: &[usize], frame_time: f64) -> Result<Vec<f32>, GltfError> {
     Ok(times)
 }
 
+/// Time accessors already written, by key list.
+struct TimeInputs {
+    cache: HashMap<Vec<usize>, Index<json::Accessor>>,
+    frame_time: f64,
+}
+
+impl TimeInputs {
+    /// The input accessor of `list` (key times in seconds), written on first use.
+    fn get(
+        &mut self,
+        root: &mut Root,
+        bin: &mut Bin,
+        list: &[usize],
+    ) -> Result<Index<json::Accessor>, GltfError> {
+        if let Some(&a) = self.cache.get(list) {
+            return Ok(a);
+        }
+        let times = key_times(list, self.frame_time)?;
+        let (lo, hi) = (times[0], times[times.len() - 1]);
+        let a = accessor(
+            root,
+            bin,
+            &f32_bytes(times),
+            list.len(),
+            F32_SCALAR,
+            None,
+            Some((vec![lo], vec![hi])),
+            None,
+        );
+        self.cache.insert(list.to_vec(), a);
+        Ok(a)
+    }
+}
+
+/// The LINEAR translation output of joint `j` at the frames of `list` (offset + channel value).
+fn linear_translations(
+    root: &mut Root,
+    bin: &mut Bin,
+    motion: &Motion,
+    j: usize,
+    joint: &monocap_core::Joint,
+    list: &[usize],
+    options: &GlbOptions,
+) -> Index<json::Accessor> {
+    let scale = options.scale;
+    let translations = list
+        .iter()
+        .flat_map(|&k| to_f32(joint.offset + motion.frames[k].translations[j] * scale));
+    accessor(
+        root,
+        bin,
+        &f32_bytes(translations),
+        list.len(),
+        F32_VEC3,
+        None,
+        None,
+        None,
+    )
+}
+
+/// A CUBICSPLINE output accessor: per key in-tangent, value, out-tangent (glTF's order), the
+/// values through `value` and the per-frame tangents times `tangent_factor` (1 / frame time
+/// makes them per second, as the spec stores them; a length scale multiplies in).
+fn cubic_output<const N: usize>(
+    root: &mut Root,
+    bin: &mut Bin,
+    curve: &CubicCurve<N>,
+    layout: Layout,
+    value: impl Fn([f64; N]) -> [f64; N],
+    tangent_factor: f64,
+) -> Index<json::Accessor> {
+    let per_s = |v: &[f64; N]| v.map(|x| (x * tangent_factor) as f32);
+    let mut out: Vec<f32> = Vec::with_capacity(3 * N * curve.frames.len());
+    for k in 0..curve.frames.len() {
+        out.extend(per_s(&curve.in_tangents[k]));
+        out.extend(value(curve.values[k]).map(|x| x as f32));
+        out.extend(per_s(&curve.out_tangents[k]));
+    }
+    accessor(
+        root,
+        bin,
+        &f32_bytes(out),
+        3 * curve.frames.len(),
+        layout,
+        None,
+        None,
+        None,
+    )
+}
+
 fn push_channel(
     samplers: &mut Vec<json::animation::Sampler>,
     channels: &mut Vec<json::animation::Channel>,
-    input: Index<json::Accessor>,
-    output: Index<json::Accessor>,
+    (input, output, interpolation): (
+        Index<json::Accessor>,
+        Index<json::Accessor>,
+        json::animation::Interpolation,
+    ),
     node: usize,
     path: json::animation::Property,
 ) {
@@ -675,7 +848,7 @@ fn push_channel(
         extensions: None,
         extras: Default::default(),
         input,
-        interpolation: Valid(json::animation::Interpolation::Linear),
+        interpolation: Valid(interpolation),
         output,
     });
     channels.push(json::animation::Channel {

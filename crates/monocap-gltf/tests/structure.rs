@@ -306,6 +306,7 @@ fn real_cmu_clip_round_trips_through_the_gltf_crate() {
         &GlbOptions {
             scale: monocap_testkit::CMU_METRES_PER_UNIT,
             key_frames: None,
+            cubic: None,
         },
     )
     .unwrap();
@@ -336,6 +337,7 @@ fn key_frame_lists_are_honoured() {
         &GlbOptions {
             scale: 2.0,
             key_frames: Some(keys.clone()),
+            cubic: None,
         },
     )
     .unwrap();
@@ -357,6 +359,7 @@ fn bad_inputs_are_refused_with_a_reason() {
     let with_keys = |k: Vec<Vec<usize>>| GlbOptions {
         scale: 1.0,
         key_frames: Some(k),
+        cubic: None,
     };
     let msg = |r: Result<Vec<u8>, GltfError>| r.unwrap_err().to_string();
     assert_eq!(
@@ -378,6 +381,7 @@ fn bad_inputs_are_refused_with_a_reason() {
     let scale0 = GlbOptions {
         scale: 0.0,
         key_frames: None,
+        cubic: None,
     };
     assert!(msg(write_glb(&m, "x", &scale0)).contains("scale 0 is not a positive number"));
 

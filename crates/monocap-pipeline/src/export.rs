@@ -4,10 +4,18 @@ use crate::report::{Report, StageTime};
 use crate::take::TakeDir;
 use crate::{CaptureConfig, CaptureError, input, internal};
 use monocap_core::MarkerSet;
-use monocap_solve::{KeyMethod, Smoothing, Solution, SolveConfig};
+use monocap_solve::{KeyMethod, KeyedMotion, Smoothing, Solution, SolveConfig};
 use monocap_track::Tracks;
 use serde_json::json;
 use std::time::Instant;
+
+/// Key frames of take.glb: cubic Hermite keys (glTF CUBICSPLINE) keep about a quarter of the
+/// frames where slerp between samples keeps over half, within the same bound. Blender 3.4's
+/// importer ignores CUBICSPLINE tangents (see BENCHMARKS.md); `KeyMethod::Split` here writes
+/// LINEAR keys that it plays exactly.
+const GLB_KEY_METHOD: KeyMethod = KeyMethod::Cubic;
+/// Key frames of take.x and character.x: the DirectX animation template has linear keys only.
+const X_KEY_METHOD: KeyMethod = KeyMethod::Split;
 
 /// Solves the tracks, reduces key frames, writes joints.csv, angles.csv, take.bvh, take.x,
 /// take.glb, take.trc (and character.x when a character was given); fills the report.
@@ -41,24 +49,15 @@ pub fn solve_and_export(
         .insert("solve".into(), solve_section(&solution));
 
     let t = Instant::now();
-    let keyed = monocap_solve::reduce(&solution.motion, config.key_tolerance_deg, KeyMethod::Split);
-    let stats = keyed.stats(&solution.motion);
-    let frames = solution.motion.frames.len().max(1);
-    let kept: usize = stats.iter().map(|s| s.keys).sum();
-    report.stages.insert(
-        "keys".into(),
-        json!({
-            "method": "split",
-            "tolerance_deg": config.key_tolerance_deg,
-            "kept_fraction": kept as f64 / (frames * stats.len().max(1)) as f64,
-            "max_error_deg": stats.iter().map(|s| s.max_error_deg).fold(0.0, f64::max),
-            "mean_error_deg": stats.iter().map(|s| s.mean_error_deg).sum::<f64>() / stats.len().max(1) as f64,
-            "joints": stats.iter().map(|s| json!({
-                "joint": s.joint, "keys": s.keys, "frames": s.frames,
-                "max_error_deg": s.max_error_deg, "mean_error_deg": s.mean_error_deg,
-            })).collect::<Vec<_>>(),
-        }),
-    );
+    let tol = config.key_tolerance_deg;
+    let keyed = monocap_solve::reduce(&solution.motion, tol, X_KEY_METHOD);
+    let keyed_glb = monocap_solve::reduce(&solution.motion, tol, GLB_KEY_METHOD);
+    let mut section = key_section(&keyed_glb, &solution.motion, tol);
+    section["file"] = json!("take.glb");
+    let mut x_section = key_section(&keyed, &solution.motion, tol);
+    x_section["file"] = json!("take.x");
+    section["x"] = x_section;
+    report.stages.insert("keys".into(), section);
     report.stage_times.push(StageTime::new("keys", t));
 
     let t = Instant::now();
@@ -71,10 +70,10 @@ pub fn solve_and_export(
         .map_err(|e| io("joints.csv", &e))?;
     monocap_bvh::write_to(&take.path("take.bvh"), &solution.motion)
         .map_err(|e| io("take.bvh", &e))?;
-    let per_joint: Vec<Vec<usize>> = keyed.joints.iter().map(|j| j.frames.clone()).collect();
-    let mut union: Vec<usize> = per_joint
+    let mut union: Vec<usize> = keyed
+        .joints
         .iter()
-        .flatten()
+        .flat_map(|j| j.frames.iter())
         .copied()
         .chain(keyed.root_frames.iter().copied())
         .collect();
@@ -91,14 +90,28 @@ pub fn solve_and_export(
     )
     .map_err(|e| io("take.x", &e))?;
     take.write("take.x", x.as_bytes())?;
+    let glb_options = if keyed_glb.method.is_cubic() {
+        monocap_gltf::GlbOptions {
+            cubic: Some(cubic_animation(&keyed_glb)),
+            ..Default::default()
+        }
+    } else {
+        let mut lists: Vec<Vec<usize>> =
+            keyed_glb.joints.iter().map(|j| j.frames.clone()).collect();
+        // glTF keys the root's translation with its rotation: key it at both lists.
+        lists[0].extend(&keyed_glb.root_frames);
+        lists[0].sort_unstable();
+        lists[0].dedup();
+        monocap_gltf::GlbOptions {
+            key_frames: Some(lists),
+            ..Default::default()
+        }
+    };
     monocap_gltf::write_glb_to(
         &take.path("take.glb"),
         &solution.motion,
         &name,
-        &monocap_gltf::GlbOptions {
-            scale: 1.0,
-            key_frames: Some(per_joint),
-        },
+        &glb_options,
     )
     .map_err(|e| io("take.glb", &e))?;
     let trc = trc_of(&solution, &config.markers, tracks);
@@ -126,6 +139,46 @@ pub fn solve_and_export(
     }
     report.stage_times.push(StageTime::new("export", t));
     Ok(())
+}
+
+/// report.json's account of one set of key frames: method, kept fraction and errors per joint.
+fn key_section(k: &KeyedMotion, motion: &monocap_core::Motion, tol: f64) -> serde_json::Value {
+    let stats = k.stats(motion);
+    let frames = motion.frames.len().max(1);
+    let kept: usize = stats.iter().map(|s| s.keys).sum();
+    json!({
+        "method": k.method.name(),
+        "tolerance_deg": tol,
+        "kept_fraction": kept as f64 / (frames * stats.len().max(1)) as f64,
+        "max_error_deg": stats.iter().map(|s| s.max_error_deg).fold(0.0, f64::max),
+        "mean_error_deg": stats.iter().map(|s| s.mean_error_deg).sum::<f64>() / stats.len().max(1) as f64,
+        "joints": stats.iter().map(|s| json!({
+            "joint": s.joint, "keys": s.keys, "frames": s.frames,
+            "max_error_deg": s.max_error_deg, "mean_error_deg": s.mean_error_deg,
+        })).collect::<Vec<_>>(),
+    })
+}
+
+/// Cubic keys as the glTF writer's CUBICSPLINE curves (same components, tangents per frame).
+fn cubic_animation(k: &KeyedMotion) -> monocap_gltf::CubicAnimation {
+    monocap_gltf::CubicAnimation {
+        rotations: k
+            .joints
+            .iter()
+            .map(|j| monocap_gltf::CubicCurve {
+                frames: j.frames.clone(),
+                values: j.rotations.iter().map(|q| q.to_array()).collect(),
+                in_tangents: j.tangents.iter().map(|t| t[0].to_array()).collect(),
+                out_tangents: j.tangents.iter().map(|t| t[1].to_array()).collect(),
+            })
+            .collect(),
+        root_translation: monocap_gltf::CubicCurve {
+            frames: k.root_frames.clone(),
+            values: k.root_translations.iter().map(|v| v.to_array()).collect(),
+            in_tangents: k.root_tangents.iter().map(|t| t[0].to_array()).collect(),
+            out_tangents: k.root_tangents.iter().map(|t| t[1].to_array()).collect(),
+        },
+    }
 }
 
 /// The take's name in the exports: the take folder's name, as an identifier.

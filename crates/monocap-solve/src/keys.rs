@@ -1,15 +1,21 @@
 //! Key-frame reduction of quaternion curves, with a bound that holds at every frame.
 //!
-//! Two methods: the thesis's ([`KeyMethod::Thesis`]: every local extremum of each quaternion
+//! Three methods: the thesis's ([`KeyMethod::Thesis`]: every local extremum of each quaternion
 //! component is a key, then keys are inserted where slerp between neighbouring keys strays
 //! beyond the tolerance, repeated until nothing strays) and a Douglas–Peucker-style split
 //! ([`KeyMethod::Split`]: start from the two ends, split each span at its worst frame while it
-//! strays, then drop every key whose removal keeps the merged span within the tolerance). The
-//! error is the angle between the slerp-interpolated and the true rotation; both methods check
-//! every frame, so resampling the keys never strays more than the tolerance.
+//! strays, then drop every key whose removal keeps the merged span within the tolerance), both
+//! with slerp between sampled keys, and [`KeyMethod::Cubic`]: glTF's CUBICSPLINE (a cubic
+//! Hermite spline on the quaternion components, normalised), tangents fitted by least squares
+//! and the fewest keys found by dynamic programming (see [`cubic`]). The error is the angle
+//! between the interpolated and the true rotation; every method checks every frame with the
+//! interpolation an importer does, so resampling the keys never strays more than the tolerance.
 
-use monocap_core::glam::{DQuat, DVec3};
-use monocap_core::rotation::{angle_between, slerp_short};
+pub mod cubic;
+
+use cubic::HermiteKey;
+use monocap_core::glam::{DQuat, DVec3, DVec4};
+use monocap_core::rotation::{angle_between, make_hemisphere_consistent, slerp_short};
 use monocap_core::{Motion, Pose, Skeleton};
 
 /// Tolerance for the root translation keys (m): 2 mm is below what one camera resolves.
@@ -22,6 +28,24 @@ pub enum KeyMethod {
     Thesis,
     /// Recursive split at the worst frame, then key removal.
     Split,
+    /// Cubic Hermite keys (glTF CUBICSPLINE) with least-squares tangents, fewest keys.
+    Cubic,
+}
+
+impl KeyMethod {
+    /// The method's name in reports ("thesis", "split", "cubic").
+    pub fn name(self) -> &'static str {
+        match self {
+            KeyMethod::Thesis => "thesis",
+            KeyMethod::Split => "split",
+            KeyMethod::Cubic => "cubic",
+        }
+    }
+
+    /// Whether the keys carry tangents (cubic) rather than being joined by slerp / lerp.
+    pub fn is_cubic(self) -> bool {
+        self == KeyMethod::Cubic
+    }
 }
 
 /// One joint's keys: sorted frame indices and the rotation at each.
@@ -29,8 +53,12 @@ pub enum KeyMethod {
 pub struct JointKeys {
     /// Key frame indices, sorted, always including the first and last frame.
     pub frames: Vec<usize>,
-    /// The local rotation at each key.
+    /// The local rotation at each key (for [`KeyMethod::Cubic`] the spline's key value:
+    /// hemisphere-consistent from key to key, not normalised after the f32 rounding).
     pub rotations: Vec<DQuat>,
+    /// [`KeyMethod::Cubic`] only: per key the in- and out-tangent (per frame) of the quaternion
+    /// components in `DQuat::to_array` order (x, y, z, w); empty for the slerp methods.
+    pub tangents: Vec<[DVec4; 2]>,
 }
 
 /// A motion as key frames.
@@ -48,6 +76,10 @@ pub struct KeyedMotion {
     pub root_frames: Vec<usize>,
     /// The root translation at each of `root_frames`.
     pub root_translations: Vec<DVec3>,
+    /// [`KeyMethod::Cubic`] only: in- and out-tangent (per frame) of each root key.
+    pub root_tangents: Vec<[DVec3; 2]>,
+    /// The method that made the keys (it says how to interpolate them).
+    pub method: KeyMethod,
 }
 
 /// How well one joint's keys follow the original.
@@ -67,6 +99,9 @@ pub struct KeyStats {
 
 /// Reduces every joint's rotation curve (tolerance in degrees) and the root translation.
 pub fn reduce(motion: &Motion, tolerance_deg: f64, method: KeyMethod) -> KeyedMotion {
+    if method.is_cubic() {
+        return reduce_cubic(motion, tolerance_deg);
+    }
     let n = motion.frames.len();
     let tol = tolerance_deg.max(0.0).to_radians();
     let joints = (0..motion.skeleton.len())
@@ -74,7 +109,11 @@ pub fn reduce(motion: &Motion, tolerance_deg: f64, method: KeyMethod) -> KeyedMo
             let q: Vec<DQuat> = motion.frames.iter().map(|f| f.rotations[j]).collect();
             let frames = reduce_rotations(&q, tol, method);
             let rotations = frames.iter().map(|&f| q[f]).collect();
-            JointKeys { frames, rotations }
+            JointKeys {
+                frames,
+                rotations,
+                tangents: Vec::new(),
+            }
         })
         .collect();
     let tr: Vec<DVec3> = motion.frames.iter().map(|f| f.translations[0]).collect();
@@ -83,7 +122,7 @@ pub fn reduce(motion: &Motion, tolerance_deg: f64, method: KeyMethod) -> KeyedMo
         (tr[a].lerp(tr[b], u) - tr[t]).length()
     };
     let root_frames = match method {
-        KeyMethod::Split => split_keys(n, &err, TRANSLATION_TOLERANCE_M),
+        KeyMethod::Split | KeyMethod::Cubic => split_keys(n, &err, TRANSLATION_TOLERANCE_M),
         KeyMethod::Thesis => {
             let ext = extrema(n, |t, c| tr[t][c], 3);
             insert_keys(n, ext, &err, TRANSLATION_TOLERANCE_M)
@@ -97,7 +136,72 @@ pub fn reduce(motion: &Motion, tolerance_deg: f64, method: KeyMethod) -> KeyedMo
         joints,
         root_frames,
         root_translations,
+        root_tangents: Vec::new(),
+        method,
     }
+}
+
+/// [`KeyMethod::Cubic`] for every joint and the root translation.
+fn reduce_cubic(motion: &Motion, tolerance_deg: f64) -> KeyedMotion {
+    let tol = tolerance_deg.max(0.0).to_radians();
+    let joints = (0..motion.skeleton.len())
+        .map(|j| {
+            let q: Vec<DQuat> = motion.frames.iter().map(|f| f.rotations[j]).collect();
+            cubic_rotations(&q, tol)
+        })
+        .collect();
+    let tr: Vec<[f64; 3]> = motion
+        .frames
+        .iter()
+        .map(|f| f.translations[0].to_array())
+        .collect();
+    let err = |p: [f64; 3], t: usize| (DVec3::from_array(p) - DVec3::from_array(tr[t])).length();
+    let (root_frames, keys) = cubic::reduce(&tr, &err, TRANSLATION_TOLERANCE_M);
+    KeyedMotion {
+        skeleton: motion.skeleton.clone(),
+        frame_time: motion.frame_time,
+        frame_count: motion.frames.len(),
+        joints,
+        root_frames,
+        root_translations: keys.iter().map(|k| DVec3::from_array(k.value)).collect(),
+        root_tangents: keys
+            .iter()
+            .map(|k| {
+                [
+                    DVec3::from_array(k.in_tangent),
+                    DVec3::from_array(k.out_tangent),
+                ]
+            })
+            .collect(),
+        method: KeyMethod::Cubic,
+    }
+}
+
+/// Cubic keys of one rotation curve; `tol` in radians.
+pub fn cubic_rotations(q: &[DQuat], tol: f64) -> JointKeys {
+    let mut h: Vec<DQuat> = q.iter().map(|r| r.normalize()).collect();
+    make_hemisphere_consistent(&mut h);
+    let x: Vec<[f64; 4]> = h.iter().map(|r| r.to_array()).collect();
+    let err = |p: [f64; 4], t: usize| angle_between(quat_of(p), q[t]);
+    let (frames, keys) = cubic::reduce(&x, &err, tol);
+    JointKeys {
+        frames,
+        rotations: keys.iter().map(|k| quat_of(k.value)).collect(),
+        tangents: keys
+            .iter()
+            .map(|k| {
+                [
+                    DVec4::from_array(k.in_tangent),
+                    DVec4::from_array(k.out_tangent),
+                ]
+            })
+            .collect(),
+    }
+}
+
+/// The quaternion with components `[x, y, z, w]` (`DQuat::to_array` order), not normalised.
+fn quat_of(p: [f64; 4]) -> DQuat {
+    DQuat::from_xyzw(p[0], p[1], p[2], p[3])
 }
 
 /// Key frames of one rotation curve; `tol` in radians.
@@ -109,10 +213,11 @@ pub fn reduce_rotations(q: &[DQuat], tol: f64, method: KeyMethod) -> Vec<usize> 
     };
     match method {
         KeyMethod::Split => split_keys(n, &err, tol),
+        KeyMethod::Cubic => cubic_rotations(q, tol).frames,
         KeyMethod::Thesis => {
             // Components of a hemisphere-consistent copy, so a sign flip is not an "extremum".
             let mut h = q.to_vec();
-            monocap_core::rotation::make_hemisphere_consistent(&mut h);
+            make_hemisphere_consistent(&mut h);
             let ext = extrema(n, |t, c| h[t].to_array()[c], 4);
             insert_keys(n, ext, &err, tol)
         }
@@ -206,12 +311,34 @@ fn split_keys(n: usize, err: &dyn Fn(usize, usize, usize) -> f64, tol: f64) -> V
 }
 
 impl KeyedMotion {
-    /// Resamples the keys at every frame (slerp for rotations, lerp for the root translation).
+    /// Resamples the keys at every frame: slerp for rotations and lerp for the root translation,
+    /// or for [`KeyMethod::Cubic`] the cubic Hermite spline (rotations normalised afterwards),
+    /// exactly as a glTF importer evaluates CUBICSPLINE.
     pub fn to_motion(&self) -> Motion {
         let nj = self.skeleton.len();
         let frames = (0..self.frame_count)
             .map(|t| {
                 let mut p = Pose::rest(nj);
+                if self.method.is_cubic() {
+                    for (j, k) in self.joints.iter().enumerate() {
+                        let keys = hermite_keys(
+                            &k.rotations,
+                            &k.tangents,
+                            |q| q.to_array(),
+                            |v| v.to_array(),
+                        );
+                        p.rotations[j] = quat_of(cubic::sample(&k.frames, &keys, t)).normalize();
+                    }
+                    let keys = hermite_keys(
+                        &self.root_translations,
+                        &self.root_tangents,
+                        |v| v.to_array(),
+                        |v| v.to_array(),
+                    );
+                    p.translations[0] =
+                        DVec3::from_array(cubic::sample(&self.root_frames, &keys, t));
+                    return p;
+                }
                 for (j, k) in self.joints.iter().enumerate() {
                     p.rotations[j] =
                         sample(&k.frames, &k.rotations, t, |a, b, u| slerp_short(*a, *b, u));
@@ -253,6 +380,24 @@ impl KeyedMotion {
     }
 }
 
+/// Rebuilds Hermite keys from values and (in, out) tangent pairs.
+fn hermite_keys<V, T: Copy, const N: usize>(
+    values: &[V],
+    tangents: &[[T; 2]],
+    value: impl Fn(&V) -> [f64; N],
+    tangent: impl Fn(T) -> [f64; N],
+) -> Vec<HermiteKey<N>> {
+    values
+        .iter()
+        .zip(tangents)
+        .map(|(v, [i, o])| HermiteKey {
+            in_tangent: tangent(*i),
+            value: value(v),
+            out_tangent: tangent(*o),
+        })
+        .collect()
+}
+
 fn sample<T: Copy>(frames: &[usize], values: &[T], t: usize, mix: impl Fn(&T, &T, f64) -> T) -> T {
     let i = frames.partition_point(|&f| f <= t);
     if i == 0 {
@@ -280,11 +425,46 @@ mod tests {
         for m in [KeyMethod::Split, KeyMethod::Thesis] {
             assert_eq!(reduce_rotations(&q, 0.1f64.to_radians(), m), vec![0, 49]);
         }
+        // Cubic spans are at most 40 frames long; the dynamic programme's tie-break (least
+        // squared error) then puts the middle key anywhere, so only the count is fixed.
+        let k = reduce_rotations(&q, 0.1f64.to_radians(), KeyMethod::Cubic);
+        assert_eq!(k.len(), 3, "{k:?}");
         // A turn back (an extremum) needs a key there.
         let q: Vec<DQuat> = (0..50)
             .map(|t| DQuat::from_rotation_y(0.5 - (0.02 * t as f64 - 0.5).abs()))
             .collect();
-        let k = reduce_rotations(&q, 0.1f64.to_radians(), KeyMethod::Split);
-        assert_eq!(k, vec![0, 25, 49]);
+        for m in [KeyMethod::Split, KeyMethod::Cubic] {
+            assert_eq!(
+                reduce_rotations(&q, 0.1f64.to_radians(), m),
+                vec![0, 25, 49]
+            );
+        }
+    }
+
+    #[test]
+    fn cubic_keys_follow_a_smooth_swing_with_few_keys() {
+        // A pendulum-like swing, 60° amplitude, period 40 frames, over 120 frames: slerp needs
+        // a key every few frames at 0.5°, cubic keys about 4 per period. Hand-checked bound:
+        // to_motion resamples with the spline and every frame stays within 0.5°.
+        let q: Vec<DQuat> = (0..120)
+            .map(|t| {
+                let a = 60f64.to_radians() * (std::f64::consts::TAU * t as f64 / 40.0).sin();
+                DQuat::from_rotation_x(a) * DQuat::from_rotation_y(0.3 * a)
+            })
+            .collect();
+        let tol = 0.5f64.to_radians();
+        let split = reduce_rotations(&q, tol, KeyMethod::Split);
+        let k = cubic_rotations(&q, tol);
+        assert!(k.frames.len() <= 20, "{:?}", k.frames);
+        assert!(
+            2 * k.frames.len() < split.len(),
+            "{} vs {}",
+            k.frames.len(),
+            split.len()
+        );
+        assert_eq!(k.tangents.len(), k.frames.len());
+        // The stored end tangents outside the curve are zero (the spec's note).
+        assert_eq!(k.tangents[0][0], DVec4::ZERO);
+        assert_eq!(k.tangents[k.frames.len() - 1][1], DVec4::ZERO);
     }
 }

@@ -127,48 +127,85 @@ fn skeleton_takes_the_cmu_rig_map_and_survives_bvh_and_the_renderer() {
     assert!(f.truth.markers.iter().filter(|k| k.visible > 0.5).count() >= 8);
 }
 
+/// Keys per joint as a percentage of the frames, with the max and mean error, one line.
+fn key_line(k: &keys::KeyedMotion, original: &monocap_core::Motion) -> String {
+    k.stats(original)
+        .iter()
+        .map(|s| {
+            format!(
+                "{} {:.0}% (max {:.2}°, mean {:.3}°)",
+                s.joint,
+                100.0 * s.keys as f64 / s.frames as f64,
+                s.max_error_deg,
+                s.mean_error_deg
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// Asserts the bound at every frame by resampling (rotations within `tol_deg`, the root
+/// translation within the translation tolerance), and the key lists' shape.
+fn assert_bound(k: &keys::KeyedMotion, m: &monocap_core::Motion, tol_deg: f64, what: &str) {
+    let n = m.frames.len();
+    let back = k.to_motion();
+    assert_eq!(back.frames.len(), n);
+    for (j, jk) in k.joints.iter().enumerate() {
+        assert_eq!(jk.frames.first(), Some(&0));
+        assert_eq!(jk.frames.last(), Some(&(n - 1)));
+        assert!(jk.frames.windows(2).all(|w| w[0] < w[1]));
+        for t in 0..n {
+            let e = monocap_core::rotation::angle_between(
+                back.frames[t].rotations[j],
+                m.frames[t].rotations[j],
+            )
+            .to_degrees();
+            assert!(e <= tol_deg + 1e-9, "{what} joint {j} frame {t}: {e}°");
+        }
+    }
+    for t in 0..n {
+        let d = (back.frames[t].translations[0] - m.frames[t].translations[0]).length();
+        assert!(
+            d <= keys::TRANSLATION_TOLERANCE_M + 1e-12,
+            "{what} root frame {t}: {d} m"
+        );
+    }
+}
+
+fn total(k: &keys::KeyedMotion) -> usize {
+    k.joints.iter().map(|j| j.frames.len()).sum()
+}
+
 #[test]
 #[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
 fn key_frames_hold_the_bound_at_every_frame() {
-    let Some((scene, sol)) = walk() else {
+    let Some((_, sol)) = walk() else {
         return;
     };
-    let n = sol.motion.frames.len();
-    for method in [KeyMethod::Thesis, KeyMethod::Split] {
-        let k = keys::reduce(&sol.motion, 0.5, method);
-        let back = k.to_motion();
-        assert_eq!(back.frames.len(), n);
-        for (j, jk) in k.joints.iter().enumerate() {
-            assert_eq!(jk.frames.first(), Some(&0));
-            assert_eq!(jk.frames.last(), Some(&(n - 1)));
-            assert!(jk.frames.windows(2).all(|w| w[0] < w[1]));
-            for t in 0..n {
-                let e = monocap_core::rotation::angle_between(
-                    back.frames[t].rotations[j],
-                    sol.motion.frames[t].rotations[j],
-                )
-                .to_degrees();
-                assert!(e <= 0.5 + 1e-9, "{method:?} joint {j} frame {t}: {e}°");
-            }
-        }
-        for t in 0..n {
-            let d =
-                (back.frames[t].translations[0] - sol.motion.frames[t].translations[0]).length();
-            assert!(d <= keys::TRANSLATION_TOLERANCE_M + 1e-12);
-        }
-    }
-    // The split method never keeps more than the thesis's on the arms and legs here.
-    let thesis = keys::reduce(&sol.motion, 0.5, KeyMethod::Thesis);
-    let split = keys::reduce(&sol.motion, 0.5, KeyMethod::Split);
-    let total =
-        |k: &monocap_solve::KeyedMotion| k.joints.iter().map(|j| j.frames.len()).sum::<usize>();
+    let m = &sol.motion;
+    let reduced: Vec<_> = [KeyMethod::Thesis, KeyMethod::Split, KeyMethod::Cubic]
+        .into_iter()
+        .map(|method| {
+            let k = keys::reduce(m, 0.5, method);
+            assert_bound(&k, m, 0.5, &format!("solved walk {method:?}"));
+            eprintln!("solved-walk keys {method:?}: {}", key_line(&k, m));
+            k
+        })
+        .collect();
+    let [thesis, split, cubic] = [&reduced[0], &reduced[1], &reduced[2]];
+    // The split method keeps fewer keys than the thesis's, and cubic keys fewer than either.
     assert!(
-        total(&split) < total(&thesis),
+        total(split) < total(thesis),
         "{} vs {}",
-        total(&split),
-        total(&thesis)
+        total(split),
+        total(thesis)
     );
-    let _ = scene;
+    assert!(
+        total(cubic) < total(split),
+        "{} vs {}",
+        total(cubic),
+        total(split)
+    );
 }
 
 #[test]
@@ -188,27 +225,142 @@ fn key_frames_on_the_true_walk_keep_few_frames() {
         frame_time: 1.0 / fps,
         frames,
     };
-    let k = keys::reduce(&motion, 0.5, KeyMethod::Split);
-    let stats = k.stats(&motion);
-    for s in &stats {
-        assert!(s.max_error_deg <= 0.5 + 1e-9, "{s:?}");
-    }
+    let reduced: Vec<_> = [KeyMethod::Thesis, KeyMethod::Split, KeyMethod::Cubic]
+        .into_iter()
+        .map(|method| {
+            let k = keys::reduce(&motion, 0.5, method);
+            assert_bound(&k, &motion, 0.5, &format!("true walk {method:?}"));
+            eprintln!("true-walk keys {method:?}: {}", key_line(&k, &motion));
+            k
+        })
+        .collect();
+    let [thesis, split, cubic] = [&reduced[0], &reduced[1], &reduced[2]];
     // Subject 131's file names the forearm joint LeftElbow.
+    let stats = split.stats(&motion);
     let arm = stats.iter().find(|s| s.joint == "LeftElbow").unwrap();
     let frac = arm.keys as f64 / arm.frames as f64;
-    eprintln!("LeftElbow keeps {:.1} %", 100.0 * frac);
     // Slerp between keys cannot follow a 25 fps forearm swing within 0.5° with fewer than about
-    // half the frames (the 25 % needs a higher-order interpolant; see the bench notes).
+    // half the frames.
     assert!(frac < 0.65, "{arm:?}");
-    let thesis = keys::reduce(&motion, 0.5, KeyMethod::Thesis);
-    let total =
-        |k: &monocap_solve::KeyedMotion| k.joints.iter().map(|j| j.frames.len()).sum::<usize>();
     assert!(
-        total(&k) < total(&thesis),
+        total(split) < total(thesis),
         "{} vs {}",
-        total(&k),
-        total(&thesis)
+        total(split),
+        total(thesis)
     );
+    // Cubic keys: the target, at most 25 % of the frames on every joint (the jerky
+    // wrists and thumbs are at 25 %, the rest at 2–21 %), and about 13 % over all joints.
+    let frac = |s: &keys::KeyStats| s.keys as f64 / s.frames as f64;
+    for s in cubic.stats(&motion) {
+        assert!(frac(&s) <= 0.25, "cubic keys {s:?}");
+    }
+    let all = total(cubic) as f64 / (motion.frames.len() * cubic.joints.len()) as f64;
+    assert!(all < 0.16, "cubic keeps {all} of all joint-frames");
+    // The per-joint check can fail: slerp keys miss it on most joints.
+    let over = split
+        .stats(&motion)
+        .iter()
+        .filter(|s| frac(s) > 0.25)
+        .count();
+    assert!(over > 15, "{over} joints over 25 % with slerp keys");
+}
+
+#[test]
+fn key_bound_holds_on_random_curves() {
+    // 200 random motions (two joints, 1–150 frames): smooth turns with random angular
+    // acceleration, jitter, sudden jumps, sign flips of the stored quaternion, and a wandering
+    // root; random tolerances 0.05–3°. Every method's keys, resampled at every frame, stay
+    // within the tolerance on every joint and the root translation.
+    use monocap_core::glam::{DQuat, DVec3};
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let skeleton = monocap_core::Skeleton::new(vec![
+        monocap_core::Joint {
+            name: "root".into(),
+            parent: None,
+            offset: DVec3::ZERO,
+            channels: vec![monocap_core::Channel::Xposition],
+            end_site: None,
+        },
+        monocap_core::Joint {
+            name: "arm".into(),
+            parent: Some(0),
+            offset: DVec3::Y,
+            channels: vec![monocap_core::Channel::Zrotation],
+            end_site: None,
+        },
+    ])
+    .unwrap();
+    let mut kept = [0usize; 3];
+    let mut frames_total = 0;
+    for case in 0..200 {
+        let n = rng.random_range(1..150);
+        let tol_deg = rng.random_range(0.05..3.0);
+        let jitter = if rng.random_bool(0.5) {
+            rng.random_range(0.0..0.02)
+        } else {
+            0.0
+        };
+        let mut q = [DQuat::IDENTITY; 2];
+        let mut w = [DVec3::ZERO; 2];
+        let mut p = DVec3::ZERO;
+        let mut v = DVec3::ZERO;
+        let mut poses = Vec::new();
+        for _ in 0..n {
+            let mut pose = monocap_core::Pose::rest(2);
+            for j in 0..2 {
+                let mut unit = || {
+                    DVec3::new(
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-1.0..1.0),
+                    )
+                };
+                let dw = unit() * 0.01;
+                let dn = unit() * jitter;
+                w[j] += dw;
+                let jump = if rng.random_bool(0.02) { 0.5 } else { 0.0 };
+                let dq = DQuat::from_scaled_axis(w[j] + DVec3::splat(jump));
+                q[j] = (dq * q[j]).normalize();
+                let noise = DQuat::from_scaled_axis(dn);
+                let sign = if rng.random_bool(0.3) { -1.0 } else { 1.0 };
+                pose.rotations[j] = noise * q[j] * sign;
+            }
+            v += DVec3::new(
+                rng.random_range(-1.0..1.0),
+                0.0,
+                rng.random_range(-1.0..1.0),
+            ) * 1e-3;
+            p += v;
+            pose.translations[0] = p;
+            poses.push(pose);
+        }
+        let m = monocap_core::Motion {
+            skeleton: skeleton.clone(),
+            frame_time: 0.04,
+            frames: poses,
+        };
+        frames_total += 2 * n;
+        for (i, method) in [KeyMethod::Thesis, KeyMethod::Split, KeyMethod::Cubic]
+            .into_iter()
+            .enumerate()
+        {
+            let k = keys::reduce(&m, tol_deg, method);
+            assert_eq!(k.method, method);
+            assert_bound(
+                &k,
+                &m,
+                tol_deg,
+                &format!("case {case} ({n} frames, {tol_deg}°) {method:?}"),
+            );
+            kept[i] += total(&k);
+        }
+    }
+    eprintln!(
+        "random curves: thesis {} keys, split {}, cubic {} of {frames_total} joint-frames",
+        kept[0], kept[1], kept[2]
+    );
+    assert!(kept[2] < kept[1], "{kept:?}");
 }
 
 #[test]

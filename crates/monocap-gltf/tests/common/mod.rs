@@ -19,6 +19,18 @@ pub fn cmu_window() -> Option<Motion> {
     Some(m)
 }
 
+/// CMU clip 01_01 at 24 fps (every fifth frame of 120 fps, from frame 100 on like
+/// [`cmu_window`], past the calibration T-pose), `frames` of it or all: a low frame rate, so
+/// reduced keys are several frames apart and interpolation carries the motion.
+pub fn cmu_24fps(frames: Option<usize>) -> Option<Motion> {
+    let dir = monocap_testkit::shared_data("bvh")?;
+    let mut m = monocap_bvh::read(&dir.join("cmu_01_01.bvh")).unwrap_or_else(|e| panic!("{e}"));
+    m.frames = m.frames.iter().skip(100).step_by(5).cloned().collect();
+    m.frames.truncate(frames.unwrap_or(usize::MAX));
+    m.frame_time *= 5.0;
+    Some(m)
+}
+
 /// A small hand-made motion in metres: hips (position channels) → spine → head, and
 /// hips → leg with an end site; joint `spine` also has position channels. Rotations are given
 /// with alternating quaternion signs on purpose, so the writer's hemisphere fix is exercised.
@@ -85,4 +97,27 @@ pub fn fk_metres(m: &Motion, frame: usize, scale: f64) -> Vec<(DVec3, DQuat)> {
         .iter()
         .map(|w| (w.position * scale, w.rotation))
         .collect()
+}
+
+/// Cubic key frames of `m` (monocap-solve's reduction at `tol_deg`) as the writer's curves.
+pub fn cubic_keys(m: &Motion, tol_deg: f64) -> monocap_gltf::CubicAnimation {
+    let k = monocap_solve::reduce(m, tol_deg, monocap_solve::KeyMethod::Cubic);
+    monocap_gltf::CubicAnimation {
+        rotations: k
+            .joints
+            .iter()
+            .map(|j| monocap_gltf::CubicCurve {
+                frames: j.frames.clone(),
+                values: j.rotations.iter().map(|q| q.to_array()).collect(),
+                in_tangents: j.tangents.iter().map(|t| t[0].to_array()).collect(),
+                out_tangents: j.tangents.iter().map(|t| t[1].to_array()).collect(),
+            })
+            .collect(),
+        root_translation: monocap_gltf::CubicCurve {
+            frames: k.root_frames.clone(),
+            values: k.root_translations.iter().map(|v| v.to_array()).collect(),
+            in_tangents: k.root_tangents.iter().map(|t| t[0].to_array()).collect(),
+            out_tangents: k.root_tangents.iter().map(|t| t[1].to_array()).collect(),
+        },
+    }
 }
