@@ -1,12 +1,16 @@
 //! Decode throughput on one thread: Y4M 720x576, and H.264 High-profile MP4 (720x576 and 1080p)
 //! next to `ffmpeg -threads 1 -i X -f rawvideo -pix_fmt rgb24 -` on the same file.
 //!
-//! Run: `cargo bench -p monocap-video --bench decode`. Inputs are made in a temp folder with the
-//! crate's own writers (the MP4s need ffmpeg with libx264; those parts are skipped without it).
+//! Run: `cargo bench -p monocap-video --bench decode` (add `--features fast-alloc` for the
+//! allocator the `monocap` binary uses). Inputs are made in a temp folder with the crate's own
+//! writers (the MP4s need ffmpeg with libx264; those parts are skipped without it). The
+//! `planes_only` rows read the same MP4 through `Mp4Reader::next_planes` (no RGB conversion),
+//! for consumers that need only luma and chroma.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use monocap_core::RgbImage;
-use monocap_video::{FfmpegFormat, FfmpegWriter, Rational, Y4mWriter, open};
+use monocap_video::mp4::Mp4Open;
+use monocap_video::{FfmpegFormat, FfmpegWriter, Mp4Reader, Rational, Y4mWriter, open};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
@@ -69,6 +73,18 @@ fn decode_count(path: &Path) -> u64 {
     n
 }
 
+fn decode_planes(path: &Path) -> u64 {
+    let Ok(Mp4Open::Reader(mut r)) = Mp4Reader::open(path) else {
+        panic!("{} is not read by the built-in MP4 decoder", path.display());
+    };
+    let mut n = 0;
+    while let Some(p) = r.next_planes().expect("decode") {
+        std::hint::black_box(&p);
+        n += 1;
+    }
+    n
+}
+
 fn ffmpeg_decode(path: &Path) -> u64 {
     let out = Command::new("ffmpeg")
         .args(["-v", "error", "-nostdin", "-threads", "1", "-i"])
@@ -98,6 +114,9 @@ fn bench(c: &mut Criterion) {
         drop(src);
         g.bench_function(format!("h264_{w}x{h}_monocap ({decoder})"), |b| {
             b.iter(|| decode_count(&mp4))
+        });
+        g.bench_function(format!("h264_{w}x{h}_monocap_planes_only"), |b| {
+            b.iter(|| decode_planes(&mp4))
         });
         if has_ffmpeg {
             g.bench_function(format!("h264_{w}x{h}_ffmpeg_threads1_rgb24"), |b| {

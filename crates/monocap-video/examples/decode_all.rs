@@ -1,5 +1,8 @@
 //! Decodes every frame of a video and reports frames/s and peak memory, the check behind
 //! `monocap inspect --decode-all`: `cargo run --release -p monocap-video --example decode_all -- VIDEO`.
+//! With `--planes` first, an MP4 is read through `Mp4Reader::next_planes` (the decoder's 4:2:0
+//! planes, no RGB conversion). Build with `--features fast-alloc` to time what the `monocap`
+//! binary does.
 
 use std::time::Instant;
 
@@ -11,17 +14,38 @@ fn peak_rss_kib() -> Option<u64> {
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let Some(path) = std::env::args().nth(1) else {
-        eprintln!("usage: decode_all VIDEO");
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let planes = args.first().is_some_and(|a| a == "--planes");
+    if planes {
+        args.remove(0);
+    }
+    let Some(path) = args.first().cloned() else {
+        eprintln!("usage: decode_all [--planes] VIDEO");
         std::process::exit(2);
     };
     let report = monocap_video::inspect(&path)?;
     println!("{report}");
     let mut src = monocap_video::open(&path)?;
+    let mut mp4 = if planes {
+        match monocap_video::Mp4Reader::open(&path)? {
+            monocap_video::mp4::Mp4Open::Reader(r) => Some(r),
+            monocap_video::mp4::Mp4Open::NeedsFfmpeg(why) => {
+                return Err(format!("--planes needs the built-in MP4 decoder: {why}").into());
+            }
+        }
+    } else {
+        None
+    };
     let start = Instant::now();
     let mut n = 0u64;
-    while let Some(f) = src.next_frame()? {
-        std::hint::black_box(&f.image);
+    loop {
+        if let Some(r) = mp4.as_mut() {
+            let Some(p) = r.next_planes()? else { break };
+            std::hint::black_box(&p);
+        } else {
+            let Some(f) = src.next_frame()? else { break };
+            std::hint::black_box(&f.image);
+        }
         n += 1;
         if n.is_multiple_of(500) {
             println!(

@@ -5,10 +5,10 @@
 //! applied. Interlaced (MBAFF) H.264 and other codecs go to the ffmpeg route.
 
 use crate::VideoError;
-use crate::source::{Frame, FrameSource, Rational, VideoInfo};
+use crate::source::{Frame, FrameSource, PlanarFrame, Rational, VideoInfo};
 use crate::yuv::{Chroma, Matrix, Planes};
 use monocap_core::image::MAX_DIMENSION;
-use monocap_core::{Image, LumaImage, RgbImage};
+use monocap_core::{Image, LumaImage};
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{BufReader, Read, Seek, SeekFrom};
@@ -20,6 +20,29 @@ const MAX_SAMPLE_BYTES: u64 = 256 << 20;
 /// Most decoded pictures held while waiting for an earlier one; H.264 allows 16 reference
 /// frames, so a larger backlog means the stream lost a picture and we should move on.
 const MAX_REORDER: usize = 34;
+
+/// How long rusty_alloc keeps a freed span resident before giving it back to the kernel, when
+/// `fast-alloc` makes it the global allocator. Its default, 10 ms, is about one 1080p frame,
+/// so every frame-sized buffer went back to the kernel and was faulted in again (~850 page
+/// faults a frame, ~15 % of the decode's CPU time); a second keeps them across frames, and
+/// memory freed for good still goes back soon after.
+#[cfg(feature = "fast-alloc")]
+const ALLOC_PURGE_DELAY_MS: i64 = 1000;
+
+/// Sets [`ALLOC_PURGE_DELAY_MS`] once, unless the user chose a purge delay in the environment.
+#[cfg(feature = "fast-alloc")]
+fn tune_allocator() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let chosen = ["RUSTY_ALLOC_PURGE_DELAY", "MIMALLOC_PURGE_DELAY"]
+            .iter()
+            .any(|k| std::env::var_os(k).is_some());
+        let names = rusty_alloc::options::OPTION_NAMES;
+        if let (false, Some(i)) = (chosen, names.iter().position(|n| *n == "purge_delay")) {
+            rusty_alloc::options::set(i, ALLOC_PURGE_DELAY_MS);
+        }
+    });
+}
 
 /// Which pure-Rust decoder a track needs.
 enum Codec {
@@ -50,10 +73,34 @@ struct SampleRef {
     is_sync: bool,
 }
 
-/// A decoded picture waiting in the reorder buffer.
+/// A decoded picture waiting in the reorder buffer: tightly packed 8-bit 4:2:0 planes as the
+/// decoder gave them (moved, not copied). Colour conversion waits until the picture is handed
+/// out, so the buffer holds 1.5 bytes a pixel and a planes-only consumer never pays for RGB.
 struct Picture {
-    image: RgbImage,
-    luma: LumaImage,
+    y: Vec<u8>,
+    u: Vec<u8>,
+    v: Vec<u8>,
+    width: u32,
+    height: u32,
+}
+
+impl Picture {
+    /// The picture as borrowed planes with the stream's colour signalling.
+    fn planes(&self, (matrix, full_range): (Matrix, bool)) -> Planes<'_> {
+        let (cw, _) = Chroma::C420.plane_size(self.width, self.height);
+        Planes {
+            y: &self.y,
+            y_stride: self.width as usize,
+            u: &self.u,
+            v: &self.v,
+            c_stride: cw as usize,
+            width: self.width,
+            height: self.height,
+            chroma: Chroma::C420,
+            full_range,
+            matrix,
+        }
+    }
 }
 
 /// Streams display-ordered frames from an MP4/MOV H.264 or HEVC track.
@@ -75,6 +122,8 @@ pub struct Mp4Reader {
     pending: BTreeMap<usize, Result<Picture, String>>,
     flushed: bool,
     buf: Vec<u8>,
+    /// The current sample rewritten as Annex-B for the H.264 decoder, reused between samples.
+    annexb: Vec<u8>,
     /// Colour matrix and full-range flag from the sequence parameter set's VUI.
     colour: (Matrix, bool),
 }
@@ -276,6 +325,10 @@ fn split_nals(data: &[u8], nal_len: usize) -> Result<Vec<&[u8]>, String> {
 
 /// Rotates an image clockwise by 0, 90, 180 or 270 degrees.
 pub fn rotate<const C: usize>(img: Image<C>, degrees_cw: u32) -> Image<C> {
+    if !matches!(degrees_cw, 90 | 180 | 270) {
+        // Nothing to turn: hand the image back without touching a byte.
+        return img;
+    }
     let (w, h) = (img.width() as usize, img.height() as usize);
     let src = img.as_bytes();
     let (nw, nh) = if degrees_cw % 180 == 90 {
@@ -340,6 +393,8 @@ fn h264_profile(idc: u8) -> &'static str {
 impl Mp4Reader {
     /// Opens `path`, reads the movie header (sample tables only; media data stays on disk).
     pub fn open(path: impl AsRef<Path>) -> Result<Mp4Open, VideoError> {
+        #[cfg(feature = "fast-alloc")]
+        tune_allocator();
         let path = path.as_ref().to_path_buf();
         let f = File::open(&path).map_err(|e| VideoError::io(&path, "open", e))?;
         let file_len = f
@@ -596,6 +651,7 @@ impl Mp4Reader {
             pending: BTreeMap::new(),
             flushed: false,
             buf: Vec::new(),
+            annexb: Vec::new(),
             colour,
         };
         r.reset_decoder()?;
@@ -665,33 +721,24 @@ impl Mp4Reader {
             self.pending.entry(d).or_insert(Err(e));
             return;
         }
-        let (w, h, rot) = (self.info.width, self.info.height, self.info.rotation);
-        let (matrix, full_range) = self.colour;
         let buf = std::mem::take(&mut self.buf);
+        let mut annexb = std::mem::take(&mut self.annexb);
         match &mut self.codec {
             Codec::H264 { nal_len, dec, .. } => {
                 let result = split_nals(&buf, *nal_len).and_then(|nals| {
-                    let mut annexb = Vec::with_capacity(buf.len() + 4 * nals.len());
+                    annexb.clear();
                     for n in nals {
                         annexb.extend_from_slice(&[0, 0, 0, 1]);
                         annexb.extend_from_slice(n);
                     }
                     match catch_unwind(AssertUnwindSafe(|| dec.decode(&annexb))) {
-                        Ok(Ok(Some(f))) => {
-                            let planes = Planes {
-                                y: &f.y,
-                                y_stride: f.width,
-                                u: &f.u,
-                                v: &f.v,
-                                c_stride: f.width / 2,
-                                width: f.width as u32,
-                                height: f.height as u32,
-                                chroma: Chroma::C420,
-                                full_range,
-                                matrix,
-                            };
-                            to_picture(&planes, w, h, rot).map(Some)
-                        }
+                        Ok(Ok(Some(f))) => Ok(Some(Picture {
+                            width: f.width as u32,
+                            height: f.height as u32,
+                            y: f.y,
+                            u: f.u,
+                            v: f.v,
+                        })),
                         Ok(Ok(None)) => Ok(None),
                         Ok(Err(e)) => Err(format!("H.264 decoder: {e}")),
                         Err(_) => Err("H.264 decoder failed on this sample".into()),
@@ -739,12 +786,11 @@ impl Mp4Reader {
             }
         }
         self.buf = buf;
+        self.annexb = annexb;
     }
 
     /// Moves every picture the HEVC decoder has output into the reorder buffer.
     fn drain_hevc(&mut self) {
-        let (w, h, rot) = (self.info.width, self.info.height, self.info.rotation);
-        let (matrix, full_range) = self.colour;
         let Codec::Hevc { dec, .. } = &mut self.codec else {
             return;
         };
@@ -755,25 +801,7 @@ impl Mp4Reader {
             if d < self.skip_below {
                 continue;
             }
-            let pic = hevc_picture(&f).and_then(|(planes_buf, pw, ph)| {
-                let (cw, ch) = Chroma::C420.plane_size(pw, ph);
-                let ylen = (pw * ph) as usize;
-                let clen = (cw * ch) as usize;
-                let planes = Planes {
-                    y: &planes_buf[..ylen],
-                    y_stride: pw as usize,
-                    u: &planes_buf[ylen..ylen + clen],
-                    v: &planes_buf[ylen + clen..],
-                    c_stride: cw as usize,
-                    width: pw,
-                    height: ph,
-                    chroma: Chroma::C420,
-                    full_range,
-                    matrix,
-                };
-                to_picture(&planes, w, h, rot)
-            });
-            self.pending.entry(d).or_insert(pic);
+            self.pending.entry(d).or_insert(hevc_picture(&f));
         }
     }
 }
@@ -820,7 +848,7 @@ fn salvage_header(file: &mut BufReader<File>, file_len: u64) -> Option<Vec<u8>> 
 }
 
 /// Crops and narrows an HEVC picture to packed 8-bit 4:2:0 planes.
-fn hevc_picture(f: &rusty_h265::Frame) -> Result<(Vec<u8>, u32, u32), String> {
+fn hevc_picture(f: &rusty_h265::Frame) -> Result<Picture, String> {
     let p = &f.picture;
     if p.chroma_format_idc != 1 {
         return Err(format!(
@@ -830,8 +858,8 @@ fn hevc_picture(f: &rusty_h265::Frame) -> Result<(Vec<u8>, u32, u32), String> {
     }
     let shift = u32::from(p.bit_depth_luma.saturating_sub(8));
     let (cx, cy, cw, ch) = p.crop;
-    let mut out = Vec::with_capacity(cw * ch * 3 / 2);
-    let mut put = |plane: &rusty_h265::Plane, x0: usize, y0: usize, w: usize, h: usize| {
+    let put = |plane: &rusty_h265::Plane, x0: usize, y0: usize, w: usize, h: usize| {
+        let mut out = Vec::with_capacity(w * h);
         for y in y0..y0 + h {
             let start = y * plane.stride + x0;
             let Some(row) = plane.data.get(start..start + w) else {
@@ -847,35 +875,42 @@ fn hevc_picture(f: &rusty_h265::Frame) -> Result<(Vec<u8>, u32, u32), String> {
                 );
             }
         }
-        Ok(())
+        Ok(out)
     };
-    put(&p.planes[0], cx, cy, cw, ch)?;
     let (ccw, cch) = (cw.div_ceil(2), ch.div_ceil(2));
-    put(&p.planes[1], cx / 2, cy / 2, ccw, cch)?;
-    put(&p.planes[2], cx / 2, cy / 2, ccw, cch)?;
-    Ok((out, cw as u32, ch as u32))
+    Ok(Picture {
+        y: put(&p.planes[0], cx, cy, cw, ch)?,
+        u: put(&p.planes[1], cx / 2, cy / 2, ccw, cch)?,
+        v: put(&p.planes[2], cx / 2, cy / 2, ccw, cch)?,
+        width: cw as u32,
+        height: ch as u32,
+    })
 }
 
-/// Converts decoded planes to an RGB picture (rotated as the track says) and checks its size.
-fn to_picture(planes: &Planes<'_>, w: u32, h: u32, rot: u32) -> Result<Picture, String> {
-    let image = rotate(planes.to_rgb()?, rot);
-    let luma = rotate(planes.luma()?, rot);
-    if (image.width(), image.height()) != (w, h) {
+/// Checks that a picture rotated by `rot` is the `w` x `h` the track declares.
+fn check_size(pic: &Picture, w: u32, h: u32, rot: u32) -> Result<(), String> {
+    let (pw, ph) = if rot % 180 == 90 {
+        (pic.height, pic.width)
+    } else {
+        (pic.width, pic.height)
+    };
+    if (pw, ph) != (w, h) {
         return Err(format!(
-            "decoded picture is {}x{}, the track says {w}x{h}",
-            image.width(),
-            image.height()
+            "decoded picture is {pw}x{ph}, the track says {w}x{h}"
         ));
     }
-    Ok(Picture { image, luma })
+    Ok(())
 }
 
-impl FrameSource for Mp4Reader {
-    fn info(&self) -> &VideoInfo {
-        &self.info
-    }
+/// An owned plane as a one-channel image, rotated as the track says.
+fn plane_image(data: Vec<u8>, w: u32, h: u32, rot: u32) -> Result<LumaImage, String> {
+    let img = LumaImage::from_vec(w, h, data).map_err(|e| format!("plane: {e}"))?;
+    Ok(rotate(img, rot))
+}
 
-    fn next_frame(&mut self) -> Result<Option<Frame>, VideoError> {
+impl Mp4Reader {
+    /// The next picture in display order with its index, still as planes.
+    fn next_picture(&mut self) -> Result<Option<(u64, Picture)>, VideoError> {
         let n = self.samples.len();
         loop {
             if self.next_display >= n {
@@ -884,18 +919,10 @@ impl FrameSource for Mp4Reader {
             if let Some(p) = self.pending.remove(&self.next_display) {
                 let index = self.next_display as u64;
                 self.next_display += 1;
-                return match p {
-                    Ok(pic) => Ok(Some(Frame {
-                        index,
-                        time_s: self.info.time_of(index),
-                        image: pic.image,
-                        luma: Some(pic.luma),
-                    })),
-                    Err(message) => Err(VideoError::CorruptFrame {
-                        path: self.path.clone(),
-                        index,
-                        message,
-                    }),
+                let (w, h, rot) = (self.info.width, self.info.height, self.info.rotation);
+                return match p.and_then(|pic| check_size(&pic, w, h, rot).map(|()| pic)) {
+                    Ok(pic) => Ok(Some((index, pic))),
+                    Err(message) => Err(self.corrupt(index, message)),
                 };
             }
             let stuck = self.pending.len() > MAX_REORDER;
@@ -915,12 +942,71 @@ impl FrameSource for Mp4Reader {
             // Everything is fed and this picture never came out: report it and move on.
             let index = self.next_display as u64;
             self.next_display += 1;
-            return Err(VideoError::CorruptFrame {
-                path: self.path.clone(),
+            return Err(self.corrupt(
                 index,
-                message: "the decoder produced no picture for this frame".into(),
-            });
+                "the decoder produced no picture for this frame".into(),
+            ));
         }
+    }
+
+    fn corrupt(&self, index: u64, message: String) -> VideoError {
+        VideoError::CorruptFrame {
+            path: self.path.clone(),
+            index,
+            message,
+        }
+    }
+
+    /// The next frame in display order as the decoder's own 4:2:0 planes, without the RGB
+    /// conversion [`FrameSource::next_frame`] does (which is a sizeable share of the time at
+    /// 1080p). Rotation metadata is applied to each plane. It shares the position with
+    /// `next_frame` and `seek`, so the two may be mixed.
+    pub fn next_planes(&mut self) -> Result<Option<PlanarFrame>, VideoError> {
+        let Some((index, pic)) = self.next_picture()? else {
+            return Ok(None);
+        };
+        let rot = self.info.rotation;
+        let (cw, ch) = Chroma::C420.plane_size(pic.width, pic.height);
+        let (matrix, full_range) = self.colour;
+        let planes = (|| {
+            Ok::<_, String>(PlanarFrame {
+                index,
+                time_s: self.info.time_of(index),
+                y: plane_image(pic.y, pic.width, pic.height, rot)?,
+                u: plane_image(pic.u, cw, ch, rot)?,
+                v: plane_image(pic.v, cw, ch, rot)?,
+                matrix,
+                full_range,
+            })
+        })();
+        planes.map(Some).map_err(|m| self.corrupt(index, m))
+    }
+}
+
+impl FrameSource for Mp4Reader {
+    fn info(&self) -> &VideoInfo {
+        &self.info
+    }
+
+    fn next_frame(&mut self) -> Result<Option<Frame>, VideoError> {
+        let Some((index, pic)) = self.next_picture()? else {
+            return Ok(None);
+        };
+        let rot = self.info.rotation;
+        let image = pic
+            .planes(self.colour)
+            .to_rgb()
+            .map(|img| rotate(img, rot))
+            .map_err(|m| self.corrupt(index, m))?;
+        // The luma plane moves into the frame as it is: no copy.
+        let luma =
+            plane_image(pic.y, pic.width, pic.height, rot).map_err(|m| self.corrupt(index, m))?;
+        Ok(Some(Frame {
+            index,
+            time_s: self.info.time_of(index),
+            image,
+            luma: Some(luma),
+        }))
     }
 
     fn seek(&mut self, index: u64) -> Result<(), VideoError> {
@@ -955,6 +1041,7 @@ impl FrameSource for Mp4Reader {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use monocap_core::RgbImage;
 
     #[test]
     fn matrix_angles() {
@@ -974,6 +1061,113 @@ mod tests {
         assert_eq!(r.as_bytes(), &[2, 1]);
         let r = rotate(img, 180);
         assert_eq!(r.as_bytes(), &[2, 1]);
+    }
+
+    /// Mean absolute difference allowed between our RGB and ffmpeg's stored 8x8 block means
+    /// (the same tolerance the integration tests hold the built-in decoders to).
+    const BLOCK_TOLERANCE: f64 = 2.0;
+
+    fn fixture(name: &str) -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/fixtures")
+            .join(name)
+    }
+
+    fn reader(path: &Path) -> Mp4Reader {
+        match Mp4Reader::open(path).unwrap() {
+            Mp4Open::Reader(r) => *r,
+            Mp4Open::NeedsFfmpeg(why) => panic!("{why}"),
+        }
+    }
+
+    /// ffmpeg's decode of a fixture as 8x8 block means per frame (see tests/fixtures/README.md).
+    fn blocks(name: &str) -> Vec<Vec<f64>> {
+        let text = std::fs::read_to_string(fixture(name)).unwrap();
+        text.lines()
+            .filter(|l| !l.starts_with('#'))
+            .skip(1)
+            .filter(|l| !l.trim().is_empty())
+            .map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect())
+            .collect()
+    }
+
+    fn block_diff(img: &RgbImage, theirs: &[f64]) -> f64 {
+        let (bw, bh) = (img.width() / 8, img.height() / 8);
+        let mut d = 0.0;
+        for by in 0..bh {
+            for bx in 0..bw {
+                for c in 0..3usize {
+                    let mut s = 0u32;
+                    for y in by * 8..by * 8 + 8 {
+                        for x in bx * 8..bx * 8 + 8 {
+                            s += u32::from(img.get(x, y).unwrap()[c]);
+                        }
+                    }
+                    let k = (by * bw + bx) as usize * 3 + c;
+                    d += (f64::from(s) / 64.0 - theirs[k]).abs();
+                }
+            }
+        }
+        d / f64::from(bw * bh * 3)
+    }
+
+    /// `next_planes` gives the decoder's planes in display order: converted, they are exactly
+    /// `next_frame`'s RGB (and Y is its luma), they match ffmpeg's decode, and the two calls
+    /// share one position. Rotation metadata turns every plane; HEVC takes the same path.
+    #[test]
+    fn planes_only_output_matches_rgb_frames_and_ffmpeg() {
+        let dir = tempfile::tempdir().unwrap();
+        // The H.264 fixture again with a 90-degree display matrix in its track header.
+        let mut bytes = std::fs::read(fixture("h264_high_bframes.mp4")).unwrap();
+        let tkhd = bytes.windows(4).position(|w| w == b"tkhd").unwrap();
+        let m = tkhd + 44;
+        for (k, v) in [0u32, 0x0001_0000, 0, 0xFFFF_0000, 0].iter().enumerate() {
+            bytes[m + 4 * k..m + 4 * k + 4].copy_from_slice(&v.to_be_bytes());
+        }
+        let rotated = dir.path().join("rotated.mp4");
+        std::fs::write(&rotated, &bytes).unwrap();
+        for (path, reference, rot) in [
+            (
+                fixture("h264_high_bframes.mp4"),
+                "h264_high_bframes.blocks",
+                0,
+            ),
+            (fixture("hevc_main.mp4"), "hevc_main.blocks", 0),
+            (rotated, "h264_high_bframes.blocks", 90),
+        ] {
+            let theirs = blocks(reference);
+            let mut mixed = reader(&path);
+            let mut rgb = reader(&path);
+            assert_eq!(mixed.info().rotation, rot);
+            let mut n = 0;
+            while let Some(f) = rgb.next_frame().unwrap() {
+                let what = format!("{} frame {}", path.display(), f.index);
+                if f.index % 3 == 1 {
+                    // Every third frame through next_frame on the mixed reader too.
+                    let g = mixed.next_frame().unwrap().unwrap();
+                    assert_eq!((g.index, g.image.as_bytes()), (f.index, f.image.as_bytes()));
+                } else {
+                    let p = mixed.next_planes().unwrap().unwrap();
+                    assert_eq!((p.index, p.time_s), (f.index, f.time_s), "{what}");
+                    assert_eq!(
+                        p.y.as_bytes(),
+                        f.luma.as_ref().unwrap().as_bytes(),
+                        "{what}"
+                    );
+                    let (w, h) = (p.y.width(), p.y.height());
+                    assert_eq!((p.u.width(), p.u.height()), (w.div_ceil(2), h.div_ceil(2)));
+                    let from_planes = p.planes().to_rgb().unwrap();
+                    assert_eq!(from_planes.as_bytes(), f.image.as_bytes(), "{what}");
+                }
+                if rot == 0 {
+                    let d = block_diff(&f.image, &theirs[f.index as usize]);
+                    assert!(d <= BLOCK_TOLERANCE, "{what}: {d} from ffmpeg");
+                }
+                n += 1;
+            }
+            assert_eq!(n, theirs.len());
+            assert!(mixed.next_planes().unwrap().is_none());
+        }
     }
 
     #[test]

@@ -2,6 +2,7 @@
 //! random access for the editor.
 
 use crate::VideoError;
+use crate::yuv::{Chroma, Matrix, Planes};
 use monocap_core::{LumaImage, RgbImage};
 
 /// A frame rate or time base as an exact fraction (25/1, 30000/1001), so frame times never drift.
@@ -111,6 +112,44 @@ impl Frame {
         match &self.luma {
             Some(l) => l.clone(),
             None => self.image.to_luma(),
+        }
+    }
+}
+
+/// One decoded picture as the decoder's own 8-bit 4:2:0 planes, for consumers that need no
+/// RGB ([`crate::Mp4Reader::next_planes`]); `planes().to_rgb()` gives the frame's RGB image.
+#[derive(Debug, Clone)]
+pub struct PlanarFrame {
+    /// Display-order index, starting at 0.
+    pub index: u64,
+    /// `index / fps` in seconds.
+    pub time_s: f64,
+    /// Luma (Y), full size.
+    pub y: LumaImage,
+    /// Cb, half width and half height (rounded up).
+    pub u: LumaImage,
+    /// Cr, the size of `u`.
+    pub v: LumaImage,
+    /// Colour matrix the stream signals.
+    pub matrix: Matrix,
+    /// True for full-range levels, false for limited (16..235) video levels.
+    pub full_range: bool,
+}
+
+impl PlanarFrame {
+    /// The planes borrowed for conversion ([`Planes::to_rgb`]) or inspection.
+    pub fn planes(&self) -> Planes<'_> {
+        Planes {
+            y: self.y.as_bytes(),
+            y_stride: self.y.width() as usize,
+            u: self.u.as_bytes(),
+            v: self.v.as_bytes(),
+            c_stride: self.u.width() as usize,
+            width: self.y.width(),
+            height: self.y.height(),
+            chroma: Chroma::C420,
+            full_range: self.full_range,
+            matrix: self.matrix,
         }
     }
 }

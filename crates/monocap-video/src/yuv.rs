@@ -103,7 +103,11 @@ pub struct Planes<'a> {
     pub matrix: Matrix,
 }
 
-impl Planes<'_> {
+/// Picture rows converted per pass in [`Planes::to_rgb`]: even (4:2:0 chroma rows pair up)
+/// and small enough that one band of 1920-pixel RGB (~184 KiB) stays in L2.
+const BAND_ROWS: usize = 32;
+
+impl<'a> Planes<'a> {
     /// Checks that every plane is long enough for the declared size and strides, so the
     /// converter (which panics on short planes) is never handed bad input.
     pub fn check(&self) -> Result<(), String> {
@@ -181,11 +185,40 @@ impl Planes<'_> {
         res.map_err(|e| format!("colour conversion failed: {e:?}"))
     }
 
-    /// Converts to a new RGB image.
+    /// Converts to a new RGB image. The image is filled band by band through a small scratch
+    /// buffer that stays in cache, so the frame-sized buffer is written once instead of being
+    /// zeroed first and then overwritten (that zeroing cost as much as the conversion at 1080p).
     pub fn to_rgb(&self) -> Result<RgbImage, String> {
-        let mut img = RgbImage::new(self.width, self.height).map_err(|e| e.to_string())?;
-        self.to_rgb_into(img.as_bytes_mut())?;
-        Ok(img)
+        self.check()?;
+        let (w, h) = (self.width as usize, self.height as usize);
+        let row_bytes = w * 3;
+        let mut data = Vec::with_capacity(row_bytes * h);
+        let mut scratch = vec![0u8; row_bytes * BAND_ROWS.min(h)];
+        let mut y0 = 0;
+        while y0 < h {
+            let rows = BAND_ROWS.min(h - y0);
+            let band = &mut scratch[..row_bytes * rows];
+            self.band(y0, rows).to_rgb_into(band)?;
+            data.extend_from_slice(band);
+            y0 += rows;
+        }
+        RgbImage::from_vec(self.width, self.height, data).map_err(|e| e.to_string())
+    }
+
+    /// The `rows` picture rows from `y0` on (`y0` even for 4:2:0) as planes of their own.
+    fn band(&self, y0: usize, rows: usize) -> Planes<'a> {
+        let cy0 = match self.chroma {
+            Chroma::C420 => y0 / 2,
+            _ => y0,
+        };
+        let chroma_from = |p: &'a [u8]| p.get(cy0 * self.c_stride..).unwrap_or(&[]);
+        Planes {
+            y: self.y.get(y0 * self.y_stride..).unwrap_or(&[]),
+            u: chroma_from(self.u),
+            v: chroma_from(self.v),
+            height: rows as u32,
+            ..*self
+        }
     }
 
     /// Copies the luma plane out (dropping any stride padding).
@@ -241,5 +274,50 @@ pub fn rgb_to_planes(img: &RgbImage, chroma: Chroma) -> Result<Vec<u8>, String> 
 fn push_plane(out: &mut Vec<u8>, plane: &[u8], stride: u32, w: u32, h: u32) {
     for row in plane.chunks(stride as usize).take(h as usize) {
         out.extend_from_slice(&row[..w as usize]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Band-wise conversion must give exactly what one whole-picture call gives, for every
+    /// subsampling, odd sizes and a last band shorter than the others.
+    #[test]
+    fn banded_rgb_matches_one_pass() {
+        let (w, h) = (37u32, 2 * BAND_ROWS as u32 + 7);
+        // A deterministic pseudo-random byte pattern (xorshift), so every level range is hit.
+        let mut state = 0x9E37_79B9u32;
+        let mut noise = |n: usize| -> Vec<u8> {
+            (0..n)
+                .map(|_| {
+                    state ^= state << 13;
+                    state ^= state >> 17;
+                    state ^= state << 5;
+                    (state >> 24) as u8
+                })
+                .collect()
+        };
+        for chroma in [Chroma::C420, Chroma::C422, Chroma::C444, Chroma::Mono] {
+            let (cw, ch) = chroma.plane_size(w, h);
+            let y = noise((w * h) as usize);
+            let u = noise((cw * ch) as usize);
+            let v = noise((cw * ch) as usize);
+            let p = Planes {
+                y: &y,
+                y_stride: w as usize,
+                u: &u,
+                v: &v,
+                c_stride: cw as usize,
+                width: w,
+                height: h,
+                chroma,
+                full_range: false,
+                matrix: Matrix::Bt709,
+            };
+            let mut whole = vec![0u8; (w * h * 3) as usize];
+            p.to_rgb_into(&mut whole).unwrap();
+            assert_eq!(p.to_rgb().unwrap().as_bytes(), &whole[..], "{chroma:?}");
+        }
     }
 }
