@@ -249,7 +249,7 @@ fn key_frames_on_the_true_walk_keep_few_frames() {
         total(thesis)
     );
     // Cubic keys: the target, at most 25 % of the frames on every joint (the jerky
-    // wrists and thumbs are at 25 %, the rest at 2–21 %), and about 13 % over all joints.
+    // wrists and right thumb are at 25 %, the rest at 4–23 %), and about 14 % over all joints.
     let frac = |s: &keys::KeyStats| s.keys as f64 / s.frames as f64;
     for s in cubic.stats(&motion) {
         assert!(frac(&s) <= 0.25, "cubic keys {s:?}");

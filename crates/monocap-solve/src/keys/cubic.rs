@@ -9,8 +9,9 @@
 //!
 //! Key values are the samples themselves (hemisphere-consistent, so components are continuous);
 //! glTF gives every key its own in- and out-tangent, so given the key frames each span's two
-//! tangents are independent and are fitted by least squares to the samples inside the span.
-//! Spans are then independent, and the fewest keys that keep every frame within the tolerance
+//! tangents are independent and are fitted by least squares to the samples inside the span
+//! (then reweighted after Lawson toward the smallest largest error when least squares misses
+//! the tolerance by a little). Spans are then independent, and the fewest keys that keep every frame within the tolerance
 //! is a shortest path over the frames (dynamic programming over all spans up to
 //! [`MAX_SPAN_FRAMES`]). Every error is measured on the values rounded to f32, as the file
 //! stores them.
@@ -92,11 +93,17 @@ fn f32r<const N: usize>(v: [f64; N]) -> [f64; N] {
 }
 
 /// Weighted least-squares out-tangent of frame a and in-tangent of frame b (both per frame,
-/// rounded to f32) for the samples `x` strictly inside the span; `w[t − a − 1]` weighs frame t
-/// (all 1 when `w` is empty).
-fn fit_span<const N: usize>(x: &[[f64; N]], a: usize, b: usize, w: &[f64]) -> ([f64; N], [f64; N]) {
+/// rounded to f32) for the samples `x` strictly inside the span, the key values `va`, `vb`
+/// given; `w[t − a − 1]` weighs frame t (all 1 when `w` is empty).
+fn fit_span<const N: usize>(
+    x: &[[f64; N]],
+    va: [f64; N],
+    vb: [f64; N],
+    a: usize,
+    b: usize,
+    w: &[f64],
+) -> ([f64; N], [f64; N]) {
     let l = (b - a) as f64;
-    let (va, vb) = (f32r(x[a]), f32r(x[b]));
     let chord: [f64; N] = std::array::from_fn(|c| vb[c] - va[c]);
     let (mut s11, mut s12, mut s22) = (RIDGE, 0.0, RIDGE);
     let mut r1 = chord.map(|d| RIDGE * d);
@@ -120,11 +127,22 @@ fn fit_span<const N: usize>(x: &[[f64; N]], a: usize, b: usize, w: &[f64]) -> ([
     (f32r(out_a), f32r(in_b))
 }
 
-/// Fewest keys with sampled values such that `err(interpolated value, frame)` stays within
-/// `tol` at every frame (the dynamic programme over spans); returns the key frames and the
-/// keys. `x` must be continuous (hemisphere-consistent for quaternions).
+/// Fewest keys with the samples as key values such that `err(interpolated value, frame)` stays
+/// within `tol` at every frame (a dynamic programme over spans); returns the key frames and
+/// the keys. `x` must be continuous (hemisphere-consistent for quaternions).
 pub fn reduce<const N: usize>(
     x: &[[f64; N]],
+    err: &dyn Fn([f64; N], usize) -> f64,
+    tol: f64,
+) -> (Vec<usize>, Vec<HermiteKey<N>>) {
+    let raw: Vec<[f64; N]> = x.iter().map(|v| f32r(*v)).collect();
+    reduce_with(x, &raw, err, tol)
+}
+
+/// The dynamic programme with key values `v` (one per frame).
+fn reduce_with<const N: usize>(
+    x: &[[f64; N]],
+    v: &[[f64; N]],
     err: &dyn Fn([f64; N], usize) -> f64,
     tol: f64,
 ) -> (Vec<usize>, Vec<HermiteKey<N>>) {
@@ -132,70 +150,32 @@ pub fn reduce<const N: usize>(
     if n == 0 {
         return (Vec::new(), Vec::new());
     }
-    let key = |t: usize| HermiteKey {
-        in_tangent: [0.0; N],
-        value: f32r(x[t]),
-        out_tangent: [0.0; N],
+    let key = |t: usize, out_tangent: [f64; N], in_tangent: [f64; N]| HermiteKey {
+        in_tangent,
+        value: v[t],
+        out_tangent,
     };
-    // best[b] = (keys up to and including b, summed squared error, previous key, tangents).
+    // best[b] = (keys up to and including b, summed squared error, previous key, out-tangent
+    // of the previous key, in-tangent of this one).
     type Step<const N: usize> = (usize, f64, usize, [f64; N], [f64; N]);
     let mut best: Vec<Option<Step<N>>> = vec![None; n];
     best[0] = Some((1, 0.0, 0, [0.0; N], [0.0; N]));
-    for a in 0..n.saturating_sub(1) {
+    for a in 0..n - 1 {
         let Some((count, sse, ..)) = best[a] else {
             continue;
         };
         for b in a + 1..n.min(a + MAX_SPAN_FRAMES + 1) {
-            // Errors at the frames inside the span for a pair of tangents.
-            let errors = |(out_a, in_b): ([f64; N], [f64; N])| -> Vec<f64> {
-                let ka = HermiteKey {
-                    out_tangent: out_a,
-                    ..key(a)
-                };
-                let kb = HermiteKey {
-                    in_tangent: in_b,
-                    ..key(b)
-                };
-                (a + 1..b)
-                    .map(|t| err(eval_span(&ka, &kb, a, b, t as f64), t))
-                    .collect()
+            let Some(fit) = fit_checked(x, v[a], v[b], a, b, err, tol) else {
+                continue;
             };
-            let worst_of = |e: &[f64]| e.iter().copied().fold(0.0f64, f64::max);
-            let mut tangents = fit_span(x, a, b, &[]);
-            let mut e = errors(tangents);
-            let mut worst = worst_of(&e);
-            if worst > tol * GIVE_UP_FACTOR && b > a + 1 {
+            if fit.worst > tol * GIVE_UP_FACTOR && b > a + 1 {
                 break;
             }
-            // Least squares misses by a little: Lawson's iteration (weights times the error)
-            // moves the fit toward the smallest largest error.
-            if worst > tol && worst <= tol * LAWSON_RANGE {
-                let mut w = vec![1.0; b - a - 1];
-                for _ in 0..LAWSON_ITERATIONS {
-                    let norm: f64 = w.iter().zip(&e).map(|(wi, ei)| wi * ei).sum();
-                    if norm <= 0.0 {
-                        break;
-                    }
-                    for (wi, ei) in w.iter_mut().zip(&e) {
-                        *wi *= ei / norm;
-                    }
-                    let t2 = fit_span(x, a, b, &w);
-                    let e2 = errors(t2);
-                    let w2 = worst_of(&e2);
-                    if w2 < worst {
-                        (tangents, e, worst) = (t2, e2, w2);
-                    }
-                    if worst <= tol {
-                        break;
-                    }
-                }
-            }
-            if worst > tol {
+            if fit.worst > tol {
                 continue;
             }
-            let (out_a, in_b) = tangents;
-            let sum2: f64 = e.iter().map(|v| v * v).sum();
-            let cand = (count + 1, sse + sum2, a, out_a, in_b);
+            let sum2: f64 = fit.errors.iter().map(|e| e * e).sum();
+            let cand = (count + 1, sse + sum2, a, fit.out_a, fit.in_b);
             let better = match best[b] {
                 None => true,
                 Some((c, s, ..)) => (cand.0, cand.1) < (c, s),
@@ -205,32 +185,97 @@ pub fn reduce<const N: usize>(
             }
         }
     }
-    // Backtrack from the last frame (always reachable: a span of one frame has no interior).
+    // Backtrack from the last frame. A one-frame span has no interior, so every frame is
+    // reached from its predecessor; the fallback is that span with chord tangents.
     let mut frames = vec![n - 1];
-    let mut keys = vec![key(n - 1)];
+    let mut keys = vec![key(n - 1, [0.0; N], [0.0; N])];
     let mut b = n - 1;
     while b > 0 {
-        // A one-frame span has no interior, so best[b] is always set; the fallback is that
-        // span with chord tangents.
         let (a, out_a, in_b) = match best[b] {
             Some((_, _, a, o, i)) => (a, o, i),
             None => {
-                let d: [f64; N] = std::array::from_fn(|c| x[b][c] - x[b - 1][c]);
+                let d: [f64; N] = std::array::from_fn(|c| v[b][c] - v[b - 1][c]);
                 (b - 1, f32r(d), f32r(d))
             }
         };
         keys.last_mut().expect("one key per frame").in_tangent = in_b;
-        let mut ka = key(a);
-        ka.out_tangent = out_a;
         frames.push(a);
-        keys.push(ka);
+        keys.push(key(a, out_a, [0.0; N]));
         b = a;
     }
     frames.reverse();
     keys.reverse();
     // The first in-tangent and the last out-tangent are never used; the spec's implementation
-    // note asks for zeros there (they already are).
+    // note asks for zeros there (they are).
     (frames, keys)
+}
+
+/// A span's fitted tangents and the errors at the frames inside it.
+struct SpanFit<const N: usize> {
+    out_a: [f64; N],
+    in_b: [f64; N],
+    errors: Vec<f64>,
+    worst: f64,
+}
+
+/// Fits the span (a, b) with key values `va`, `vb`: least squares, then, when that misses the
+/// tolerance by a little, Lawson's iteration (weights times the error) toward the smallest
+/// largest error. `None` never happens for a well-posed span; it guards a singular fit.
+fn fit_checked<const N: usize>(
+    x: &[[f64; N]],
+    va: [f64; N],
+    vb: [f64; N],
+    a: usize,
+    b: usize,
+    err: &dyn Fn([f64; N], usize) -> f64,
+    tol: f64,
+) -> Option<SpanFit<N>> {
+    let errors = |(out_a, in_b): ([f64; N], [f64; N])| -> Vec<f64> {
+        let ka = HermiteKey {
+            in_tangent: [0.0; N],
+            value: va,
+            out_tangent: out_a,
+        };
+        let kb = HermiteKey {
+            in_tangent: in_b,
+            value: vb,
+            out_tangent: [0.0; N],
+        };
+        (a + 1..b)
+            .map(|t| err(eval_span(&ka, &kb, a, b, t as f64), t))
+            .collect()
+    };
+    let worst_of = |e: &[f64]| e.iter().copied().fold(0.0f64, f64::max);
+    let mut tangents = fit_span(x, va, vb, a, b, &[]);
+    let mut e = errors(tangents);
+    let mut worst = worst_of(&e);
+    if worst > tol && worst <= tol * LAWSON_RANGE {
+        let mut w = vec![1.0; b - a - 1];
+        for _ in 0..LAWSON_ITERATIONS {
+            let norm: f64 = w.iter().zip(&e).map(|(wi, ei)| wi * ei).sum();
+            if !(norm > 0.0 && norm.is_finite()) {
+                break;
+            }
+            for (wi, ei) in w.iter_mut().zip(&e) {
+                *wi *= ei / norm;
+            }
+            let t2 = fit_span(x, va, vb, a, b, &w);
+            let e2 = errors(t2);
+            let w2 = worst_of(&e2);
+            if w2 < worst {
+                (tangents, e, worst) = (t2, e2, w2);
+            }
+            if worst <= tol {
+                break;
+            }
+        }
+    }
+    worst.is_finite().then_some(SpanFit {
+        out_a: tangents.0,
+        in_b: tangents.1,
+        errors: e,
+        worst,
+    })
 }
 
 #[cfg(test)]
