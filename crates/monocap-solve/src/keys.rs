@@ -144,12 +144,31 @@ pub fn reduce(motion: &Motion, tolerance_deg: f64, method: KeyMethod) -> KeyedMo
 /// [`KeyMethod::Cubic`] for every joint and the root translation.
 fn reduce_cubic(motion: &Motion, tolerance_deg: f64) -> KeyedMotion {
     let tol = tolerance_deg.max(0.0).to_radians();
-    let joints = (0..motion.skeleton.len())
-        .map(|j| {
-            let q: Vec<DQuat> = motion.frames.iter().map(|f| f.rotations[j]).collect();
-            cubic_rotations(&q, tol)
-        })
-        .collect();
+    // Joints are independent and the cubic search costs ~50 µs per frame and joint (a
+    // 10-minute take: ~1 s per joint), so they are shared out over the cores.
+    let nj = motion.skeleton.len();
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .clamp(1, nj.max(1));
+    let curve = |j: usize| -> Vec<DQuat> { motion.frames.iter().map(|f| f.rotations[j]).collect() };
+    let mut joints: Vec<(usize, JointKeys)> = std::thread::scope(|s| {
+        let workers: Vec<_> = (0..threads)
+            .map(|i| {
+                s.spawn(move || {
+                    (i..nj)
+                        .step_by(threads)
+                        .map(|j| (j, cubic_rotations(&curve(j), tol)))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|w| w.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+            .collect()
+    });
+    joints.sort_by_key(|(j, _)| *j);
+    let joints = joints.into_iter().map(|(_, k)| k).collect();
     let tr: Vec<[f64; 3]> = motion
         .frames
         .iter()
