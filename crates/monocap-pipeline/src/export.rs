@@ -227,3 +227,77 @@ fn solve_section(s: &Solution) -> serde_json::Value {
         },
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use monocap_core::glam::{DQuat, DVec3};
+    use monocap_core::{Channel, Joint, Motion, Pose, Skeleton};
+
+    /// Two joints swinging at 25 fps for 3 s, the root walking.
+    fn swing() -> Motion {
+        let rot = vec![Channel::Zrotation, Channel::Xrotation, Channel::Yrotation];
+        let skeleton = Skeleton::new(vec![
+            Joint {
+                name: "hips".into(),
+                parent: None,
+                offset: DVec3::ZERO,
+                channels: rot.clone(),
+                end_site: None,
+            },
+            Joint {
+                name: "leg".into(),
+                parent: Some(0),
+                offset: DVec3::new(0.0, -0.5, 0.0),
+                channels: rot,
+                end_site: Some(DVec3::new(0.0, -0.4, 0.0)),
+            },
+        ])
+        .unwrap();
+        let frames = (0..75)
+            .map(|f| {
+                let t = f as f64 / 25.0;
+                let mut p = Pose::rest(2);
+                p.translations[0] = DVec3::new(1.2 * t, 0.9 + 0.02 * (9.0 * t).sin(), 0.0);
+                p.rotations[0] = DQuat::from_rotation_y(0.1 * (4.5 * t).sin());
+                p.rotations[1] = DQuat::from_rotation_x(0.6 * (4.5 * t).sin());
+                p
+            })
+            .collect();
+        Motion {
+            skeleton,
+            frame_time: 0.04,
+            frames,
+        }
+    }
+
+    #[test]
+    fn report_names_each_files_method_and_the_curves_are_the_keys() {
+        let m = swing();
+        let cubic = monocap_solve::reduce(&m, 0.5, GLB_KEY_METHOD);
+        let split = monocap_solve::reduce(&m, 0.5, X_KEY_METHOD);
+        let s = key_section(&cubic, &m, 0.5);
+        assert_eq!(s["method"], "cubic");
+        assert_eq!(key_section(&split, &m, 0.5)["method"], "split");
+        assert!(s["max_error_deg"].as_f64().unwrap() <= 0.5 + 1e-9);
+        // Cubic keys are the sparser: that is why take.glb gets them.
+        let kept = |v: &serde_json::Value| v["kept_fraction"].as_f64().unwrap();
+        assert!(kept(&s) < kept(&key_section(&split, &m, 0.5)), "{s}");
+        // The curves carry exactly the keys, component order x, y, z, w.
+        let a = cubic_animation(&cubic);
+        assert_eq!(a.rotations.len(), 2);
+        assert_eq!(a.rotations[1].frames, cubic.joints[1].frames);
+        let q = cubic.joints[1].rotations[1];
+        assert_eq!(a.rotations[1].values[1], [q.x, q.y, q.z, q.w]);
+        assert_eq!(
+            a.rotations[1].in_tangents[1],
+            cubic.joints[1].tangents[1][0].to_array()
+        );
+        assert_eq!(a.root_translation.frames, cubic.root_frames);
+        let opts = monocap_gltf::GlbOptions {
+            cubic: Some(a),
+            ..Default::default()
+        };
+        assert!(monocap_gltf::write_glb(&m, "t", &opts).is_ok());
+    }
+}
