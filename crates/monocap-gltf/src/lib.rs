@@ -100,7 +100,9 @@ impl Default for GlbOptions {
 #[derive(Clone, Debug, PartialEq)]
 pub struct CubicAnimation {
     /// Per joint (skeleton order), the local rotation as quaternion components x, y, z, w.
-    /// An importer normalises after interpolating; the key values should be unit.
+    /// An importer normalises after interpolating; the key values should be unit and
+    /// hemisphere-consistent from key to key (written as given: flipping a key's sign would
+    /// change the spline on both sides of it).
     pub rotations: Vec<CubicCurve<4>>,
     /// The root's translation channel (skeleton units, as `Pose::translations[0]`).
     pub root_translation: CubicCurve<3>,
