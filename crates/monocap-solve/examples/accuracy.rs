@@ -1,5 +1,6 @@
 //! Prints the solver's accuracy per scene against the renderer's ground truth:
-//! `cargo run --release -p monocap-solve --example accuracy [-- --noise 0.2]`.
+//! `cargo run --release -p monocap-solve --example accuracy [-- --noise 0.2] [--seed 7]` (the
+//! seed of the pixel noise: the solve is sensitive to it, so compare variants over several).
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -15,6 +16,7 @@ fn main() {
             .and_then(|v| v.parse::<f64>().ok())
     };
     let noise = get("--noise").unwrap_or(0.2);
+    let seed = get("--seed").map_or(7, |s| s as u64);
     let fov: Option<Option<f64>> = if args.iter().any(|a| a == "--ortho") {
         Some(None)
     } else {
@@ -23,7 +25,7 @@ fn main() {
     let smooth = get("--cutoff");
     let no_smooth = args.iter().any(|a| a == "--no-smooth");
     println!(
-        "noise {noise} px, fov {}, smoothing {}",
+        "noise {noise} px (seed {seed}), fov {}, smoothing {}",
         match fov {
             Some(None) => "orthographic".to_string(),
             Some(Some(f)) => format!("{f}°"),
@@ -50,7 +52,7 @@ fn main() {
         let Some(sc) = common::scene(scene, set, None) else {
             return;
         };
-        let tracks = common::tracks(&sc, noise, 7);
+        let tracks = common::tracks(&sc, noise, seed);
         let lengths = common::init_lengths(&tracks, &sc.set);
         let mut cfg = common::config(&sc);
         if let Some(f) = fov {

@@ -1,19 +1,24 @@
 //! Per-limb breakdown of the solver's errors on one scene (a development aid):
-//! `cargo run --release -p monocap-solve --example debug -- walk full12`.
+//! `cargo run --release -p monocap-solve --example debug -- walk full12 [noise] [seed]`; `LIMB=i` adds
+//! that limb's depth per frame.
 #[path = "../tests/common/mod.rs"]
 mod common;
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let scene = args.get(1).map(String::as_str).unwrap_or("walk");
     let set = args.get(2).map(String::as_str).unwrap_or("full12");
+    let noise = args.get(3).and_then(|v| v.parse().ok()).unwrap_or(0.2);
     let sc = common::scene(scene, set, None).unwrap();
-    let tracks = common::tracks(&sc, 0.2, 7);
+    let seed = args.get(4).and_then(|v| v.parse().ok()).unwrap_or(7);
+    let tracks = common::tracks(&sc, noise, seed);
     let lengths = common::init_lengths(&tracks, &sc.set);
     let cfg = common::config(&sc);
     let sol = monocap_solve::solve(&tracks, &sc.set, &lengths, &cfg).unwrap();
     let from = common::init_frames(&sc);
     for (i, l) in sol.limbs.iter().enumerate() {
         let (mut dmae, mut ok, mut nf, mut cnt) = (0.0, 0, 0, 0);
+        let mut dirs = Vec::new();
+        let mut tl = 0.0;
         for t in from..sc.truth.len() {
             let g = sc.truth[t][l.child].cam - sc.truth[t][l.parent].cam;
             let s = sol.joints_cam[t][l.child] - sol.joints_cam[t][l.parent];
@@ -21,7 +26,9 @@ fn main() {
                 monocap_core::angles::depth_deg(g),
                 monocap_core::angles::depth_deg(s),
             );
+            tl += g.length();
             dmae += (gd - sd).abs();
+            dirs.push(g.angle_between(s).to_degrees());
             cnt += 1;
             if gd.abs() > 15.0 {
                 nf += 1;
@@ -30,10 +37,16 @@ fn main() {
                 }
             }
         }
+        dirs.sort_by(f64::total_cmp);
         println!(
-            "{i} {:28} depth MAE {:5.1}  sign {:3}/{:3}",
+            "{i} {:24} len {:.3} true {:.3} ({:+.1} %) depth MAE {:5.1} dir med {:5.1} p90 {:5.1} sign {:3}/{:3}",
             l.name,
+            l.length_m,
+            tl / cnt as f64,
+            100.0 * (l.length_m / (tl / cnt as f64) - 1.0),
             dmae / cnt as f64,
+            dirs[dirs.len() / 2],
+            dirs[dirs.len() * 9 / 10],
             ok,
             nf
         );
@@ -67,12 +80,71 @@ fn main() {
             );
         }
     }
-    for t in (from..sc.truth.len()).step_by(10) {
+    let (mut e, mut c, mut rel) = (0.0, 0, 0.0);
+    for t in from..sc.truth.len() {
         let tc: Vec<_> = sc.truth[t].iter().map(|x| x.cam).collect();
-        println!(
-            "t{t} root z {:.3} true {:.3}",
-            hip(&sol.joints_cam[t]).z,
-            hip(&tc).z
-        );
+        let (s, g) = (hip(&sol.joints_cam[t]).z, hip(&tc).z);
+        e += (s - g).abs();
+        rel += s / g;
+        c += 1;
+    }
+    println!(
+        "root z MAE {:.3} m, mean solved/true {:.3}",
+        e / c as f64,
+        rel / c as f64
+    );
+    if std::env::var("RHO").is_ok() {
+        let f = 0.5 * f64::from(cfg.image_size.1)
+            / (0.5 * cfg.fov_deg.unwrap_or(40.0).to_radians()).tan();
+        for l in &sol.limbs {
+            let mut best: (f64, usize) = (0.0, 0);
+            for t in from..sc.truth.len() {
+                let (a, b) = (sc.truth[t][l.parent], sc.truth[t][l.child]);
+                let lp = (b.x - a.x).hypot(b.y - a.y);
+                let z = -0.5 * (a.cam.z + b.cam.z);
+                let r = lp * z / (f * l.length_m);
+                if r > best.0 {
+                    best = (r, t);
+                }
+            }
+            println!("{:24} true max rho {:.3} at t{}", l.name, best.0, best.1);
+        }
+    }
+    if let Some(t) = std::env::var("FRAME")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        for (m, mk) in sc.set.markers.iter().enumerate() {
+            let (g, s) = (sc.truth[t][m].cam, sol.joints_cam[t][m]);
+            println!(
+                "t{t} {:12} true {:.3} {:.3} {:.3} solved {:.3} {:.3} {:.3}",
+                mk.name, g.x, g.y, g.z, s.x, s.y, s.z
+            );
+        }
+    }
+    if std::env::var("TLEN").is_ok() {
+        for t in (0..sc.truth.len()).step_by(6) {
+            let row: Vec<String> = sol
+                .limbs
+                .iter()
+                .map(|l| {
+                    format!(
+                        "{:.3}",
+                        (sc.truth[t][l.child].cam - sc.truth[t][l.parent].cam).length()
+                    )
+                })
+                .collect();
+            println!("t{t} true lengths {}", row.join(" "));
+        }
+    }
+    if std::env::var("ROOT").is_ok() {
+        for t in (from..sc.truth.len()).step_by(5) {
+            let tc: Vec<_> = sc.truth[t].iter().map(|x| x.cam).collect();
+            println!(
+                "t{t} root z {:.3} true {:.3}",
+                hip(&sol.joints_cam[t]).z,
+                hip(&tc).z
+            );
+        }
     }
 }
