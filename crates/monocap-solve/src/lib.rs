@@ -32,8 +32,10 @@
 //! 1. Optional smoothing of the tracks ([`Smoothing`]): zero-phase Butterworth (filtfilt).
 //! 2. Scale: the init limb lengths in pixels become metres through the actor's height and
 //!    the joint-centre proportions of [`body`] (upper arm, forearm, thigh, shank).
-//! 3. Root depth per frame: a rigid limb seen at length l can be no farther than `F·L/l`; the
-//!    root depth is the smooth lower envelope of those bounds (asymmetric Whittaker smoothing,
+//! 3. Root depth per frame: a thigh of length L reaches its knee's ray only if the hip is
+//!    within L of that ray, which bounds the hip's depth exactly (sets without thighs: the
+//!    torso segments, whose midpoint can be no farther than `F·L/l`); the root depth is the
+//!    smooth lower envelope of those bounds (asymmetric Whittaker smoothing,
 //!    [`smooth::lower_envelope`]), corrected for each limb's depth offset on later passes. With
 //!    `fov_deg = None` the camera is orthographic (F → ∞) and this is Taylor's per-frame scale.
 //! 4. Candidates: for each limb-frame the near (+) and far (−) child position (ray–sphere);

@@ -196,10 +196,6 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
     let measured = |t: usize, l: &SolverLimb| {
         states[t][l.parent].is_measured() && states[t][l.child].is_measured()
     };
-    let proj_len = |t: usize, l: &SolverLimb| {
-        let (a, b) = (pts[t][l.parent], pts[t][l.child]);
-        (b[0] - a[0]).hypot(b[1] - a[1])
-    };
 
     // Frames still in the init pose: every marker within INIT_STILL_PX of where it was.
     let still: Vec<bool> = pts
@@ -210,6 +206,15 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                 .all(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]) <= INIT_STILL_PX)
         })
         .collect();
+    // The thighs bound the root depth when the set has them, else the torso segments.
+    let bound_kind = if limbs
+        .iter()
+        .any(|l| depth_kind(l.role) == Some(DepthBound::Exact))
+    {
+        DepthBound::Exact
+    } else {
+        DepthBound::Midpoint
+    };
     let index = BodyIndex::new(&limbs, set);
     let groups = make_groups(&limbs);
     let forced = forced_bits(config, &limbs, n)?;
@@ -224,22 +229,20 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
     let mut z0 = vec![0.0; n];
     let mut gap = vec![vec![0.0; limbs.len()]; n];
     for outer in 0..OUTER_ITERATIONS {
-        // 1. Root depth: each rigid limb in the image plane would sit at F·L/l; it cannot be
-        // farther, so the root is at most that minus the limb's depth offset from the root.
+        // 1. Root depth: a limb of length L reaches the child's ray only if its parent is
+        // within L of it, which bounds the parent's depth; the root is at most that plus the
+        // parent's depth offset from the root (see `depth_bound`).
         let mut y = vec![0.0; n];
         let mut w = vec![0.0; n];
         for t in 0..n {
             let mut best = f64::INFINITY;
             for (i, l) in limbs.iter().enumerate() {
-                if !depth_limb(l.role) || !measured(t, l) {
+                if depth_kind(l.role) != Some(bound_kind) || !measured(t, l) {
                     continue;
                 }
-                let lp = proj_len(t, l);
-                if lp < 1e-6 {
-                    continue;
+                if let Some(b) = depth_bound(bound_kind, &rays[t], &rel_depth[t], l, len_m[i]) {
+                    best = best.min(b);
                 }
-                let off = 0.5 * (rel_depth[t][l.parent] + rel_depth[t][l.child]);
-                best = best.min(intr.focal * len_m[i] / lp + off);
             }
             if best.is_finite() {
                 y[t] = best;
@@ -514,13 +517,60 @@ fn check(
     Ok(())
 }
 
-/// Limbs whose projected length bounds the root depth: the torso segments (hip to shoulder),
-/// which are nearly rigid, start at the root and stay near the image plane whenever the actor
-/// stands upright before a level camera. Measured: adding the limbs (whose bounds are tighter
-/// only when they swing toward the camera, i.e. when the root is farther than they are) made
-/// depth worse on every full12 scene (walk depth MAE 9.4° → 17°, see the bench notes).
-fn depth_limb(role: Role) -> bool {
-    matches!(role, Role::Torso { .. })
+/// How a limb bounds the root depth.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum DepthBound {
+    /// Exact: the parent lies within L of the child's ray, so its depth is at most
+    /// `L / (|ray_p| sin φ)` (φ the angle between the two rays); root = that + the parent's
+    /// offset. No assumption about the child's depth.
+    Exact,
+    /// The limb's midpoint is at most `F·L/l` deep (exact only for a limb near the optical axis;
+    /// off-centre, a limb turned along its ray projects longer); root = that + the midpoint's
+    /// offset, which reads the limb's own sign.
+    Midpoint,
+}
+
+/// Which limbs bound the root depth, and how. The thighs, exactly: they are rigid, start at
+/// the hips (so the offset is only the hip line's), and pass through the image plane at every
+/// step of a walk and whenever the actor stands. The torso segments are not rigid (hip to
+/// shoulder varies by ±2–5 % in the CMU takes, and the init T-pose's torso is tilted 16° for
+/// subject 01), so an envelope of their bounds was biased: hop root depth 8 % short. Measured
+/// over noise seeds 1, 2, 3, 7 (depth MAE walk / hop / arms / occlusion): torso midpoint
+/// bounds 8.6 / 13.5 / 8.7 / 14.7°, thighs exact 6.9 / 7.1 / 9.2 / 12.4°; thighs with the
+/// midpoint bound 6.4 / 7.4 / 5.7 / 23.2° on seed 7 (the occlusion scene's three-quarter view
+/// has limbs far off-centre). The torso stays as the fallback for sets without thighs
+/// (upper7), with the midpoint bound, which measured better there (exact: walk 12.5° → 13.6°).
+fn depth_kind(role: Role) -> Option<DepthBound> {
+    match role {
+        Role::Thigh { .. } => Some(DepthBound::Exact),
+        Role::Torso { .. } => Some(DepthBound::Midpoint),
+        _ => None,
+    }
+}
+
+/// The largest root depth limb `l` of length `len` allows in one frame (`rays` and the depth
+/// offsets `rel` of that frame), if the limb's rays say anything.
+fn depth_bound(
+    kind: DepthBound,
+    rays: &[DVec3],
+    rel: &[f64],
+    l: &SolverLimb,
+    len: f64,
+) -> Option<f64> {
+    let (rp, rc) = (rays[l.parent], rays[l.child]);
+    match kind {
+        DepthBound::Exact => {
+            // |rp × rc| / |rc| = |rp| sin φ.
+            let d = rp.cross(rc).length() / rc.length();
+            (d > 1e-12).then(|| len / d + rel[l.parent])
+        }
+        DepthBound::Midpoint => {
+            // On the z = −1 plane the projected length is l / F.
+            let lp = (rc - rp).truncate().length();
+            let off = 0.5 * (rel[l.parent] + rel[l.child]);
+            (lp > 1e-12).then(|| len / lp + off)
+        }
+    }
 }
 
 /// Adds links from the main tree to every other tree's root (nearest marker in the init frame)
