@@ -53,12 +53,30 @@ fn walk_full12_against_ground_truth() {
         return;
     };
     let m = &r.metrics;
+    // Measured: depth MAE 4.1°, sign 98 %, direction median 1.6°, MPJPE 70 mm.
     assert!(m.in_plane_mae < 1.0, "{m:?}");
-    assert!(m.depth_mae < 15.0, "{m:?}");
+    assert!(m.depth_mae < 10.0, "{m:?}");
     assert!(m.sign_frames > 100, "{m:?}");
     assert!(m.sign_ok > 0.75, "{m:?}");
-    assert!(m.dir_median < 10.0, "{m:?}");
-    assert!(m.mpjpe_mm < 150.0, "{m:?}");
+    assert!(m.dir_median < 5.0, "{m:?}");
+    assert!(m.mpjpe_mm < 120.0, "{m:?}");
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn hop_root_depth_follows_the_thighs() {
+    // The hop leans and stretches the torso: with the torso bounding the root depth the root
+    // came out ~8 % too near and every limb looked foreshortened (this 2 s scene: depth MAE
+    // 16.1°, direction median 15.4°, MPJPE 174 mm); with the thighs' exact bound 5.9°, 3.4°,
+    // 92 mm.
+    let Some(r) = run("hop", "full12", false) else {
+        return;
+    };
+    let m = &r.metrics;
+    eprintln!("hop {m:?}");
+    assert!(m.depth_mae < 10.0, "{m:?}");
+    assert!(m.dir_median < 6.0, "{m:?}");
+    assert!(m.mpjpe_mm < 130.0, "{m:?}");
 }
 
 #[test]
