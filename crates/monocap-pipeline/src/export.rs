@@ -2,18 +2,17 @@
 
 use crate::report::{Report, StageTime};
 use crate::take::TakeDir;
-use crate::{CaptureConfig, CaptureError, input, internal};
+use crate::{CaptureConfig, CaptureError, GlbKeys, input, internal};
 use monocap_core::MarkerSet;
 use monocap_solve::{KeyMethod, KeyedMotion, Smoothing, Solution, SolveConfig};
 use monocap_track::Tracks;
 use serde_json::json;
 use std::time::Instant;
 
-/// Key frames of take.glb: cubic Hermite keys (glTF CUBICSPLINE) keep about a quarter of the
-/// frames where slerp between samples keeps over half, within the same bound. Blender 3.4's
-/// importer ignores CUBICSPLINE tangents (see BENCHMARKS.md); `KeyMethod::Split` here writes
-/// LINEAR keys that it plays exactly.
-const GLB_KEY_METHOD: KeyMethod = KeyMethod::Cubic;
+/// Key frames of take.glb with `--glb-keys cubic`: cubic Hermite keys (glTF CUBICSPLINE) keep
+/// about a quarter of the frames where slerp between samples keeps over half, within the same
+/// bound (see [`GlbKeys`] for why it is not the default).
+const GLB_CUBIC_METHOD: KeyMethod = KeyMethod::Cubic;
 /// Key frames of take.x and character.x: the DirectX animation template has linear keys only.
 const X_KEY_METHOD: KeyMethod = KeyMethod::Split;
 
@@ -51,7 +50,10 @@ pub fn solve_and_export(
     let t = Instant::now();
     let tol = config.key_tolerance_deg;
     let keyed = monocap_solve::reduce(&solution.motion, tol, X_KEY_METHOD);
-    let keyed_glb = monocap_solve::reduce(&solution.motion, tol, GLB_KEY_METHOD);
+    let keyed_glb = match config.glb_keys {
+        GlbKeys::Linear => keyed.clone(),
+        GlbKeys::Cubic => monocap_solve::reduce(&solution.motion, tol, GLB_CUBIC_METHOD),
+    };
     let mut section = key_section(&keyed_glb, &solution.motion, tol);
     section["file"] = json!("take.glb");
     let mut x_section = key_section(&keyed, &solution.motion, tol);
@@ -274,13 +276,13 @@ mod tests {
     #[test]
     fn report_names_each_files_method_and_the_curves_are_the_keys() {
         let m = swing();
-        let cubic = monocap_solve::reduce(&m, 0.5, GLB_KEY_METHOD);
+        let cubic = monocap_solve::reduce(&m, 0.5, GLB_CUBIC_METHOD);
         let split = monocap_solve::reduce(&m, 0.5, X_KEY_METHOD);
         let s = key_section(&cubic, &m, 0.5);
         assert_eq!(s["method"], "cubic");
         assert_eq!(key_section(&split, &m, 0.5)["method"], "split");
         assert!(s["max_error_deg"].as_f64().unwrap() <= 0.5 + 1e-9);
-        // Cubic keys are the sparser: that is why take.glb gets them.
+        // Cubic keys are the sparser: that is what `--glb-keys cubic` is for.
         let kept = |v: &serde_json::Value| v["kept_fraction"].as_f64().unwrap();
         assert!(kept(&s) < kept(&key_section(&split, &m, 0.5)), "{s}");
         // The curves carry exactly the keys, component order x, y, z, w.

@@ -55,12 +55,38 @@ pub struct CaptureConfig {
     pub fov_deg: Option<f64>,
     /// Key-frame reduction tolerance in degrees.
     pub key_tolerance_deg: f64,
+    /// How take.glb interpolates between its key frames.
+    pub glb_keys: GlbKeys,
     /// Overwrite an existing take folder.
     pub force: bool,
     /// Longest gap (frames) that gap filling bridges.
     pub max_gap_frames: usize,
     /// Stop after tracking (tracks.csv, preview.png, report.json): `monocap track`.
     pub track_only: bool,
+}
+
+/// take.glb's key frames.
+///
+/// Linear is the default because every importer plays it as written; cubic keeps about a
+/// quarter of the frames instead of over half, but Blender's glTF importer (3.4) drops the
+/// CUBICSPLINE tangents and plays such a file up to 28° off between keys (BENCHMARKS.md).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum GlbKeys {
+    /// LINEAR samplers (slerp), keys from the split reduction, as in take.x.
+    #[default]
+    Linear,
+    /// CUBICSPLINE samplers, keys and tangents from the cubic Hermite reduction.
+    Cubic,
+}
+
+impl GlbKeys {
+    /// The name used on the command line and in manifest.json.
+    pub fn name(self) -> &'static str {
+        match self {
+            GlbKeys::Linear => "linear",
+            GlbKeys::Cubic => "cubic",
+        }
+    }
 }
 
 /// Gaps up to a second at 25 fps are bridged by interpolation; longer ones stay predicted.
@@ -84,6 +110,7 @@ impl CaptureConfig {
             smooth_off: false,
             fov_deg: Some(monocap_solve::DEFAULT_FOV_DEG),
             key_tolerance_deg: 0.5,
+            glb_keys: GlbKeys::Linear,
             force: false,
             max_gap_frames: DEFAULT_MAX_GAP_FRAMES,
             track_only: false,

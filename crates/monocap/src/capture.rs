@@ -52,6 +52,10 @@ pub struct CaptureArgs {
     /// Key-frame tolerance in degrees.
     #[arg(long, default_value_t = 0.5)]
     pub key_tolerance: f64,
+    /// take.glb's interpolation: `linear` plays exactly in every importer; `cubic` (glTF
+    /// CUBICSPLINE) keeps about half as many keys, but Blender's importer ignores its tangents.
+    #[arg(long, value_enum, default_value_t = GlbKeysArg::Linear)]
+    pub glb_keys: GlbKeysArg,
     /// Overwrite an existing take folder (its corrections.csv is kept).
     #[arg(long)]
     pub force: bool,
@@ -136,6 +140,15 @@ impl Progress for CliProgress {
     }
 }
 
+/// `--glb-keys` values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum GlbKeysArg {
+    /// LINEAR samplers, the same keys as take.x.
+    Linear,
+    /// CUBICSPLINE samplers with fitted tangents.
+    Cubic,
+}
+
 /// Parses `--fov`: degrees in (1, 170), or `ortho`.
 fn parse_fov(s: Option<&str>) -> Result<Option<f64>, Failure> {
     match s {
@@ -213,6 +226,10 @@ pub fn config(a: &CaptureArgs) -> Result<CaptureConfig, Failure> {
     c.smooth_off = a.smooth.as_deref() == Some("off");
     c.fov_deg = parse_fov(a.fov.as_deref())?;
     c.key_tolerance_deg = a.key_tolerance;
+    c.glb_keys = match a.glb_keys {
+        GlbKeysArg::Linear => monocap_pipeline::GlbKeys::Linear,
+        GlbKeysArg::Cubic => monocap_pipeline::GlbKeys::Cubic,
+    };
     c.force = a.force;
     Ok(c)
 }

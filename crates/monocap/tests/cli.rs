@@ -174,6 +174,33 @@ fn capture_writes_a_take_and_refuses_to_overwrite_it() {
             .any(|e| e["event"] == "done" && e["frames"] == 63),
         "{err}"
     );
+    let keys = |take: &Path| -> serde_json::Value {
+        let r: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(take.join("report.json")).unwrap())
+                .unwrap();
+        r["stages"]["keys"].clone()
+    };
+    let glb = |take: &Path| std::fs::read(take.join("take.glb")).unwrap();
+    let has = |bytes: &[u8], s: &str| bytes.windows(s.len()).any(|w| w == s.as_bytes());
+    // take.glb is LINEAR by default (what every importer plays exactly) ...
+    assert_eq!(keys(&take)["method"], "split");
+    assert!(!has(&glb(&take), "CUBICSPLINE"));
+    // ... and CUBICSPLINE, with fewer keys, when asked.
+    let cubic = tmp.path().join("cubic");
+    let o = monocap(&[
+        "capture",
+        video.to_str().unwrap(),
+        "--out",
+        cubic.to_str().unwrap(),
+        "--glb-keys",
+        "cubic",
+    ]);
+    assert!(matches!(o.status.code(), Some(0) | Some(3)), "{}", text(&o));
+    assert_eq!(keys(&cubic)["method"], "cubic");
+    assert_eq!(keys(&cubic)["x"]["method"], "split", "take.x stays linear");
+    assert!(has(&glb(&cubic), "CUBICSPLINE"));
+    let kept = |v: serde_json::Value| v["kept_fraction"].as_f64().unwrap();
+    assert!(kept(keys(&cubic)) < kept(keys(&take)));
 }
 
 #[test]

@@ -26,6 +26,9 @@ const DURATION_REL_TOL: f64 = 1e-5;
 /// A walk must turn some joint at least this far from rest in the frames checked, or the
 /// Blender comparison would prove little.
 const MIN_LARGEST_ROTATION_DEG: f64 = 10.0;
+/// World rotations between take.glb's keys: the per-joint key tolerance (0.5°) adds up along a
+/// chain; a cubic file Blender plays without its tangents is off by 10° and more.
+const BETWEEN_KEYS_TOL_DEG: f64 = 1.5;
 /// `monocap capture` exit code for "written, but the take needs correction" (see cli.rs).
 const EXIT_NEEDS_CORRECTION: i32 = 3;
 
@@ -171,8 +174,9 @@ fn gltf_validator_finds_no_error_in_take_glb() {
 }
 
 /// Frames at which take.glb has a rotation key, per joint name (read with the gltf crate).
-/// take.glb keeps only the key frames the split reduction chose (within the take's key
-/// tolerance); between keys an importer interpolates, so only keyed values are exact.
+/// take.glb (LINEAR, the default) keeps only the key frames the split reduction chose (within
+/// the take's key tolerance); between keys an importer interpolates, so only keyed values are
+/// exact, and the rows between keys are within the tolerance along the chain.
 fn glb_rotation_keys(file: &Path, fps: f64) -> HashMap<String, HashSet<usize>> {
     let g = gltf::Gltf::open(file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
     let blob = g.blob.as_deref().expect("a BIN chunk");
@@ -277,6 +281,12 @@ fn blender_matches_fk(kind: &str) -> Option<(usize, f64, f64)> {
     );
     // Most rows must be exact checks, on a take that really moves.
     assert!(2 * n_exact > rows.len(), "{kind}: too few keyed rows");
+    // Between keys Blender slerps like monocap's reduction did: each joint stays within the
+    // 0.5° key tolerance, and a world rotation sums that along its chain (0.43° measured).
+    assert!(
+        worst_between < BETWEEN_KEYS_TOL_DEG,
+        "take.{kind} in Blender: {worst_between}° between keys"
+    );
     assert!(largest > MIN_LARGEST_ROTATION_DEG, "the take hardly moves");
     Some((n_exact, worst_exact, worst_between))
 }
