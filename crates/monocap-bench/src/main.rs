@@ -165,6 +165,23 @@ fn s(v: &[&str]) -> Vec<String> {
     v.iter().map(|x| x.to_string()).collect()
 }
 
+/// The ffmpeg command line that converts `input` to `output` with `args` (quiet, overwriting).
+fn ffmpeg_convert(input: &Path, args: &[&str], output: &Path) -> Vec<String> {
+    let mut cmd = s(&[
+        "ffmpeg",
+        "-hide_banner",
+        "-nostdin",
+        "-v",
+        "error",
+        "-y",
+        "-i",
+    ]);
+    cmd.push(p(input));
+    cmd.extend(s(args));
+    cmd.push(p(output));
+    cmd
+}
+
 fn p(path: &Path) -> String {
     path.display().to_string()
 }
@@ -232,18 +249,7 @@ fn render_clip(
         &mut |_, _| {},
     )?;
     let render_s = t.elapsed().as_secs_f64();
-    let mut cmd = s(&[
-        "ffmpeg",
-        "-hide_banner",
-        "-nostdin",
-        "-v",
-        "error",
-        "-y",
-        "-i",
-    ]);
-    cmd.push(p(&clip.y4m()));
-    cmd.extend(s(&X264_ARGS));
-    cmd.push(p(&clip.mp4()));
+    let cmd = ffmpeg_convert(&clip.y4m(), &X264_ARGS, &clip.mp4());
     let enc = run_ok(&cmd)?;
     let line = format!(
         "render {name}: {frames} frames {}x{} in {render_s:.1} s ({:.0} frames/s, monocap_synth::output::write_render); encode {:.1} s: {}",
@@ -476,18 +482,7 @@ fn main() -> Result<()> {
         let mut mc_mp4_best: Option<f64> = None;
         let mut mc_mp4_tracking: Option<f64> = None;
         if !(a.reuse && root().join(timing.y4m420()).exists()) {
-            let mut cmd = s(&[
-                "ffmpeg",
-                "-hide_banner",
-                "-nostdin",
-                "-v",
-                "error",
-                "-y",
-                "-i",
-            ]);
-            cmd.push(p(&timing.y4m()));
-            cmd.extend(s(&["-pix_fmt", "yuv420p"]));
-            cmd.push(p(&timing.y4m420()));
+            let cmd = ffmpeg_convert(&timing.y4m(), &["-pix_fmt", "yuv420p"], &timing.y4m420());
             run_ok(&cmd)?;
             let line = format!("4:2:0 Y4M for timing: {}", shell(&cmd));
             println!("{line}");
