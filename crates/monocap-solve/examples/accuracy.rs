@@ -1,6 +1,7 @@
 //! Prints the solver's accuracy per scene against the renderer's ground truth:
-//! `cargo run --release -p monocap-solve --example accuracy [-- --noise 0.2] [--seed 7]` (the
-//! seed of the pixel noise: the solve is sensitive to it, so compare variants over several).
+//! `cargo run --release -p monocap-solve --example accuracy [-- --noise 0.2] [--seed 7]
+//! [--repeat 1]` (the seed of the pixel noise: the solve is sensitive to it, so compare variants
+//! over several; the solve time printed is the fastest of `--repeat` runs).
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -17,6 +18,7 @@ fn main() {
     };
     let noise = get("--noise").unwrap_or(0.2);
     let seed = get("--seed").map_or(7, |s| s as u64);
+    let repeat = get("--repeat").map_or(1, |r| r.max(1.0) as usize);
     let fov: Option<Option<f64>> = if args.iter().any(|a| a == "--ortho") {
         Some(None)
     } else {
@@ -63,18 +65,26 @@ fn main() {
         } else if let Some(c) = smooth {
             cfg.smoothing = Smoothing::Butterworth { cutoff_hz: c };
         }
-        let t0 = std::time::Instant::now();
-        let sol = match solve(&tracks, &sc.set, &lengths, &cfg) {
-            Ok(s) => s,
-            Err(e) => {
+        // The fastest of `--repeat` solves (default 1): the machine is shared, so one timing
+        // says little.
+        let mut el = f64::INFINITY;
+        let mut solved = None;
+        for _ in 0..repeat {
+            let t0 = std::time::Instant::now();
+            solved = Some(solve(&tracks, &sc.set, &lengths, &cfg));
+            el = el.min(t0.elapsed().as_secs_f64());
+        }
+        let sol = match solved {
+            Some(Ok(s)) => s,
+            Some(Err(e)) => {
                 println!("| {set} | {scene} | error: {e} |");
                 continue;
             }
+            None => continue,
         };
-        let el = t0.elapsed().as_secs_f64();
         let m = common::evaluate(&sc, &sol, common::init_frames(&sc));
         println!(
-            "| {set} | {scene} | {} | {:.2} | {:.2} | {:.1} % of {} | {:.2} | {:.2} | {:.1} | {} ({el:.2} s) |",
+            "| {set} | {scene} | {} | {:.2} | {:.2} | {:.1} % of {} | {:.2} | {:.2} | {:.1} | {} ({:.1} ms) |",
             tracks.frames.len(),
             m.in_plane_mae,
             m.depth_mae,
@@ -83,7 +93,8 @@ fn main() {
             m.dir_median,
             m.dir_p90,
             m.mpjpe_mm,
-            sol.low_confidence_runs.len()
+            sol.low_confidence_runs.len(),
+            1000.0 * el
         );
         if set == "full12" && scene == "walk" {
             // Key frames on the true CMU walk at 25 fps (the renderer's pose per frame).
