@@ -144,8 +144,8 @@ pub fn reduce(motion: &Motion, tolerance_deg: f64, method: KeyMethod) -> KeyedMo
 /// [`KeyMethod::Cubic`] for every joint and the root translation.
 fn reduce_cubic(motion: &Motion, tolerance_deg: f64) -> KeyedMotion {
     let tol = tolerance_deg.max(0.0).to_radians();
-    // Joints are independent and the cubic search costs ~50 µs per frame and joint (a
-    // 10-minute take: ~1 s per joint), so they are shared out over the cores.
+    // Joints are independent and the cubic search costs ~1 µs per frame and joint (a
+    // 10-minute take: ~17 ms per joint), so they are shared out over the cores.
     let nj = motion.skeleton.len();
     let threads = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
@@ -174,8 +174,10 @@ fn reduce_cubic(motion: &Motion, tolerance_deg: f64) -> KeyedMotion {
         .iter()
         .map(|f| f.translations[0].to_array())
         .collect();
-    let err = |p: [f64; 3], t: usize| (DVec3::from_array(p) - DVec3::from_array(tr[t])).length();
-    let (root_frames, keys) = cubic::reduce(&tr, &err, TRANSLATION_TOLERANCE_M);
+    let (root_frames, keys) = cubic::reduce_within(
+        &tr,
+        &cubic::DistanceBound::new(&tr, TRANSLATION_TOLERANCE_M),
+    );
     KeyedMotion {
         skeleton: motion.skeleton.clone(),
         frame_time: motion.frame_time,
@@ -201,8 +203,7 @@ pub fn cubic_rotations(q: &[DQuat], tol: f64) -> JointKeys {
     let mut h: Vec<DQuat> = q.iter().map(|r| r.normalize()).collect();
     make_hemisphere_consistent(&mut h);
     let x: Vec<[f64; 4]> = h.iter().map(|r| r.to_array()).collect();
-    let err = |p: [f64; 4], t: usize| angle_between(quat_of(p), q[t]);
-    let (frames, keys) = cubic::reduce(&x, &err, tol);
+    let (frames, keys) = cubic::reduce_within(&x, &cubic::AngleBound::new(&x, tol));
     JointKeys {
         frames,
         rotations: keys.iter().map(|k| quat_of(k.value)).collect(),
@@ -335,27 +336,40 @@ impl KeyedMotion {
     /// exactly as a glTF importer evaluates CUBICSPLINE.
     pub fn to_motion(&self) -> Motion {
         let nj = self.skeleton.len();
+        // The Hermite keys are built once, not per frame (that made resampling quadratic in
+        // the take's length).
+        let (rotation_keys, root_keys) = if self.method.is_cubic() {
+            let rotations: Vec<Vec<HermiteKey<4>>> = self
+                .joints
+                .iter()
+                .map(|k| {
+                    hermite_keys(
+                        &k.rotations,
+                        &k.tangents,
+                        |q| q.to_array(),
+                        |v| v.to_array(),
+                    )
+                })
+                .collect();
+            let root = hermite_keys(
+                &self.root_translations,
+                &self.root_tangents,
+                |v| v.to_array(),
+                |v| v.to_array(),
+            );
+            (rotations, root)
+        } else {
+            (Vec::new(), Vec::new())
+        };
         let frames = (0..self.frame_count)
             .map(|t| {
                 let mut p = Pose::rest(nj);
                 if self.method.is_cubic() {
-                    for (j, k) in self.joints.iter().enumerate() {
-                        let keys = hermite_keys(
-                            &k.rotations,
-                            &k.tangents,
-                            |q| q.to_array(),
-                            |v| v.to_array(),
-                        );
-                        p.rotations[j] = quat_of(cubic::sample(&k.frames, &keys, t)).normalize();
+                    for (j, (k, keys)) in self.joints.iter().zip(&rotation_keys).enumerate() {
+                        p.rotations[j] = quat_of(cubic::sample(&k.frames, keys, t)).normalize();
                     }
-                    let keys = hermite_keys(
-                        &self.root_translations,
-                        &self.root_tangents,
-                        |v| v.to_array(),
-                        |v| v.to_array(),
-                    );
                     p.translations[0] =
-                        DVec3::from_array(cubic::sample(&self.root_frames, &keys, t));
+                        DVec3::from_array(cubic::sample(&self.root_frames, &root_keys, t));
                     return p;
                 }
                 for (j, k) in self.joints.iter().enumerate() {
