@@ -34,7 +34,7 @@ pub const MAX_SPAN_FRAMES: usize = 40;
 /// A span with a frame beyond this many tolerances ends the search for longer spans from the
 /// same key: they would only be worse. Like the next three limits it can only cost a rare
 /// longer span (a key more), never the bound: every span kept is checked at every frame.
-/// (8× and no limit on misses in a row: ≤ 0.03 points fewer keys on the walks, ~1.3× time.)
+/// (8× and no limit on misses in a row: ≤ 0.04 points fewer keys on the walks, ~3× the time.)
 const GIVE_UP_FACTOR: f64 = 4.0;
 /// This many span lengths in a row that miss the tolerance from one key also end its search
 /// (a fit that misses keeps missing as the span grows).
