@@ -186,14 +186,6 @@ fn solve_window(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>], margins: bool) -> G
                 .fold(0, |m, (j, _)| m | (1 << j))
         })
         .collect();
-    if std::env::var("MONOCAP_DEBUG_MASK").is_ok() {
-        let mut h = [0usize; 8];
-        for (t, m) in mask.iter().enumerate() {
-            let u = m | if t > 0 { mask[t - 1] } else { 0 };
-            h[u.count_ones() as usize] += 1;
-        }
-        eprintln!("k={k} n={n} union popcounts {h:?}");
-    }
     // pairs[t]: the layout of frame t's pair tables (entry 0 unused).
     let pairs: Vec<Subspace> = (0..n)
         .map(|t| Subspace::new(if t == 0 { 0 } else { mask[t - 1] }, k))
