@@ -85,15 +85,19 @@ fn decode_planes(path: &Path) -> u64 {
     n
 }
 
-fn ffmpeg_decode(path: &Path) -> u64 {
-    let out = Command::new("ffmpeg")
+/// ffmpeg's single-thread decode to rgb24, written straight to /dev/null like the command in
+/// BENCHMARKS.md (collecting its output through a pipe into memory would charge ffmpeg for
+/// copying 600 MB per 1080p iteration, which made it look slower than it is).
+fn ffmpeg_decode(path: &Path) -> bool {
+    Command::new("ffmpeg")
         .args(["-v", "error", "-nostdin", "-threads", "1", "-i"])
         .arg(path)
         .args(["-f", "rawvideo", "-pix_fmt", "rgb24", "-"])
+        .stdout(Stdio::null())
         .stderr(Stdio::null())
-        .output()
-        .expect("ffmpeg");
-    out.stdout.len() as u64
+        .status()
+        .expect("ffmpeg")
+        .success()
 }
 
 fn bench(c: &mut Criterion) {
