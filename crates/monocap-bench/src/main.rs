@@ -494,15 +494,14 @@ fn main() -> Result<()> {
             ("Y4M 4:2:0", timing.y4m420()),
         ] {
             for cores in ["0", "0,1"] {
-                let take = work.join("takes").join(format!(
-                    "timing-{}-{}",
-                    if label.starts_with("MP4") {
-                        "mp4"
-                    } else {
-                        "y4m"
-                    },
-                    cores.replace(',', "")
-                ));
+                let slug: String = label
+                    .to_lowercase()
+                    .chars()
+                    .filter(char::is_ascii_alphanumeric)
+                    .collect();
+                let take = work
+                    .join("takes")
+                    .join(format!("timing-{slug}-{}", cores.replace(',', "")));
                 let cmd = capture_cmd(&a, cores, &video, &take);
                 let (best, all) = best_of(a.repeats, &cmd, capture_ok)?;
                 // The take of the last run is on disk; its report.json gives the stages.
