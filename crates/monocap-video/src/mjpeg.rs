@@ -167,7 +167,7 @@ pub fn strip_huffman_tables(data: &[u8]) -> Result<Vec<u8>, String> {
 /// Decodes one MJPEG frame to RGB8, inserting the standard tables when needed.
 pub fn decode(data: &[u8], expect_w: u32, expect_h: u32) -> Result<RgbImage, String> {
     let fixed = with_huffman_tables(data)?;
-    let rgb = decode_jpeg(&fixed)?;
+    let rgb = decode_jpeg_within(&fixed, expect_w, expect_h)?;
     let (w, h) = (rgb.width(), rgb.height());
     if (w, h) != (expect_w, expect_h) {
         return Err(format!(
@@ -184,11 +184,20 @@ pub fn decode(data: &[u8], expect_w: u32, expect_h: u32) -> Result<RgbImage, Str
 /// (CMYK, RGB-coded, sampling other than 4:4:4, 4:2:2, 4:2:0 or grey) go through the image
 /// crate instead.
 pub fn decode_jpeg(data: &[u8]) -> Result<RgbImage, String> {
-    let max = MAX_DIMENSION as usize;
+    decode_jpeg_within(data, MAX_DIMENSION, MAX_DIMENSION)
+}
+
+/// Largest decoded JPEG (RGB8 bytes) accepted, as the image crate's default limit: a damaged
+/// header must not make one frame allocate gigabytes.
+const MAX_JPEG_RGB_BYTES: u64 = 512 << 20;
+
+/// [`decode_jpeg`] refusing, before anything is allocated, a picture larger than
+/// `max_w` x `max_h` (an MJPEG stream's frames are the size its header says).
+pub fn decode_jpeg_within(data: &[u8], max_w: u32, max_h: u32) -> Result<RgbImage, String> {
     let options = DecoderOptions::default()
         .set_strict_mode(false)
-        .set_max_width(max)
-        .set_max_height(max);
+        .set_max_width(max_w.min(MAX_DIMENSION) as usize)
+        .set_max_height(max_h.min(MAX_DIMENSION) as usize);
     let mut dec = JpegDecoder::new_with_options(ZCursor::new(data), options);
     dec.decode_headers()
         .map_err(|e| format!("JPEG decode failed: {e}"))?;
@@ -196,6 +205,12 @@ pub fn decode_jpeg(data: &[u8]) -> Result<RgbImage, String> {
         return Err("JPEG decode failed: no frame header".into());
     };
     let (w, h) = (u32::from(info.width), u32::from(info.height));
+    if u64::from(w) * u64::from(h) * 3 > MAX_JPEG_RGB_BYTES {
+        return Err(format!(
+            "JPEG is {w}x{h}: more than {} MiB of pixels, refused",
+            MAX_JPEG_RGB_BYTES >> 20
+        ));
+    }
     let mut raw = dec.raw_output();
     let (Some(layout), Some(n)) = (raw.layout(), raw.num_components()) else {
         return Err("JPEG decode failed: no component layout".into());
@@ -208,13 +223,19 @@ pub fn decode_jpeg(data: &[u8]) -> Result<RgbImage, String> {
     let Some(chroma) = chroma else {
         return decode_with_image_crate(data);
     };
-    let mut buffers: Vec<Vec<u8>> = layout[..n].iter().map(|p| vec![0; p.byte_size]).collect();
+    // Black luma and neutral chroma, so rows a truncated frame never delivers stay black (a
+    // zeroed chroma plane would read as saturated green, close to a marker's colour).
+    let mut buffers: Vec<Vec<u8>> = layout[..n]
+        .iter()
+        .enumerate()
+        .map(|(i, p)| vec![if i == 0 { 0 } else { 128 }; p.byte_size])
+        .collect();
     let mut planes: Vec<&mut [u8]> = buffers.iter_mut().map(Vec::as_mut_slice).collect();
     match raw.decode_into_planes(&mut planes) {
         Ok(()) => {}
         // A frame cut short (a webcam dropping bytes): the rows that arrived are in the planes
-        // and the rest stay zero (green). ffmpeg shows the same rows; below the cut it decodes
-        // zero bits instead, which is no better a picture.
+        // and the rest stay black. ffmpeg shows the same rows; below the cut it decodes zero
+        // bits instead, which is no better a picture.
         Err(DecodeErrors::ExhaustedData) => {}
         // The still decoder is more lenient about some damage; its error names the problem.
         Err(_) => return decode_with_image_crate(data),
@@ -288,5 +309,33 @@ mod tests {
         assert!(layout(&[0xFF, 0xD8, 0xFF, 0xE0, 0x00]).is_err());
         let e = layout(&[0xFF, 0xD8, 0xFF, 0xE0, 0xFF, 0xFF, 0]).unwrap_err();
         assert!(e.contains("bad length"), "{e}");
+    }
+
+    /// A 64x48 JPEG (4:2:0, from the image crate's encoder).
+    fn small_jpeg() -> Vec<u8> {
+        let img =
+            image::RgbImage::from_fn(64, 48, |x, y| image::Rgb([x as u8 * 4, y as u8 * 5, 90]));
+        let mut out = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut out, image::ImageFormat::Jpeg).unwrap();
+        out.into_inner()
+    }
+
+    #[test]
+    fn a_frame_larger_than_its_stream_is_refused_before_decoding() {
+        let j = small_jpeg();
+        assert_eq!(decode_jpeg_within(&j, 64, 48).unwrap().width(), 64);
+        assert!(decode_jpeg_within(&j, 32, 48).is_err());
+        assert!(decode_jpeg_within(&j, 64, 24).is_err());
+    }
+
+    #[test]
+    fn rows_a_truncated_frame_never_delivers_are_black_not_green() {
+        let j = small_jpeg();
+        let full = decode_jpeg(&j).unwrap();
+        // Keep the headers and a little entropy-coded data, no EOI.
+        let cut = decode_jpeg(&j[..j.len() * 2 / 3]).unwrap();
+        assert_eq!(cut.height(), full.height());
+        let last = cut.as_bytes().chunks(3).last().unwrap().to_vec();
+        assert_eq!(last, vec![0, 0, 0], "bottom-right pixel of the cut frame");
     }
 }
