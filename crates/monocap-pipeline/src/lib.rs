@@ -366,8 +366,18 @@ pub fn capture(
         .iter()
         .position(|s| s.stage == "fill")
         .map_or(0, |i| i + 1);
-    report.stage_times.insert(at, written?);
-    solved?;
+    match (written, solved) {
+        (Ok(w), Ok(())) => report.stage_times.insert(at, w),
+        (Err(w), Ok(())) => return Err(w),
+        (Ok(_), Err(s)) => return Err(s),
+        // Both failed (a full disk, say): the solve's error leads, the write's is not lost.
+        (Err(w), Err(s)) => {
+            return Err(match s {
+                CaptureError::Input(m) => CaptureError::Input(format!("{m}; also: {w}")),
+                other => CaptureError::Internal(format!("{other}; also: {w}")),
+            });
+        }
+    }
     report.total_s = t_all.elapsed().as_secs_f64();
     take.write_json("report.json", &report)?;
     take.write_manifest(config, &info, &window)?;
