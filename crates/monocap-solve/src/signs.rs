@@ -87,12 +87,18 @@ pub fn solve_group(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>]) -> GroupSolution
 }
 
 /// [`solve_group`], with the margins only when `margins` is set (they need the backward
-/// pass, half the work); without them `GroupSolution::margin` is empty.
+/// pass, half the work); without them `GroupSolution::margin` is empty. Panics on a group of
+/// more than [`MAX_GROUP`] limbs (the solver's groups never are: a programming error).
 pub fn solve_group_with(
     limbs: &[GroupLimb<'_>],
     unary: &[Vec<f64>],
     margins: bool,
 ) -> GroupSolution {
+    assert!(
+        limbs.len() <= MAX_GROUP,
+        "a sign group has at most MAX_GROUP ({MAX_GROUP}) limbs, got {}",
+        limbs.len()
+    );
     let n = unary.len();
     if n <= WINDOW_FRAMES {
         return solve_window(limbs, unary, margins);
@@ -724,6 +730,7 @@ mod tests {
             let fast = solve_window(&limbs, &unary, true);
             let slow = solve_group_exhaustive(&limbs, &unary);
             assert_eq!(fast.states, slow.states, "case {case}");
+            assert_eq!(fast.margin.len(), slow.margin.len(), "case {case}");
             let states_only = solve_window(&limbs, &unary, false);
             assert_eq!(
                 states_only.states, slow.states,
