@@ -81,6 +81,10 @@ pub struct GlbOptions {
     /// and starting at frame 0 (the key-reduction stage provides them). `None` keys every
     /// frame. A joint whose list ends before the last frame holds its last key (glTF clamps).
     pub key_frames: Option<Vec<Vec<usize>>>,
+    /// With `key_frames`: the root translation's own key frames (same rules), so a reduction
+    /// that keys the root's rotation and translation apart is written as it was checked.
+    /// `None` keys the root translation with the root's rotation list.
+    pub root_translation_frames: Option<Vec<usize>>,
     /// Cubic Hermite curves to write as CUBICSPLINE samplers instead of LINEAR keys (the
     /// key-reduction stage fits them); excludes `key_frames`.
     pub cubic: Option<CubicAnimation>,
@@ -91,6 +95,7 @@ impl Default for GlbOptions {
         Self {
             scale: 1.0,
             key_frames: None,
+            root_translation_frames: None,
             cubic: None,
         }
     }
@@ -388,6 +393,14 @@ fn check(motion: &Motion, options: &GlbOptions) -> Result<Vec<Vec<usize>>, GltfE
             lists.clone()
         }
     };
+    if let Some(list) = &options.root_translation_frames {
+        if options.key_frames.is_none() {
+            return Err(GltfError::Options(
+                "root_translation_frames needs key_frames".into(),
+            ));
+        }
+        check_list(list, frames, "the root translation")?;
+    }
     if let Some(c) = &options.cubic {
         if options.key_frames.is_some() {
             return Err(GltfError::Options(
@@ -701,6 +714,11 @@ fn build(motion: &Motion, name: &str, options: &GlbOptions) -> Result<(Root, Vec
         let s = (input, rot_out, json::animation::Interpolation::Linear);
         push_channel(&mut samplers, &mut channels, s, j, rotation);
         if is_root || joint.has_position() {
+            let own = options.root_translation_frames.as_ref().filter(|_| is_root);
+            let (list, input) = match own {
+                Some(l) => (l, times.get(&mut root, &mut bin, l)?),
+                None => (list, input),
+            };
             let out = linear_translations(&mut root, &mut bin, motion, j, joint, list, options);
             let s = (input, out, json::animation::Interpolation::Linear);
             push_channel(&mut samplers, &mut channels, s, j, translation);

@@ -31,6 +31,7 @@ fn check_glb(m: &Motion, scale: f64, what: &str) {
     let options = GlbOptions {
         scale,
         key_frames: None,
+        root_translation_frames: None,
         cubic: None,
     };
     write_glb_to(&file, m, "take", &options).unwrap();

@@ -110,6 +110,7 @@ fn blender_imports_our_glb_with_monocaps_world_rotations() {
     let options = GlbOptions {
         scale,
         key_frames: None,
+        root_translation_frames: None,
         cubic: None,
     };
     write_glb_to(&file, &m, "take", &options).unwrap();
@@ -201,6 +202,7 @@ fn blender_plays_reduced_linear_keys_at_every_frame() {
     let options = GlbOptions {
         scale,
         key_frames: Some(lists),
+        root_translation_frames: None,
         cubic: None,
     };
     write_glb_to(&file, &m, "take", &options).unwrap();
@@ -237,6 +239,7 @@ fn blender_ignores_cubic_tangents() {
     let options = GlbOptions {
         scale,
         key_frames: None,
+        root_translation_frames: None,
         cubic: Some(common::cubic_keys(&m, 0.5)),
     };
     write_glb_to(&file, &m, "take", &options).unwrap();

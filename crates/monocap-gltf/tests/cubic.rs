@@ -107,6 +107,7 @@ fn check(m: &Motion, scale: f64, what: &str) -> (f64, f64) {
     let options = GlbOptions {
         scale,
         key_frames: None,
+        root_translation_frames: None,
         cubic: Some(common::cubic_keys(m, TOL_DEG)),
     };
     let bytes = write_glb(m, "take", &options).unwrap();
@@ -180,6 +181,7 @@ fn the_spec_evaluation_catches_unscaled_tangents() {
     let options = GlbOptions {
         scale: 1.0,
         key_frames: None,
+        root_translation_frames: None,
         cubic: Some(cubic),
     };
     let bytes = write_glb(&m, "take", &options).unwrap();
@@ -205,6 +207,7 @@ fn cubic_options_are_checked() {
     let both = GlbOptions {
         scale: 1.0,
         key_frames: Some(vec![vec![0]; m.skeleton.len()]),
+        root_translation_frames: None,
         cubic: Some(cubic.clone()),
     };
     let e = write_glb(&m, "t", &both).unwrap_err().to_string();
@@ -250,6 +253,7 @@ fn validator_accepts_cubic_files() {
         let options = GlbOptions {
             scale,
             key_frames: None,
+            root_translation_frames: None,
             cubic: Some(common::cubic_keys(&m, TOL_DEG)),
         };
         monocap_gltf::write_glb_to(&file, &m, "take", &options).unwrap();

@@ -306,6 +306,7 @@ fn real_cmu_clip_round_trips_through_the_gltf_crate() {
         &GlbOptions {
             scale: monocap_testkit::CMU_METRES_PER_UNIT,
             key_frames: None,
+            root_translation_frames: None,
             cubic: None,
         },
     )
@@ -337,6 +338,7 @@ fn key_frame_lists_are_honoured() {
         &GlbOptions {
             scale: 2.0,
             key_frames: Some(keys.clone()),
+            root_translation_frames: None,
             cubic: None,
         },
     )
@@ -353,12 +355,73 @@ fn key_frame_lists_are_honoured() {
 }
 
 #[test]
+fn the_root_translation_can_have_its_own_keys() {
+    let m = common::hand_made();
+    let n = m.skeleton.len();
+    let last = m.frames.len() - 1;
+    let rot_keys = vec![vec![0, 6, last]; n];
+    let trans_keys = vec![0, 2, 4, 9, last];
+    let bytes = write_glb(
+        &m,
+        "apart",
+        &GlbOptions {
+            key_frames: Some(rot_keys),
+            root_translation_frames: Some(trans_keys.clone()),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let l = load(&bytes);
+    let anim = l.doc.animations().next().unwrap();
+    let fps = 1.0 / m.frame_time;
+    let mut seen = 0;
+    for ch in anim.channels() {
+        if ch.target().node().index() != 0 {
+            continue;
+        }
+        let r = ch.reader(|_| Some(&l.blob[..]));
+        let frames: Vec<usize> = r
+            .read_inputs()
+            .unwrap()
+            .map(|t| (f64::from(t) * fps).round() as usize)
+            .collect();
+        match ch.target().property() {
+            Property::Rotation => assert_eq!(frames, vec![0, 6, last]),
+            Property::Translation => {
+                assert_eq!(frames, trans_keys);
+                let Some(ReadOutputs::Translations(p)) = r.read_outputs() else {
+                    panic!("translations");
+                };
+                let p: Vec<[f32; 3]> = p.collect();
+                let j = &m.skeleton.joints()[0];
+                let want = j.offset + m.frames[9].translations[0];
+                assert!((f64::from(p[3][0]) - want.x).abs() < 1e-5);
+            }
+            _ => panic!("only rotation and translation"),
+        }
+        seen += 1;
+    }
+    assert_eq!(seen, 2, "the root has a rotation and a translation channel");
+    let bad = GlbOptions {
+        root_translation_frames: Some(vec![0, 3]),
+        ..Default::default()
+    };
+    assert!(
+        write_glb(&m, "x", &bad)
+            .unwrap_err()
+            .to_string()
+            .contains("root_translation_frames needs key_frames")
+    );
+}
+
+#[test]
 fn bad_inputs_are_refused_with_a_reason() {
     let m = common::hand_made();
     let n = m.skeleton.len();
     let with_keys = |k: Vec<Vec<usize>>| GlbOptions {
         scale: 1.0,
         key_frames: Some(k),
+        root_translation_frames: None,
         cubic: None,
     };
     let msg = |r: Result<Vec<u8>, GltfError>| r.unwrap_err().to_string();
@@ -381,6 +444,7 @@ fn bad_inputs_are_refused_with_a_reason() {
     let scale0 = GlbOptions {
         scale: 0.0,
         key_frames: None,
+        root_translation_frames: None,
         cubic: None,
     };
     assert!(msg(write_glb(&m, "x", &scale0)).contains("scale 0 is not a positive number"));

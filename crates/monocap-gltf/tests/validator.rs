@@ -25,6 +25,7 @@ fn validator_accepts_a_real_cmu_clip() {
     let options = GlbOptions {
         scale: monocap_testkit::CMU_METRES_PER_UNIT,
         key_frames: None,
+        root_translation_frames: None,
         cubic: None,
     };
     write_glb_to(&file, &m, "cmu_01_01", &options).unwrap();
@@ -54,6 +55,7 @@ fn validator_accepts_a_hand_made_motion_with_key_lists() {
         let options = GlbOptions {
             scale: 1.0,
             key_frames: keys,
+            root_translation_frames: None,
             cubic: None,
         };
         write_glb_to(&file, &m, "hand", &options).unwrap();

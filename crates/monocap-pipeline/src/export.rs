@@ -98,14 +98,10 @@ pub fn solve_and_export(
             ..Default::default()
         }
     } else {
-        let mut lists: Vec<Vec<usize>> =
-            keyed_glb.joints.iter().map(|j| j.frames.clone()).collect();
-        // glTF keys the root's translation with its rotation: key it at both lists.
-        lists[0].extend(&keyed_glb.root_frames);
-        lists[0].sort_unstable();
-        lists[0].dedup();
+        // Each channel gets the keys its reduction checked: the root's translation its own.
         monocap_gltf::GlbOptions {
-            key_frames: Some(lists),
+            key_frames: Some(keyed_glb.joints.iter().map(|j| j.frames.clone()).collect()),
+            root_translation_frames: Some(keyed_glb.root_frames.clone()),
             ..Default::default()
         }
     };
