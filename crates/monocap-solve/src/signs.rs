@@ -653,6 +653,25 @@ mod tests {
         GroupSolution { states, margin }
     }
 
+    /// Acceleration tables of a unit limb whose true depth component is `zs[t]`: the near
+    /// candidate has +|z|, the far one −|z|.
+    fn plane_limb_accel(zs: &[f64]) -> Vec<[f64; 8]> {
+        let n = zs.len();
+        let cand = |t: usize, bit: usize| {
+            let z = zs[t].abs() * if bit == 0 { 1.0 } else { -1.0 };
+            [(1.0 - z * z).sqrt(), 0.0, z]
+        };
+        let mut accel = vec![[0.0; 8]; n];
+        for t in 1..n - 1 {
+            for (idx, cost) in accel[t].iter_mut().enumerate() {
+                let (a, b, c) = ((idx >> 2) & 1, (idx >> 1) & 1, idx & 1);
+                let (p, q, r) = (cand(t - 1, a), cand(t, b), cand(t + 1, c));
+                *cost = (0..3).map(|i| (r[i] - 2.0 * q[i] + p[i]).powi(2)).sum();
+            }
+        }
+        accel
+    }
+
     #[test]
     fn long_takes_are_solved_in_windows_that_agree_with_one_piece() {
         // A limb crossing the image plane every 150 frames, over 1500 frames.
@@ -660,18 +679,7 @@ mod tests {
         let zs: Vec<f64> = (0..n)
             .map(|t| 0.5 * (t as f64 * std::f64::consts::PI / 150.0).cos())
             .collect();
-        let cand = |t: usize, bit: usize| {
-            let z = zs[t].abs() * if bit == 0 { 1.0 } else { -1.0 };
-            [(1.0 - z * z).sqrt(), 0.0, z]
-        };
-        let mut accel = vec![[0.0; 8]; n];
-        for t in 1..n - 1 {
-            for idx in 0..8 {
-                let (a, b, c) = ((idx >> 2) & 1, (idx >> 1) & 1, idx & 1);
-                let (p, q, r) = (cand(t - 1, a), cand(t, b), cand(t + 1, c));
-                accel[t][idx] = (0..3).map(|i| (r[i] - 2.0 * q[i] + p[i]).powi(2)).sum();
-            }
-        }
+        let accel = plane_limb_accel(&zs);
         let may: Vec<bool> = zs.iter().map(|z| z.abs() < 0.1).collect();
         let limbs = [GroupLimb {
             accel: &accel,
@@ -755,18 +763,7 @@ mod tests {
         let n = 21;
         // True z of the unit direction: linear from 0.5 to -0.5; x the rest.
         let zs: Vec<f64> = (0..n).map(|t| 0.5 - t as f64 / (n - 1) as f64).collect();
-        let cand = |t: usize, bit: usize| {
-            let z = zs[t].abs() * if bit == 0 { 1.0 } else { -1.0 };
-            [(1.0 - z * z).sqrt(), 0.0, z]
-        };
-        let mut accel = vec![[0.0; 8]; n];
-        for t in 1..n - 1 {
-            for idx in 0..8 {
-                let (a, b, c) = ((idx >> 2) & 1, (idx >> 1) & 1, idx & 1);
-                let (p, q, r) = (cand(t - 1, a), cand(t, b), cand(t + 1, c));
-                accel[t][idx] = (0..3).map(|i| (r[i] - 2.0 * q[i] + p[i]).powi(2)).sum();
-            }
-        }
+        let accel = plane_limb_accel(&zs);
         let may: Vec<bool> = zs.iter().map(|z| z.abs() < 0.2).collect();
         let limbs = [GroupLimb {
             accel: &accel,
