@@ -38,6 +38,7 @@ pub fn solve_and_export(
         fov_deg: config.fov_deg,
         image_size,
         init_frame: 0,
+        floor_contact: config.floor_contact,
         ..SolveConfig::default()
     };
     let solution = monocap_solve::solve(tracks, &config.markers, limb_lengths_px, &solve_cfg)

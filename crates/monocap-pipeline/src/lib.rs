@@ -51,6 +51,9 @@ pub struct CaptureConfig {
     pub smooth_hz: Option<f64>,
     /// Solve the tracks as they are, without smoothing.
     pub smooth_off: bool,
+    /// Let a still, lowest foot stand on the floor when choosing depth signs
+    /// (`SolveConfig::floor_contact`); off for takes without a floor under the feet.
+    pub floor_contact: bool,
     /// Vertical field of view of the camera in degrees; `None` = scaled orthographic.
     pub fov_deg: Option<f64>,
     /// Key-frame reduction tolerance in degrees.
@@ -108,6 +111,7 @@ impl CaptureConfig {
             corrections: None,
             smooth_hz: None,
             smooth_off: false,
+            floor_contact: true,
             fov_deg: Some(monocap_solve::DEFAULT_FOV_DEG),
             key_tolerance_deg: 0.5,
             glb_keys: GlbKeys::Linear,

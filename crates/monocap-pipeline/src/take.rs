@@ -205,6 +205,7 @@ impl TakeDir {
                 "corrections": c.corrections,
                 "smooth_hz": c.smooth_hz,
                 "smooth_off": c.smooth_off,
+                "floor_contact": c.floor_contact,
                 "fov_deg": c.fov_deg,
                 "key_tolerance_deg": c.key_tolerance_deg,
                 "glb_keys": c.glb_keys.name(),

@@ -1,6 +1,6 @@
 //! Per-limb breakdown of the solver's errors on one scene (a development aid):
 //! `cargo run --release -p monocap-solve --example debug -- walk full12 [noise] [seed]`; `LIMB=i` adds
-//! that limb's depth per frame.
+//! that limb's depth per frame, `CAND=i` both of its candidates from the solved parent.
 #[path = "../tests/common/mod.rs"]
 mod common;
 fn main() {
@@ -50,6 +50,34 @@ fn main() {
             ok,
             nf
         );
+    }
+    if let Some(lk) = std::env::var("CAND")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+    {
+        // Both candidates of limb `lk` from the solved parent, as depth angles.
+        let l = &sol.limbs[lk];
+        let f = 0.5 * f64::from(cfg.image_size.1)
+            / (0.5 * cfg.fov_deg.unwrap_or(40.0).to_radians()).tan();
+        let (cx, cy) = (
+            0.5 * (f64::from(cfg.image_size.0) - 1.0),
+            0.5 * (f64::from(cfg.image_size.1) - 1.0),
+        );
+        for t in from..sc.truth.len() {
+            let q = tracks.frames[t][l.child];
+            let ray = monocap_core::glam::DVec3::new((q.x - cx) / f, -(q.y - cy) / f, -1.0);
+            let p = sol.joints_cam[t][l.parent];
+            let (a, b, c) = monocap_solve::ray_sphere(p, ray, l.length_m);
+            let g = sc.truth[t][l.child].cam - sc.truth[t][l.parent].cam;
+            println!(
+                "c{t} true {:6.1} near {:6.1} far {:6.1} clamp {:.3} chosen {}",
+                monocap_core::angles::depth_deg(g),
+                monocap_core::angles::depth_deg(a - p),
+                monocap_core::angles::depth_deg(b - p),
+                c,
+                sol.signs[t][lk]
+            );
+        }
     }
     let hip = |p: &[monocap_core::glam::DVec3]| match (
         sc.set.find("l_hip"),

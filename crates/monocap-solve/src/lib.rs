@@ -46,7 +46,8 @@
 //!    minimising angular acceleration plus anatomical priors ([`body`]: knee hinge, hip and
 //!    shoulder extension, elbow, torso twist, trunk lean-back limit (camera about level),
 //!    hip and shoulder lines square to the knees'
-//!    forward direction, every limb in the plane while the actor holds the init T-pose), with
+//!    forward direction, every limb in the plane while the actor holds the init T-pose) and
+//!    ground contact ([`floor`]: a still, lowest foot stands on one floor plane), with
 //!    a sign change only where the two solutions nearly meet; groups are solved in turn
 //!    (coordinate descent, two rounds).
 //! 6. Exact reconstruction with the chosen signs; steps 3–6 run three times.
@@ -64,6 +65,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod body;
+pub mod floor;
 pub mod keys;
 pub mod rig;
 pub mod signs;
@@ -160,6 +162,10 @@ pub struct SolveConfig {
     /// Cut-off (Hz) of the low-pass on each limb's squared depth fraction before the square
     /// root (removes the noise bias near the image plane); `None` = off.
     pub depth_cutoff_hz: Option<f64>,
+    /// Ground contact: a foot standing still as the lowest foot is on the floor, one plane for
+    /// the whole take ([`floor`]). Off for takes without a floor under the feet (sitting on a
+    /// stool, a trampoline, the feet out of shot).
+    pub floor_contact: bool,
 }
 
 impl Default for SolveConfig {
@@ -173,6 +179,7 @@ impl Default for SolveConfig {
             init_frame: 0,
             forced_signs: Vec::new(),
             depth_cutoff_hz: Some(DEFAULT_DEPTH_CUTOFF_HZ),
+            floor_contact: true,
         }
     }
 }

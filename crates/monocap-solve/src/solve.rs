@@ -3,6 +3,7 @@
 //! confidences and angles.
 
 use crate::body::{self, BodyIndex, Role, SolverLimb};
+use crate::floor::{self, Floor, Foot};
 use crate::signs::{self, GroupLimb, MAX_GROUP};
 use crate::smooth;
 use crate::{LimbAngles, LowConfidenceRun, RunReason, Smoothing, SolveConfig, SolveError};
@@ -215,6 +216,11 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
     } else {
         DepthBound::Midpoint
     };
+    let mut feet = find_feet(&limbs, root, n);
+    let measured_m: Vec<Vec<bool>> = states
+        .iter()
+        .map(|f| f.iter().map(|s| s.is_measured()).collect())
+        .collect();
     let index = BodyIndex::new(&limbs, set);
     let groups = make_groups(&limbs);
     let forced = forced_bits(config, &limbs, n)?;
@@ -257,6 +263,21 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         // Frames without a bound take the nearest frame's value (the smoother ignores them).
         fill_missing(&mut y, &w);
         z0 = smooth::lower_envelope(&y, &w, lambda, ENVELOPE_ASYMMETRY, ENVELOPE_ITERATIONS);
+
+        // The floor, from the standing feet of the previous pass's reconstruction.
+        let floor_fit = if outer > 0 && config.floor_contact {
+            floor::mark_contacts(&mut feet, &rays, &z0, &measured_m, tracks.fps);
+            floor::fit_floor(&feet, &joints)
+        } else {
+            None
+        };
+        let root_est: Vec<DVec3> = (0..n).map(|t| rays[t][root] * z0[t]).collect();
+        let ground = floor_fit.as_ref().map(|f| Ground {
+            floor: f,
+            feet: &feet,
+            root: &root_est,
+            len: &len_m,
+        });
 
         // 2. Candidates per limb-frame: near (+) and far (−) child positions.
         let est: Vec<Vec<DVec3>> = (0..n)
@@ -321,6 +342,7 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                     &active,
                     &states,
                     &still,
+                    ground.as_ref(),
                     want_margins,
                 );
                 for t in 0..n {
@@ -733,6 +755,7 @@ fn solve_signs(
     active: &[bool],
     states: &[Vec<TrackState>],
     still: &[bool],
+    ground: Option<&Ground<'_>>,
     margins: bool,
 ) -> signs::GroupSolution {
     let n = cand.len();
@@ -779,6 +802,9 @@ fn solve_signs(
                 f64::INFINITY
             } else {
                 let mut c = index.prior_masked(&dirs, limbs, set, &masked);
+                if let Some(g) = ground {
+                    c += g.cost(t, &dirs, &masked);
+                }
                 if still[t] {
                     // The init pose is a T-pose facing the camera: every limb in the plane.
                     c += INIT_PLANE_WEIGHT * group.iter().map(|&i| dirs[i].z.powi(2)).sum::<f64>();
@@ -794,6 +820,66 @@ fn solve_signs(
         })
         .collect();
     signs::solve_group_with(&gl, &unary, margins)
+}
+
+/// The ground-contact term of the sign solve: the floor, the feet, and what places a foot for
+/// a choice of limb directions (the root's estimate and the limb lengths).
+struct Ground<'a> {
+    floor: &'a Floor,
+    feet: &'a [Foot],
+    root: &'a [DVec3],
+    len: &'a [f64],
+}
+
+impl Ground<'_> {
+    /// Cost at frame `t` of the standing feet for limb directions `dirs` (terms whose chain has
+    /// an undecided limb are left out, like the anatomical priors').
+    fn cost(&self, t: usize, dirs: &[DVec3], active: &[bool]) -> f64 {
+        let mut c = 0.0;
+        for f in self.feet {
+            if !f.contact[t] || !f.chain.iter().all(|&i| active[i]) {
+                continue;
+            }
+            let p = self.root[t]
+                + f.chain
+                    .iter()
+                    .map(|&i| dirs[i] * self.len[i])
+                    .sum::<DVec3>();
+            c += self.floor.cost(p);
+        }
+        c
+    }
+}
+
+/// The feet of a set: children of a shank, with the solver limbs leading to them from `root`.
+fn find_feet(limbs: &[SolverLimb], root: usize, n: usize) -> Vec<Foot> {
+    let mut out = Vec::new();
+    for l in limbs {
+        if !matches!(l.role, Role::Shank { .. }) {
+            continue;
+        }
+        let mut chain = Vec::new();
+        let mut m = l.child;
+        while m != root {
+            let Some(i) = limbs.iter().position(|k| k.child == m) else {
+                break;
+            };
+            chain.push(i);
+            m = limbs[i].parent;
+            if chain.len() > limbs.len() {
+                break;
+            }
+        }
+        if m == root {
+            chain.reverse();
+            out.push(Foot {
+                marker: l.child,
+                chain,
+                contact: vec![false; n],
+            });
+        }
+    }
+    out
 }
 
 /// Child positions on `ray` (z = −1 scaled) at distance `len` from `parent`: (near, far,

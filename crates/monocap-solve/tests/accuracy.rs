@@ -64,6 +64,42 @@ fn walk_full12_against_ground_truth() {
 
 #[test]
 #[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn the_floor_decides_the_thigh_of_the_last_stride() {
+    // The whole walk ends in a stride with the left thigh 17° back, held still near the image
+    // plane: foreshortening and smoothness cannot tell its sign, the floor can (the wrong sign
+    // lifts the left foot ~6 cm). Measured over these seeds: sign 85.7–89.7 % off, 91.6–93.1 %
+    // on; depth MAE 6.2–8.6° off, 4.8–6.3° on.
+    let Some(scene) = common::scene("walk", "full12", None) else {
+        return;
+    };
+    let mut on_signs = Vec::new();
+    for seed in [1, 2, 3, 7] {
+        let tracks = common::tracks(&scene, 0.2, seed);
+        let lengths = common::init_lengths(&tracks, &scene.set);
+        let mut cfg = common::config(&scene);
+        let mut m = [true, false].map(|floor| {
+            cfg.floor_contact = floor;
+            let sol = solve(&tracks, &scene.set, &lengths, &cfg).expect("solve");
+            common::evaluate(&scene, &sol, common::init_frames(&scene))
+        });
+        let [on, off] = std::mem::take(&mut m);
+        eprintln!("seed {seed}: floor on {on:?}\n        floor off {off:?}");
+        assert!(
+            on.sign_ok > off.sign_ok + 0.02,
+            "seed {seed}: {on:?} vs {off:?}"
+        );
+        assert!(
+            on.depth_mae < off.depth_mae,
+            "seed {seed}: {on:?} vs {off:?}"
+        );
+        on_signs.push(on.sign_ok);
+    }
+    let mean = on_signs.iter().sum::<f64>() / on_signs.len() as f64;
+    assert!(mean >= 0.90, "mean sign with the floor {mean}");
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
 fn hop_root_depth_follows_the_thighs() {
     // The hop leans and stretches the torso: with the torso bounding the root depth the root
     // came out ~8 % too near and every limb looked foreshortened (this 2 s scene: depth MAE

@@ -42,13 +42,18 @@ pub struct CaptureArgs {
     /// A corrections file (`marker,frame,x,y` lines); the take keeps a copy.
     #[arg(long)]
     pub corrections: Option<PathBuf>,
-    /// Smooth the tracks before solving: a cut-off in Hz, or `off` (default: the solver's
-    /// measured best, a 6 Hz zero-phase Butterworth).
+    /// Smooth the tracks before solving with a zero-phase Butterworth at this cut-off in Hz,
+    /// or `off` (the default, measured best: smoothing blurs the in-plane angles).
     #[arg(long, value_name = "HZ|off")]
     pub smooth: Option<String>,
     /// The camera's vertical field of view in degrees, or `ortho` for scaled orthographic.
     #[arg(long, value_name = "DEG|ortho")]
     pub fov: Option<String>,
+    /// Do not assume a floor: by default a foot that stands still as the lowest foot is taken
+    /// to be on one floor plane, which decides thighs near the image plane. Use this when the
+    /// actor sits, jumps on a trampoline, or the feet are out of shot.
+    #[arg(long)]
+    pub no_floor: bool,
     /// Key-frame tolerance in degrees.
     #[arg(long, default_value_t = 0.5)]
     pub key_tolerance: f64,
@@ -224,6 +229,7 @@ pub fn config(a: &CaptureArgs) -> Result<CaptureConfig, Failure> {
     c.corrections = a.corrections.clone();
     c.smooth_hz = parse_smooth(a.smooth.as_deref())?;
     c.smooth_off = a.smooth.as_deref() == Some("off");
+    c.floor_contact = !a.no_floor;
     c.fov_deg = parse_fov(a.fov.as_deref())?;
     c.key_tolerance_deg = a.key_tolerance;
     c.glb_keys = match a.glb_keys {

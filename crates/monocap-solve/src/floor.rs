@@ -1,0 +1,251 @@
+//! The ground-contact prior: a foot that stands still in the image while it is the lowest
+//! foot is on the floor, and the floor is one plane for the whole take.
+//!
+//! Which way a thigh points (toward or away from the camera) moves its foot along the foot's
+//! ray, and so up or down in the camera frame: at 3.5 m with the foot 0.8 m under the camera,
+//! a wrong thigh sign lifts the foot ~6–10 cm. Foreshortening and smoothness cannot tell the
+//! two apart when a limb stops near the image plane (a walk ending in a stride), but the floor
+//! can: the other stance frames of the take say where it is. The floor is fitted to the
+//! previous pass's reconstruction (robustly, so the wrong frames do not drag it), and the sign
+//! solve pays for every standing foot away from it.
+
+use monocap_core::glam::DVec3;
+
+/// A foot standing still moves less than this (m/s) over a ±2-frame window: a stance ankle
+/// rolls at a few cm/s, a swinging foot moves at metres per second.
+pub const STANCE_SPEED_M_S: f64 = 0.25;
+/// A still foot counts as standing only when it is within this (m) of the lowest foot's height:
+/// a foot held up (a hop) can also be still for a moment.
+pub const LOWEST_FOOT_TOL_M: f64 = 0.08;
+/// Spread of a standing foot marker's height about the floor (m): the ankle marker rises a
+/// little at heel-off, and the root depth errs by 1–2 %.
+pub const FLOOR_SIGMA_M: f64 = 0.03;
+/// Heights within this (m) of the floor cost nothing: the fitted floor and the root depth err
+/// by a centimetre or two, which must not choose between two nearly level solutions, while a
+/// wrong thigh sign lifts the foot 5 cm or more.
+pub const FLOOR_DEAD_ZONE_M: f64 = 0.01;
+/// A standing foot's cost stops growing at this many sigmas (the contact guess may be wrong).
+pub const FLOOR_CAP_SIGMAS: f64 = 3.0;
+/// Weight of one standing foot-frame at one sigma, in the sign solve's cost units (a
+/// wrong-sign kink costs ~0.01–0.03).
+pub const FLOOR_WEIGHT: f64 = 0.02;
+/// Fewest standing foot-frames for a floor fit.
+const MIN_CONTACTS: usize = 8;
+
+/// One foot: its marker, the solver limbs from the root down to it, and per frame whether it
+/// stands on the floor.
+#[derive(Clone, Debug)]
+pub struct Foot {
+    /// The foot's marker.
+    pub marker: usize,
+    /// Solver limbs from the root to the foot, root first.
+    pub chain: Vec<usize>,
+    /// Per frame: standing (still and lowest).
+    pub contact: Vec<bool>,
+}
+
+/// The floor in the camera frame: height `y = a + b z + c x`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Floor {
+    /// Height at the camera (m).
+    pub a: f64,
+    /// Slope with depth (the camera's pitch).
+    pub b: f64,
+    /// Slope sideways (the camera's roll).
+    pub c: f64,
+}
+
+impl Floor {
+    /// How far (m) point `p` is above the floor.
+    pub fn height(&self, p: DVec3) -> f64 {
+        p.y - (self.a + self.b * p.z + self.c * p.x)
+    }
+
+    /// The prior's cost of a standing foot at `p`.
+    pub fn cost(&self, p: DVec3) -> f64 {
+        let r = ((self.height(p).abs() - FLOOR_DEAD_ZONE_M).max(0.0) / FLOOR_SIGMA_M)
+            .min(FLOOR_CAP_SIGMAS);
+        FLOOR_WEIGHT * r * r
+    }
+}
+
+/// Marks the frames where each foot stands: still in the image (angular speed times the root
+/// depth `depth[t]`, from the unit-depth `rays`) and no higher than the lowest foot by more
+/// than [`LOWEST_FOOT_TOL_M`]. `measured[t][m]` says whether a marker was seen.
+pub fn mark_contacts(
+    feet: &mut [Foot],
+    rays: &[Vec<DVec3>],
+    depth: &[f64],
+    measured: &[Vec<bool>],
+    fps: f64,
+) {
+    let n = rays.len();
+    for t in 0..n {
+        let (lo, hi) = (t.saturating_sub(2), (t + 2).min(n.saturating_sub(1)));
+        let still = |m: usize| {
+            hi > lo
+                && (lo..=hi).all(|k| measured[k][m])
+                && (rays[hi][m] - rays[lo][m]).truncate().length() * depth[t] * fps
+                    / (hi - lo) as f64
+                    <= STANCE_SPEED_M_S
+        };
+        let lowest = feet
+            .iter()
+            .filter(|f| measured[t][f.marker])
+            .map(|f| rays[t][f.marker].y * depth[t])
+            .fold(f64::INFINITY, f64::min);
+        for f in feet.iter_mut() {
+            f.contact[t] =
+                still(f.marker) && rays[t][f.marker].y * depth[t] <= lowest + LOWEST_FOOT_TOL_M;
+        }
+    }
+}
+
+/// Fits the floor to the standing feet of a reconstruction (`joints[t][m]`): least squares with
+/// the slopes held near level (a ridge term), then twice more without the points farther than
+/// three robust sigmas (or 2 cm) from the median residual. `None` with too few standing frames.
+pub fn fit_floor(feet: &[Foot], joints: &[Vec<DVec3>]) -> Option<Floor> {
+    let mut pts: Vec<DVec3> = Vec::new();
+    for f in feet {
+        for (t, &c) in f.contact.iter().enumerate() {
+            if c {
+                pts.push(joints[t][f.marker]);
+            }
+        }
+    }
+    if pts.len() < MIN_CONTACTS {
+        return None;
+    }
+    let mut keep = vec![true; pts.len()];
+    let mut floor = None;
+    for _ in 0..3 {
+        // Normal equations of y = a + b (z − z̄) + c (x − x̄) with a ridge on b and c.
+        let used: Vec<DVec3> = pts
+            .iter()
+            .zip(&keep)
+            .filter(|(_, k)| **k)
+            .map(|(p, _)| *p)
+            .collect();
+        if used.len() < MIN_CONTACTS {
+            break;
+        }
+        let m = used.len() as f64;
+        let zm = used.iter().map(|p| p.z).sum::<f64>() / m;
+        let xm = used.iter().map(|p| p.x).sum::<f64>() / m;
+        let ym = used.iter().map(|p| p.y).sum::<f64>() / m;
+        let ridge = 0.05 * m; // as if every point also said "level" over ±0.22 m
+        let (mut szz, mut sxx, mut szx, mut szy, mut sxy) = (ridge, ridge, 0.0, 0.0, 0.0);
+        for p in &used {
+            let (dz, dx, dy) = (p.z - zm, p.x - xm, p.y - ym);
+            szz += dz * dz;
+            sxx += dx * dx;
+            szx += dz * dx;
+            szy += dz * dy;
+            sxy += dx * dy;
+        }
+        let det = szz * sxx - szx * szx;
+        let (b, c) = if det.abs() > 1e-12 {
+            ((szy * sxx - sxy * szx) / det, (sxy * szz - szy * szx) / det)
+        } else {
+            (0.0, 0.0)
+        };
+        let fl = Floor {
+            a: ym - b * zm - c * xm,
+            b,
+            c,
+        };
+        // Outliers are judged around the median residual, not around the fit: lifted feet
+        // drag a least-squares fit toward themselves, and would mask each other otherwise.
+        let mut res: Vec<f64> = used.iter().map(|p| fl.height(*p)).collect();
+        res.sort_by(f64::total_cmp);
+        let med = res[res.len() / 2];
+        let mut dev: Vec<f64> = res.iter().map(|r| (r - med).abs()).collect();
+        dev.sort_by(f64::total_cmp);
+        let limit = (3.0 * 1.4826 * dev[dev.len() / 2]).max(0.02);
+        for (k, p) in keep.iter_mut().zip(&pts) {
+            *k = (fl.height(*p) - med).abs() <= limit;
+        }
+        floor = Some(fl);
+    }
+    floor
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn floor_fit_ignores_lifted_feet_and_finds_the_pitch() {
+        // A floor tilted by the camera's pitch, standing feet on it, and a quarter of the
+        // contacts lifted 10 cm (wrong signs).
+        let truth = Floor {
+            a: -1.2,
+            b: 0.1,
+            c: 0.0,
+        };
+        let mut joints = Vec::new();
+        let mut contact = Vec::new();
+        for t in 0..80 {
+            let z = -3.0 - 0.03 * t as f64;
+            let x = 0.2 * ((t as f64) * 0.3).sin();
+            let lift = if t % 4 == 0 { 0.10 } else { 0.0 };
+            let y = truth.a + truth.b * z + lift + 0.003 * ((t * 7) as f64).sin();
+            joints.push(vec![DVec3::new(x, y, z)]);
+            contact.push(true);
+        }
+        let feet = [Foot {
+            marker: 0,
+            chain: vec![],
+            contact,
+        }];
+        let f = fit_floor(&feet, &joints).expect("enough contacts");
+        // The ridge that keeps a narrow stance level shrinks this pitch by ~10 %; the lifted
+        // quarter, if kept, would raise the floor 2.5 cm.
+        assert!((f.b - truth.b).abs() < 0.015, "{f:?}");
+        for t in [1usize, 41, 79] {
+            assert!(f.height(joints[t][0]).abs() < 0.015, "{f:?}");
+        }
+        // Mid-take, where the slope does not matter, the floor is within the 3 mm noise.
+        assert!(f.height(joints[41][0]).abs() < 0.006, "{f:?}");
+        // Too few contacts: no floor.
+        let few = [Foot {
+            marker: 0,
+            chain: vec![],
+            contact: (0..80).map(|t| t < 3).collect(),
+        }];
+        assert!(fit_floor(&few, &joints).is_none());
+    }
+
+    #[test]
+    fn a_still_lowest_foot_stands_and_a_swinging_or_raised_one_does_not() {
+        // Foot 0 stands still low; foot 1 swings fast for 10 frames then is held up still.
+        let n = 20;
+        let rays: Vec<Vec<DVec3>> = (0..n)
+            .map(|t| {
+                let swing = if t < 10 { 0.02 * t as f64 } else { 0.2 };
+                vec![
+                    DVec3::new(0.0, -0.25, -1.0),
+                    DVec3::new(0.1 + swing, -0.20, -1.0),
+                ]
+            })
+            .collect();
+        let depth = vec![3.5; n];
+        let measured = vec![vec![true; 2]; n];
+        let mut feet = vec![
+            Foot {
+                marker: 0,
+                chain: vec![],
+                contact: vec![false; n],
+            },
+            Foot {
+                marker: 1,
+                chain: vec![],
+                contact: vec![false; n],
+            },
+        ];
+        mark_contacts(&mut feet, &rays, &depth, &measured, 25.0);
+        assert!(feet[0].contact.iter().all(|c| *c));
+        // Swinging at 0.02 × 3.5 × 25 = 1.75 m/s, then still but 17.5 cm above the lowest.
+        assert!(feet[1].contact.iter().all(|c| !*c));
+    }
+}
