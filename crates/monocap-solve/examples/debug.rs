@@ -108,6 +108,25 @@ fn main() {
             );
         }
     }
+    // Root-aligned position error per marker (the MPJPE's terms).
+    let mut per = vec![0.0; sc.set.markers.len()];
+    let mut frames = 0;
+    for t in from..sc.truth.len() {
+        let tc: Vec<_> = sc.truth[t].iter().map(|x| x.cam).collect();
+        let (rs, rt) = (hip(&sol.joints_cam[t]), hip(&tc));
+        for (m, e) in per.iter_mut().enumerate() {
+            *e += ((sol.joints_cam[t][m] - rs) - (tc[m] - rt)).length();
+        }
+        frames += 1;
+    }
+    let line: Vec<String> = sc
+        .set
+        .markers
+        .iter()
+        .zip(&per)
+        .map(|(mk, e)| format!("{} {:.0}", mk.name, 1000.0 * e / frames as f64))
+        .collect();
+    println!("position error mm: {}", line.join(", "));
     let (mut e, mut c, mut rel) = (0.0, 0, 0.0);
     for t in from..sc.truth.len() {
         let tc: Vec<_> = sc.truth[t].iter().map(|x| x.cam).collect();
