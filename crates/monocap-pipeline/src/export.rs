@@ -57,7 +57,9 @@ pub fn solve_and_export(
     };
     let mut section = key_section(&keyed_glb, &solution.motion, tol);
     section["file"] = json!("take.glb");
-    let mut x_section = key_section(&keyed, &solution.motion, tol);
+    // take.x has one key list for every joint: the union, refined until every curve holds.
+    let keyed_x = monocap_solve::reduce_shared(&solution.motion, tol, X_KEY_METHOD);
+    let mut x_section = key_section(&keyed_x, &solution.motion, tol);
     x_section["file"] = json!("take.x");
     section["x"] = x_section;
     report.stages.insert("keys".into(), section);
@@ -73,21 +75,13 @@ pub fn solve_and_export(
         .map_err(|e| io("joints.csv", &e))?;
     monocap_bvh::write_to(&take.path("take.bvh"), &solution.motion)
         .map_err(|e| io("take.bvh", &e))?;
-    let mut union: Vec<usize> = keyed
-        .joints
-        .iter()
-        .flat_map(|j| j.frames.iter())
-        .copied()
-        .chain(keyed.root_frames.iter().copied())
-        .collect();
-    union.sort_unstable();
-    union.dedup();
+    let x_frames = keyed_x.root_frames.clone();
     let name = take_name(config);
     let x = monocap_xfile::write_take(
         &solution.motion,
         &name,
         &monocap_xfile::TakeOptions {
-            key_frames: Some(union.clone()),
+            key_frames: Some(x_frames.clone()),
             ..monocap_xfile::TakeOptions::default()
         },
     )
@@ -125,7 +119,7 @@ pub fn solve_and_export(
             &name,
             &monocap_xfile::ApplyOptions {
                 align_rest_directions: true,
-                key_frames: Some(union),
+                key_frames: Some(x_frames),
             },
         )
         .map_err(input)?;

@@ -141,6 +141,73 @@ pub fn reduce(motion: &Motion, tolerance_deg: f64, method: KeyMethod) -> KeyedMo
     }
 }
 
+/// One key list shared by every joint and the root translation, for formats with a single
+/// list per file (DirectX .x): the union of each curve's own keys from [`reduce`] (a slerp
+/// method), then the thesis's insertion loop over all curves at once, because a key another
+/// joint needs can make this joint's slerp stray where its own keys did not (the span on either
+/// side of the new key tilts toward that frame's value). The bound then holds on every curve.
+pub fn reduce_shared(motion: &Motion, tolerance_deg: f64, method: KeyMethod) -> KeyedMotion {
+    assert!(!method.is_cubic(), "shared keys are for slerp methods");
+    let own = reduce(motion, tolerance_deg, method);
+    let tol = tolerance_deg.max(0.0).to_radians();
+    let mut keys: Vec<usize> = own
+        .joints
+        .iter()
+        .flat_map(|j| j.frames.iter().copied())
+        .chain(own.root_frames.iter().copied())
+        .collect();
+    keys.sort_unstable();
+    keys.dedup();
+    let curves: Vec<Vec<DQuat>> = (0..motion.skeleton.len())
+        .map(|j| motion.frames.iter().map(|f| f.rotations[j]).collect())
+        .collect();
+    let tr: Vec<DVec3> = motion.frames.iter().map(|f| f.translations[0]).collect();
+    loop {
+        let mut add = Vec::new();
+        for w in keys.windows(2) {
+            for q in &curves {
+                let err = |a: usize, b: usize, t: usize| {
+                    let u = (t - a) as f64 / (b - a) as f64;
+                    angle_between(slerp_short(q[a], q[b], u), q[t])
+                };
+                if let Some((t, e)) = worst(w[0], w[1], &err)
+                    && e > tol
+                {
+                    add.push(t);
+                }
+            }
+            let err = |a: usize, b: usize, t: usize| {
+                let u = (t - a) as f64 / (b - a) as f64;
+                (tr[a].lerp(tr[b], u) - tr[t]).length()
+            };
+            if let Some((t, e)) = worst(w[0], w[1], &err)
+                && e > TRANSLATION_TOLERANCE_M
+            {
+                add.push(t);
+            }
+        }
+        if add.is_empty() {
+            break;
+        }
+        keys.extend(add);
+        keys.sort_unstable();
+        keys.dedup();
+    }
+    KeyedMotion {
+        joints: curves
+            .iter()
+            .map(|q| JointKeys {
+                frames: keys.clone(),
+                rotations: keys.iter().map(|&f| q[f]).collect(),
+                tangents: Vec::new(),
+            })
+            .collect(),
+        root_translations: keys.iter().map(|&f| tr[f]).collect(),
+        root_frames: keys,
+        ..own
+    }
+}
+
 /// [`KeyMethod::Cubic`] for every joint and the root translation.
 fn reduce_cubic(motion: &Motion, tolerance_deg: f64) -> KeyedMotion {
     let tol = tolerance_deg.max(0.0).to_radians();
@@ -449,6 +516,70 @@ fn sample<T: Copy>(frames: &[usize], values: &[T], t: usize, mix: impl Fn(&T, &T
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shared_keys_hold_the_bound_where_the_plain_union_does_not() {
+        // Joint 0 turns steadily with a ±0.45° wobble at frames 3 and 6, so its own keys are
+        // just the ends; joint 1 kinks at frame 6. In the union {0, 6, 10}, joint 0's span 0→6
+        // ends on the wobble and misses frame 3 by 0.675°.
+        use monocap_core::{Joint, Pose, Skeleton};
+        let deg = |d: f64| d.to_radians();
+        let wobble = |t: usize| match t {
+            3 => 0.45,
+            6 => -0.45,
+            _ => 0.0,
+        };
+        let joint = |name: &str, parent: Option<usize>| Joint {
+            name: name.into(),
+            parent,
+            offset: DVec3::Y,
+            channels: Vec::new(),
+            end_site: None,
+        };
+        let skeleton = Skeleton::new(vec![joint("A", None), joint("B", Some(0))]).unwrap();
+        let frames = (0..11)
+            .map(|t| Pose {
+                rotations: vec![
+                    DQuat::from_rotation_z(deg(2.0 * t as f64 + wobble(t))),
+                    DQuat::from_rotation_x(deg(10.0 * t.saturating_sub(6) as f64)),
+                ],
+                translations: vec![DVec3::ZERO; 2],
+            })
+            .collect();
+        let motion = Motion {
+            skeleton,
+            frame_time: 0.04,
+            frames,
+        };
+        let own = reduce(&motion, 0.5, KeyMethod::Split);
+        assert_eq!(own.joints[0].frames, vec![0, 10]);
+        assert_eq!(own.joints[1].frames, vec![0, 6, 10]);
+        let as_union = |keys: &[usize]| {
+            let mut k = own.clone();
+            for (j, jk) in k.joints.iter_mut().enumerate() {
+                jk.frames = keys.to_vec();
+                jk.rotations = keys
+                    .iter()
+                    .map(|&f| motion.frames[f].rotations[j])
+                    .collect();
+            }
+            k
+        };
+        let union = as_union(&[0, 6, 10]);
+        let worst_union = union.stats(&motion)[0].max_error_deg;
+        assert!(worst_union > 0.6, "{worst_union}");
+        let shared = reduce_shared(&motion, 0.5, KeyMethod::Split);
+        assert_eq!(shared.joints[0].frames, shared.joints[1].frames);
+        assert_eq!(shared.root_frames, shared.joints[0].frames);
+        for st in shared.stats(&motion) {
+            assert!(st.max_error_deg <= 0.5 + 1e-9, "{st:?}");
+        }
+        assert!(
+            shared.joints[0].frames.contains(&3),
+            "{:?}",
+            shared.joints[0].frames
+        );
+    }
 
     #[test]
     fn constant_speed_rotation_needs_two_keys() {

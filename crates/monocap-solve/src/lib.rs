@@ -72,7 +72,7 @@ pub mod signs;
 pub mod smooth;
 mod solve;
 
-pub use keys::{KeyMethod, KeyStats, KeyedMotion, reduce};
+pub use keys::{KeyMethod, KeyStats, KeyedMotion, reduce, reduce_shared};
 pub use solve::{
     CLAMP_SCALE, DEPTH_SMOOTHING_PERIOD_S, LOW_CONFIDENCE, ORTHO_FOCAL_PX, ORTHO_NOMINAL_DEPTH_M,
     SWITCH_MAX_DEG, ray_sphere,

@@ -193,6 +193,21 @@ fn key_frames_hold_the_bound_at_every_frame() {
         })
         .collect();
     let [thesis, split, cubic] = [&reduced[0], &reduced[1], &reduced[2]];
+    // take.x's one list for all joints: the union of the split keys, plus what the union's
+    // tilted spans need.
+    let shared = keys::reduce_shared(m, 0.5, KeyMethod::Split);
+    assert_bound(&shared, m, 0.5, "solved walk shared");
+    let mut union: Vec<usize> = split.joints.iter().flat_map(|j| j.frames.clone()).collect();
+    union.extend(&split.root_frames);
+    union.sort_unstable();
+    union.dedup();
+    assert!(union.iter().all(|f| shared.root_frames.contains(f)));
+    eprintln!(
+        "solved walk shared keys: {} of {} frames (union {})",
+        shared.root_frames.len(),
+        m.frames.len(),
+        union.len()
+    );
     // The split method keeps fewer keys than the thesis's, and cubic keys fewer than either.
     assert!(
         total(split) < total(thesis),
@@ -354,6 +369,12 @@ fn key_bound_holds_on_random_curves() {
                 &format!("case {case} ({n} frames, {tol_deg}°) {method:?}"),
             );
             kept[i] += total(&k);
+        }
+        // take.x's single key list: every curve holds the bound on it too.
+        for method in [KeyMethod::Thesis, KeyMethod::Split] {
+            let k = keys::reduce_shared(&m, tol_deg, method);
+            assert!(k.joints.iter().all(|j| j.frames == k.root_frames));
+            assert_bound(&k, &m, tol_deg, &format!("case {case} shared {method:?}"));
         }
     }
     eprintln!(
