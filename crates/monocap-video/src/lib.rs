@@ -30,6 +30,7 @@ pub mod imageseq;
 pub mod inspect;
 pub mod mjpeg;
 pub mod mp4;
+mod quiet;
 pub mod sniff;
 pub mod source;
 pub mod threaded;

@@ -5,6 +5,7 @@
 //! applied. Interlaced (MBAFF) H.264 and other codecs go to the ffmpeg route.
 
 use crate::VideoError;
+use crate::quiet::catch_quietly;
 use crate::source::{Frame, FrameSource, PlanarFrame, Rational, VideoInfo};
 use crate::yuv::{Chroma, Matrix, Planes};
 use monocap_core::image::MAX_DIMENSION;
@@ -12,7 +13,6 @@ use monocap_core::{Image, LumaImage};
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{BufReader, Read, Seek, SeekFrom};
-use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 
 /// Largest single compressed sample accepted (a 16K intra frame fits easily).
@@ -291,7 +291,7 @@ fn hevc_colour(sps: &[u8]) -> (Matrix, bool) {
         return (Matrix::Bt601, false);
     };
     let rbsp = unescape(body);
-    match catch_unwind(AssertUnwindSafe(|| rusty_h265::ps::parse_sps(&rbsp))) {
+    match catch_quietly(|| rusty_h265::ps::parse_sps(&rbsp)) {
         Ok(Ok(s)) => s.vui.map_or((Matrix::Bt601, false), |v| {
             (Matrix::from_code(v.matrix_coeffs), v.video_full_range_flag)
         }),
@@ -405,13 +405,13 @@ impl Mp4Reader {
             return Err(VideoError::Empty { path });
         }
         let mut file = BufReader::with_capacity(1 << 16, f);
-        let mut parsed = catch_unwind(AssertUnwindSafe(|| re_mp4::Mp4::read(&mut file, file_len)));
+        let mut parsed = catch_quietly(|| re_mp4::Mp4::read(&mut file, file_len));
         if !matches!(parsed, Ok(Ok(_)))
             && let Some(header) = salvage_header(&mut file, file_len)
         {
             // A recording cut short (camera died) still has a usable index when `moov` came
             // first; sample offsets are absolute, so parsing ftyp+moov alone is enough.
-            parsed = catch_unwind(AssertUnwindSafe(|| re_mp4::Mp4::read_bytes(&header)));
+            parsed = catch_quietly(|| re_mp4::Mp4::read_bytes(&header));
         }
         let mp4 = match parsed {
             Ok(Ok(m)) => m,
@@ -673,7 +673,7 @@ impl Mp4Reader {
                     annexb.extend_from_slice(&[0, 0, 0, 1]);
                     annexb.extend_from_slice(p);
                 }
-                let res = catch_unwind(AssertUnwindSafe(|| dec.decode(&annexb)));
+                let res = catch_quietly(|| dec.decode(&annexb));
                 match res {
                     Ok(Ok(_)) => {}
                     Ok(Err(e)) => return Err(bad(e.to_string())),
@@ -683,7 +683,7 @@ impl Mp4Reader {
             Codec::Hevc { params, dec, .. } => {
                 **dec = rusty_h265::Decoder::new();
                 for p in params.iter() {
-                    let res = catch_unwind(AssertUnwindSafe(|| dec.push_nal(p, None)));
+                    let res = catch_quietly(|| dec.push_nal(p, None));
                     match res {
                         Ok(Ok(())) => {}
                         Ok(Err(e)) => return Err(bad(format!("{e:?}"))),
@@ -731,7 +731,7 @@ impl Mp4Reader {
                         annexb.extend_from_slice(&[0, 0, 0, 1]);
                         annexb.extend_from_slice(n);
                     }
-                    match catch_unwind(AssertUnwindSafe(|| dec.decode(&annexb))) {
+                    match catch_quietly(|| dec.decode(&annexb)) {
                         Ok(Ok(Some(f))) => Ok(Some(Picture {
                             width: f.width as u32,
                             height: f.height as u32,
@@ -764,7 +764,7 @@ impl Mp4Reader {
                     Ok(nals) => {
                         let mut pts = Some(d as i64);
                         for n in nals {
-                            match catch_unwind(AssertUnwindSafe(|| dec.push_nal(n, pts.take()))) {
+                            match catch_quietly(|| dec.push_nal(n, pts.take())) {
                                 Ok(Ok(())) => {}
                                 Ok(Err(e)) => {
                                     err.get_or_insert(format!("HEVC decoder: {e:?}"));
