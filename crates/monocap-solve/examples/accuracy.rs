@@ -110,7 +110,7 @@ fn main() {
                     .map(|i| r.pose_at(i as f64 / fps))
                     .collect(),
             };
-            for method in [KeyMethod::Thesis, KeyMethod::Split] {
+            for method in [KeyMethod::Thesis, KeyMethod::Split, KeyMethod::Cubic] {
                 let k = monocap_solve::reduce(&truth, 0.5, method);
                 let st = k.stats(&truth);
                 let line: Vec<String> = st
@@ -141,7 +141,7 @@ fn main() {
                     .collect();
                 eprintln!("true-walk keys {method:?}: {}", line.join("; "));
             }
-            for method in [KeyMethod::Thesis, KeyMethod::Split] {
+            for method in [KeyMethod::Thesis, KeyMethod::Split, KeyMethod::Cubic] {
                 let k = monocap_solve::reduce(&sol.motion, 0.5, method);
                 let st = k.stats(&sol.motion);
                 let frames = tracks.frames.len();
