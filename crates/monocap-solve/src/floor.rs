@@ -218,14 +218,19 @@ mod tests {
 
     #[test]
     fn a_still_lowest_foot_stands_and_a_swinging_or_raised_one_does_not() {
-        // Foot 0 stands still low; foot 1 swings fast for 10 frames then is held up still.
+        // Foot 0 stands still low; foot 1 swings fast as low as foot 0 for 10 frames (only
+        // its speed can rule it out), then is held up still.
         let n = 20;
         let rays: Vec<Vec<DVec3>> = (0..n)
             .map(|t| {
-                let swing = if t < 10 { 0.02 * t as f64 } else { 0.2 };
+                let (swing, y) = if t < 10 {
+                    (0.02 * t as f64, -0.25)
+                } else {
+                    (0.2, -0.20)
+                };
                 vec![
                     DVec3::new(0.0, -0.25, -1.0),
-                    DVec3::new(0.1 + swing, -0.20, -1.0),
+                    DVec3::new(0.1 + swing, y, -1.0),
                 ]
             })
             .collect();
