@@ -164,7 +164,8 @@ pub struct SolveConfig {
     pub depth_cutoff_hz: Option<f64>,
     /// Ground contact: a foot standing still as the lowest foot is on the floor, one plane for
     /// the whole take ([`floor`]). Off for takes without a floor under the feet (sitting on a
-    /// stool, a trampoline, the feet out of shot).
+    /// stool, a trampoline, the feet out of shot). Perspective only: ignored when `fov_deg` is
+    /// `None`.
     pub floor_contact: bool,
 }
 

@@ -264,8 +264,10 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         fill_missing(&mut y, &w);
         z0 = smooth::lower_envelope(&y, &w, lambda, ENVELOPE_ASYMMETRY, ENVELOPE_ITERATIONS);
 
-        // The floor, from the standing feet of the previous pass's reconstruction.
-        let floor_fit = if outer > 0 && config.floor_contact {
+        // The floor, from the standing feet of the previous pass's reconstruction. Not in the
+        // orthographic mode: its rays are parallel, so a sign moves a foot in depth only, never
+        // up or down, and the floor's cost would only break ties at random.
+        let floor_fit = if outer > 0 && config.floor_contact && !intr.ortho {
             floor::mark_contacts(&mut feet, &rays, &z0, &measured_m, tracks.fps);
             floor::fit_floor(&feet, &joints)
         } else {

@@ -100,6 +100,31 @@ fn the_floor_decides_the_thigh_of_the_last_stride() {
 
 #[test]
 #[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn the_floor_is_left_out_of_orthographic_solves() {
+    // Parallel rays: a sign moves a foot in depth only, so the floor cannot tell the signs
+    // apart; before it was left out, its cost broke ties at random (seed 1: sign 83.5 → 80.0 %).
+    let Some(scene) = common::scene("walk", "full12", None) else {
+        return;
+    };
+    let tracks = common::tracks(&scene, 0.2, 1);
+    let lengths = common::init_lengths(&tracks, &scene.set);
+    let mut cfg = common::config(&scene);
+    cfg.fov_deg = None;
+    let [on, off] = [true, false].map(|floor| {
+        cfg.floor_contact = floor;
+        solve(&tracks, &scene.set, &lengths, &cfg).expect("solve")
+    });
+    let differ = on
+        .signs
+        .iter()
+        .zip(&off.signs)
+        .filter(|(a, b)| a != b)
+        .count();
+    assert_eq!(differ, 0, "{differ} frames' signs differ with the floor on");
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
 fn hop_root_depth_follows_the_thighs() {
     // The hop leans and stretches the torso: with the torso bounding the root depth the root
     // came out ~8 % too near and every limb looked foreshortened (this 2 s scene: depth MAE
