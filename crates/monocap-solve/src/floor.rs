@@ -69,13 +69,14 @@ impl Floor {
     }
 }
 
-/// Marks the frames where each foot stands: still in the image (angular speed times the root
-/// depth `depth[t]`, from the unit-depth `rays`) and no higher than the lowest foot by more
-/// than [`LOWEST_FOOT_TOL_M`]. `measured[t][m]` says whether a marker was seen.
+/// Marks the frames where each foot stands: still in the image (angular speed times its depth
+/// `depth[t][m]`, from the unit-depth `rays`) and no higher than the lowest foot by more than
+/// [`LOWEST_FOOT_TOL_M`] (each foot's height at its own depth: feet half a metre apart in depth
+/// differ by ~10 cm at the root's). `measured[t][m]` says whether a marker was seen.
 pub fn mark_contacts(
     feet: &mut [Foot],
     rays: &[Vec<DVec3>],
-    depth: &[f64],
+    depth: &[Vec<f64>],
     measured: &[Vec<bool>],
     fps: f64,
 ) {
@@ -85,18 +86,18 @@ pub fn mark_contacts(
         let still = |m: usize| {
             hi > lo
                 && (lo..=hi).all(|k| measured[k][m])
-                && (rays[hi][m] - rays[lo][m]).truncate().length() * depth[t] * fps
+                && (rays[hi][m] - rays[lo][m]).truncate().length() * depth[t][m] * fps
                     / (hi - lo) as f64
                     <= STANCE_SPEED_M_S
         };
         let lowest = feet
             .iter()
             .filter(|f| measured[t][f.marker])
-            .map(|f| rays[t][f.marker].y * depth[t])
+            .map(|f| rays[t][f.marker].y * depth[t][f.marker])
             .fold(f64::INFINITY, f64::min);
         for f in feet.iter_mut() {
-            f.contact[t] =
-                still(f.marker) && rays[t][f.marker].y * depth[t] <= lowest + LOWEST_FOOT_TOL_M;
+            f.contact[t] = still(f.marker)
+                && rays[t][f.marker].y * depth[t][f.marker] <= lowest + LOWEST_FOOT_TOL_M;
         }
     }
 }
@@ -234,7 +235,7 @@ mod tests {
                 ]
             })
             .collect();
-        let depth = vec![3.5; n];
+        let depth = vec![vec![3.5; 2]; n];
         let measured = vec![vec![true; 2]; n];
         let mut feet = vec![
             Foot {

@@ -146,6 +146,9 @@ pub fn reduce(motion: &Motion, tolerance_deg: f64, method: KeyMethod) -> KeyedMo
 /// method), then the thesis's insertion loop over all curves at once, because a key another
 /// joint needs can make this joint's slerp stray where its own keys did not (the span on either
 /// side of the new key tilts toward that frame's value). The bound then holds on every curve.
+///
+/// # Panics
+/// With [`KeyMethod::Cubic`]: a shared list of sampled values has no use for fitted tangents.
 pub fn reduce_shared(motion: &Motion, tolerance_deg: f64, method: KeyMethod) -> KeyedMotion {
     assert!(!method.is_cubic(), "shared keys are for slerp methods");
     let own = reduce(motion, tolerance_deg, method);

@@ -268,7 +268,11 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         // orthographic mode: its rays are parallel, so a sign moves a foot in depth only, never
         // up or down, and the floor's cost would only break ties at random.
         let floor_fit = if outer > 0 && config.floor_contact && !intr.ortho {
-            floor::mark_contacts(&mut feet, &rays, &z0, &measured_m, tracks.fps);
+            let depth: Vec<Vec<f64>> = joints
+                .iter()
+                .map(|f| f.iter().map(|p| -p.z).collect())
+                .collect();
+            floor::mark_contacts(&mut feet, &rays, &depth, &measured_m, tracks.fps);
             floor::fit_floor(&feet, &joints)
         } else {
             None

@@ -5,6 +5,8 @@
 //! The default panic hook would still print "thread … panicked at …/re_mp4…" first, which
 //! reads like a crash. A hook installed once (chained to whatever hook was there) stays silent
 //! while the current thread is inside [`catch_quietly`]; every other panic is reported as before.
+//! An application that installs its own hook after the first decode replaces this one, and the
+//! caught panics print again (nothing else changes).
 
 use std::cell::Cell;
 use std::panic::{self, AssertUnwindSafe};
