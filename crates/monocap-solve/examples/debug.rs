@@ -57,8 +57,9 @@ fn main() {
     {
         // Both candidates of limb `lk` from the solved parent, as depth angles.
         let l = &sol.limbs[lk];
-        let f = 0.5 * f64::from(cfg.image_size.1)
-            / (0.5 * cfg.fov_deg.unwrap_or(40.0).to_radians()).tan();
+        let f = cfg.fov_deg.map_or(monocap_solve::ORTHO_FOCAL_PX, |fov| {
+            0.5 * f64::from(cfg.image_size.1) / (0.5 * fov.to_radians()).tan()
+        });
         let (cx, cy) = (
             0.5 * (f64::from(cfg.image_size.0) - 1.0),
             0.5 * (f64::from(cfg.image_size.1) - 1.0),
