@@ -17,6 +17,8 @@ fn main() {
     let from = common::init_frames(&sc);
     for (i, l) in sol.limbs.iter().enumerate() {
         let (mut dmae, mut ok, mut nf, mut cnt) = (0.0, 0, 0, 0);
+        let mut flagged = 0;
+        let mut false_flags = 0;
         let mut dirs = Vec::new();
         let mut tl = 0.0;
         for t in from..sc.truth.len() {
@@ -34,12 +36,17 @@ fn main() {
                 nf += 1;
                 if gd.signum() == sd.signum() {
                     ok += 1;
+                    if sol.confidences[t][i] < monocap_solve::LOW_CONFIDENCE {
+                        false_flags += 1;
+                    }
+                } else if sol.confidences[t][i] < monocap_solve::LOW_CONFIDENCE {
+                    flagged += 1;
                 }
             }
         }
         dirs.sort_by(f64::total_cmp);
         println!(
-            "{i} {:24} len {:.3} true {:.3} ({:+.1} %) depth MAE {:5.1} dir med {:5.1} p90 {:5.1} sign {:3}/{:3}",
+            "{i} {:24} len {:.3} true {:.3} ({:+.1} %) depth MAE {:5.1} dir med {:5.1} p90 {:5.1} sign {:3}/{:3} (wrong and flagged {}, right but flagged {})",
             l.name,
             l.length_m,
             tl / cnt as f64,
@@ -48,7 +55,9 @@ fn main() {
             dirs[dirs.len() / 2],
             dirs[dirs.len() * 9 / 10],
             ok,
-            nf
+            nf,
+            flagged,
+            false_flags
         );
     }
     if let Some(lk) = std::env::var("CAND")
