@@ -47,6 +47,7 @@ fn main() {
     println!("|---|---|---|---|---|---|---|---|---|---|");
     for (set, scene) in [
         ("full12", "walk"),
+        ("full12", "walk2"),
         ("full12", "hop"),
         ("full12", "arms"),
         ("full12", "occlusion"),

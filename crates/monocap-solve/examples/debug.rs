@@ -1,6 +1,7 @@
 //! Per-limb breakdown of the solver's errors on one scene (a development aid):
 //! `cargo run --release -p monocap-solve --example debug -- walk full12 [noise] [seed]`; `LIMB=i` adds
-//! that limb's depth per frame, `CAND=i` both of its candidates from the solved parent.
+//! that limb's depth per frame, `CAND=i` both of its candidates from the solved parent; `NOFLOOR=1`
+//! solves without ground contact.
 #[path = "../tests/common/mod.rs"]
 mod common;
 fn main() {
@@ -12,7 +13,8 @@ fn main() {
     let seed = args.get(4).and_then(|v| v.parse().ok()).unwrap_or(7);
     let tracks = common::tracks(&sc, noise, seed);
     let lengths = common::init_lengths(&tracks, &sc.set);
-    let cfg = common::config(&sc);
+    let mut cfg = common::config(&sc);
+    cfg.floor_contact = std::env::var("NOFLOOR").is_err();
     let sol = monocap_solve::solve(&tracks, &sc.set, &lengths, &cfg).unwrap();
     let from = common::init_frames(&sc);
     for (i, l) in sol.limbs.iter().enumerate() {

@@ -23,7 +23,7 @@ pub const FLOOR_SIGMA_M: f64 = 0.03;
 /// Heights within this (m) of the floor cost nothing: the fitted floor and the root depth err
 /// by a centimetre or two, which must not choose between two nearly level solutions, while a
 /// wrong thigh sign lifts the foot 5 cm or more.
-pub const FLOOR_DEAD_ZONE_M: f64 = 0.01;
+pub const FLOOR_DEAD_ZONE_M: f64 = 0.025;
 /// A standing foot's cost stops growing at this many sigmas (the contact guess may be wrong).
 pub const FLOOR_CAP_SIGMAS: f64 = 3.0;
 /// Weight of one standing foot-frame at one sigma, in the sign solve's cost units (a
@@ -31,6 +31,9 @@ pub const FLOOR_CAP_SIGMAS: f64 = 3.0;
 pub const FLOOR_WEIGHT: f64 = 0.02;
 /// Fewest standing foot-frames for a floor fit.
 const MIN_CONTACTS: usize = 8;
+/// A stance shorter than this many frames is not used for the fit (at 25 fps a walking stance
+/// lasts ~15 frames; one or two still frames are more likely a turning point of a swing).
+const MIN_STANCE_FRAMES: usize = 3;
 
 /// One foot: its marker, the solver limbs from the root down to it, and per frame whether it
 /// stands on the floor.
@@ -106,15 +109,30 @@ pub fn mark_contacts(
 /// the slopes held near level (a ridge term), then twice more without the points farther than
 /// three robust sigmas (or 2 cm) from the median residual. `None` with too few standing frames.
 pub fn fit_floor(feet: &[Foot], joints: &[Vec<DVec3>]) -> Option<Floor> {
+    // One point per stance (a run of standing frames of one foot, at its mean position): a
+    // long stand, such as the init pose, must not outvote the steps that show the floor's
+    // slope, and its frames are not independent anyway.
     let mut pts: Vec<DVec3> = Vec::new();
+    let mut frames = 0;
     for f in feet {
-        for (t, &c) in f.contact.iter().enumerate() {
-            if c {
-                pts.push(joints[t][f.marker]);
+        let mut t = 0;
+        while t < f.contact.len() {
+            if !f.contact[t] {
+                t += 1;
+                continue;
+            }
+            let start = t;
+            while t < f.contact.len() && f.contact[t] {
+                t += 1;
+            }
+            if t - start >= MIN_STANCE_FRAMES {
+                let sum: DVec3 = (start..t).map(|k| joints[k][f.marker]).sum();
+                pts.push(sum / (t - start) as f64);
+                frames += t - start;
             }
         }
     }
-    if pts.len() < MIN_CONTACTS {
+    if frames < MIN_CONTACTS || pts.is_empty() {
         return None;
     }
     let mut keep = vec![true; pts.len()];
@@ -127,7 +145,7 @@ pub fn fit_floor(feet: &[Foot], joints: &[Vec<DVec3>]) -> Option<Floor> {
             .filter(|(_, k)| **k)
             .map(|(p, _)| *p)
             .collect();
-        if used.len() < MIN_CONTACTS {
+        if used.is_empty() {
             break;
         }
         let m = used.len() as f64;
@@ -176,44 +194,77 @@ mod tests {
     use super::*;
 
     #[test]
-    fn floor_fit_ignores_lifted_feet_and_finds_the_pitch() {
-        // A floor tilted by the camera's pitch, standing feet on it, and a quarter of the
-        // contacts lifted 10 cm (wrong signs).
+    fn floor_fit_counts_stances_ignores_lifted_ones_and_finds_the_pitch() {
+        // A floor tilted by the camera's pitch. Two feet: a 100-frame init stand at 3 m that
+        // the reconstruction put 6 cm high, then a walk away from the camera, each stance 6
+        // frames at its own spot, every fourth stance lifted 10 cm (a wrong sign), 3 mm of
+        // noise on every frame.
         let truth = Floor {
             a: -1.2,
             b: 0.1,
             c: 0.0,
         };
-        let mut joints = Vec::new();
-        let mut contact = Vec::new();
-        for t in 0..80 {
-            let z = -3.0 - 0.03 * t as f64;
-            let x = 0.2 * ((t as f64) * 0.3).sin();
-            let lift = if t % 4 == 0 { 0.10 } else { 0.0 };
-            let y = truth.a + truth.b * z + lift + 0.003 * ((t * 7) as f64).sin();
-            joints.push(vec![DVec3::new(x, y, z)]);
-            contact.push(true);
+        let init = 100;
+        let n = init + 12 * 16;
+        let mut joints = vec![vec![DVec3::ZERO; 2]; n];
+        let mut contact = [vec![false; n], vec![false; n]];
+        let mut lifted = Vec::new();
+        for t in 0..n {
+            for (foot, c) in contact.iter_mut().enumerate() {
+                let x = if foot == 0 { 0.1 } else { -0.1 };
+                // Stance k of this foot: frames init + 12k + 6·foot, 6 long; between, it swings.
+                let (z, lift, stands) = if t < init {
+                    (-3.0, 0.06, true)
+                } else {
+                    let k = (t - init) / 12;
+                    let phase = (t - init) % 12;
+                    let start = 6 * foot;
+                    let stands = (start..start + 6).contains(&phase);
+                    let lift = if k % 4 == 1 { 0.10 } else { 0.0 };
+                    if stands && lift > 0.0 {
+                        lifted.push(t);
+                    }
+                    (
+                        -3.0 - 0.25 * k as f64,
+                        if stands { lift } else { 0.15 },
+                        stands,
+                    )
+                };
+                let y = truth.a + truth.b * z + lift + 0.003 * ((t * 7 + foot) as f64).sin();
+                joints[t][foot] = DVec3::new(x, y, z);
+                c[t] = stands;
+            }
         }
-        let feet = [Foot {
-            marker: 0,
-            chain: vec![],
-            contact,
-        }];
+        let feet: Vec<Foot> = contact
+            .into_iter()
+            .enumerate()
+            .map(|(marker, contact)| Foot {
+                marker,
+                chain: vec![],
+                contact,
+            })
+            .collect();
         let f = fit_floor(&feet, &joints).expect("enough contacts");
-        // The ridge that keeps a narrow stance level shrinks this pitch by ~10 %; the lifted
-        // quarter, if kept, would raise the floor 2.5 cm.
-        assert!((f.b - truth.b).abs() < 0.015, "{f:?}");
-        for t in [1usize, 41, 79] {
-            assert!(f.height(joints[t][0]).abs() < 0.015, "{f:?}");
+        // Per frame, the init stand's 200 foot-frames would outvote the 190 of the steps and
+        // put the floor near its height; per stance it is two points among 34, and the steps
+        // set the floor (the pitch shrunk ~5 % by the ridge).
+        assert!((f.b - truth.b).abs() < 0.01, "{f:?}");
+        for t in init..n {
+            for foot in 0..2 {
+                if !lifted.contains(&t) && feet[foot].contact[t] {
+                    assert!(f.height(joints[t][foot]).abs() < 0.015, "t{t} {f:?}");
+                }
+            }
         }
-        // Mid-take, where the slope does not matter, the floor is within the 3 mm noise.
-        assert!(f.height(joints[41][0]).abs() < 0.006, "{f:?}");
-        // Too few contacts: no floor.
-        let few = [Foot {
-            marker: 0,
-            chain: vec![],
-            contact: (0..80).map(|t| t < 3).collect(),
-        }];
+        assert!((f.height(joints[10][0]) - 0.06).abs() < 0.015, "{f:?}");
+        // Too few standing frames, or only stances of one or two frames: no floor.
+        let few: Vec<Foot> = (0..2)
+            .map(|marker| Foot {
+                marker,
+                chain: vec![],
+                contact: (0..n).map(|t| t % 3 == 0).collect(),
+            })
+            .collect();
         assert!(fit_floor(&few, &joints).is_none());
     }
 

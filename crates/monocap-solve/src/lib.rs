@@ -47,7 +47,8 @@
 //!    shoulder extension, elbow, torso twist, trunk lean-back limit (camera about level),
 //!    hip and shoulder lines square to the knees'
 //!    forward direction, every limb in the plane while the actor holds the init T-pose) and
-//!    ground contact ([`floor`]: a still, lowest foot stands on one floor plane), with
+//!    ground contact ([`floor`]: a still, lowest foot stands on one floor plane; where the feet
+//!    show steps, each arm swings against its own leg), with
 //!    a sign change only where the two solutions nearly meet; groups are solved in turn
 //!    (coordinate descent, two rounds).
 //! 6. Exact reconstruction with the chosen signs; steps 3–6 run three times.
@@ -163,9 +164,9 @@ pub struct SolveConfig {
     /// root (removes the noise bias near the image plane); `None` = off.
     pub depth_cutoff_hz: Option<f64>,
     /// Ground contact: a foot standing still as the lowest foot is on the floor, one plane for
-    /// the whole take ([`floor`]). Off for takes without a floor under the feet (sitting on a
-    /// stool, a trampoline, the feet out of shot). Perspective only: ignored when `fov_deg` is
-    /// `None`.
+    /// the whole take ([`floor`]); where the feet show steps, each upper arm swings against
+    /// its own thigh. Off for takes without a floor under the feet (sitting on a stool, a
+    /// trampoline, the feet out of shot). Perspective only: ignored when `fov_deg` is `None`.
     pub floor_contact: bool,
 }
 

@@ -283,6 +283,7 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
             feet: &feet,
             root: &root_est,
             len: &len_m,
+            fps: tracks.fps,
         });
 
         // 2. Candidates per limb-frame: near (+) and far (−) child positions.
@@ -778,6 +779,20 @@ fn solve_signs(
                 accel[j][t][idx] = d.length_squared();
             }
         }
+        if let Some(g) = ground {
+            add_counter_swing(
+                &mut accel[j],
+                i,
+                group,
+                cand,
+                current,
+                index,
+                limbs,
+                set,
+                active,
+                g,
+            );
+        }
         let l = &limbs[i];
         for t in 0..n.saturating_sub(1) {
             // The two solutions meet where the limb crosses the plane perpendicular to the
@@ -828,6 +843,79 @@ fn solve_signs(
     signs::solve_group_with(&gl, &unary, margins)
 }
 
+/// Counter-swing: in a walk each arm swings against its own leg, so an upper arm moving
+/// forward while its own thigh moves forward (or both back) costs this much per unit product of
+/// their forward speeds (per frame, as the sine of the swing): an arm and a thigh each swinging
+/// 3°/frame the same way cost ~0.003 a frame, a kink of a few degrees.
+pub const COUNTER_SWING_WEIGHT: f64 = 0.3;
+/// Walking, for the counter-swing: the two thighs swing in opposite directions at least this
+/// fast (product of their forward speeds, e.g. 1.3°/frame each)…
+pub const STRIDE_SPEED_PRODUCT: f64 = 0.0005;
+/// … and within this many seconds either side each foot stood while the other did not (a
+/// two-footed jump lands both feet together, standing has no steps).
+pub const STEP_WINDOW_S: f64 = 0.5;
+
+/// Adds the counter-swing term to upper arm `i`'s acceleration table `accel` (per frame, per
+/// choice of its signs at t − 1, t, t + 1), where the group does not hold the thighs and their
+/// signs are decided (`current`), in the frames where the feet of `ground` show a walk.
+#[allow(clippy::too_many_arguments)]
+fn add_counter_swing(
+    accel: &mut [[f64; 8]],
+    i: usize,
+    group: &[usize],
+    cand: &[Vec<[DVec3; 2]>],
+    current: &[Vec<usize>],
+    index: &BodyIndex,
+    limbs: &[SolverLimb],
+    set: &MarkerSet,
+    active: &[bool],
+    ground: &Ground<'_>,
+) {
+    let Role::UpperArm { left } = limbs[i].role else {
+        return;
+    };
+    let side = if left { 0 } else { 1 };
+    let decided = |l: Option<usize>| l.filter(|&l| active[l] && !group.contains(&l));
+    let (Some(own), Some(other)) = (decided(index.thigh[side]), decided(index.thigh[1 - side]))
+    else {
+        return;
+    };
+    let [a, b] = match ground.feet {
+        [a, b] => [&a.contact, &b.contact],
+        _ => return,
+    };
+    let n = cand.len();
+    let window = (STEP_WINDOW_S * ground.fps).round() as usize;
+    let mut dirs = vec![DVec3::ZERO; limbs.len()];
+    for t in 1..n.saturating_sub(1) {
+        let (lo, hi) = (t.saturating_sub(window), (t + window).min(n - 1));
+        let steps = (lo..=hi).any(|k| a[k] && !b[k]) && (lo..=hi).any(|k| b[k] && !a[k]);
+        if !steps {
+            continue;
+        }
+        for (q, d) in dirs.iter_mut().enumerate() {
+            *d = cand[t][q][current[t][q]];
+        }
+        let Some(frame) = index.frame(&dirs, limbs, set) else {
+            continue;
+        };
+        let speed = |q: usize, before: usize, after: usize| {
+            frame
+                .forward
+                .dot(cand[t + 1][q][after] - cand[t - 1][q][before])
+        };
+        let own_speed = speed(own, current[t - 1][own], current[t + 1][own]);
+        let other_speed = speed(other, current[t - 1][other], current[t + 1][other]);
+        if own_speed * other_speed > -STRIDE_SPEED_PRODUCT {
+            continue;
+        }
+        for (idx, cost) in accel[t].iter_mut().enumerate() {
+            let (before, after) = ((idx >> 2) & 1, idx & 1);
+            *cost += COUNTER_SWING_WEIGHT * (speed(i, before, after) * own_speed).max(0.0);
+        }
+    }
+}
+
 /// The ground-contact term of the sign solve: the floor, the feet, and what places a foot for
 /// a choice of limb directions (the root's estimate and the limb lengths).
 struct Ground<'a> {
@@ -835,6 +923,7 @@ struct Ground<'a> {
     feet: &'a [Foot],
     root: &'a [DVec3],
     len: &'a [f64],
+    fps: f64,
 }
 
 impl Ground<'_> {

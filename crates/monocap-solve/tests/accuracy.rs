@@ -64,14 +64,28 @@ fn walk_full12_against_ground_truth() {
 
 #[test]
 #[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
-fn the_floor_decides_the_thigh_of_the_last_stride() {
-    // The whole walk ends in a stride with the left thigh 17° back, held still near the image
-    // plane: foreshortening and smoothness cannot tell its sign, the floor can (the wrong sign
-    // lifts the left foot ~6 cm). Measured over these seeds: sign 85.7–89.7 % off, 91.6–93.1 %
-    // on; depth MAE 6.2–8.6° off, 4.8–6.3° on.
+fn the_feet_decide_the_last_stride_and_the_arm_swing() {
+    // Ground contact, two effects on the whole walk:
+    // - it ends in a stride with the left thigh 17° back, held still near the image plane:
+    //   foreshortening and smoothness cannot tell its sign, the floor can (the wrong sign lifts
+    //   the left foot ~6 cm);
+    // - the steps it sees switch on the counter-swing (an arm swings against its own leg),
+    //   which puts the right upper arm on its side (3 / 11 / 12 / 12 wrong frames off, 3 / 0 /
+    //   0 / 0 on).
+    // Measured over these seeds: sign 85.7–89.7 % off, 92.4–95.8 % on.
     let Some(scene) = common::scene("walk", "full12", None) else {
         return;
     };
+    let arm = scene
+        .set
+        .limbs
+        .iter()
+        .position(|l| {
+            scene.set.markers[l.parent].name == "r_shoulder"
+                && scene.set.markers[l.child].name == "r_elbow"
+        })
+        .expect("right upper arm");
+    let from = common::init_frames(&scene);
     let mut on_signs = Vec::new();
     for seed in [1, 2, 3, 7] {
         let tracks = common::tracks(&scene, 0.2, seed);
@@ -80,10 +94,15 @@ fn the_floor_decides_the_thigh_of_the_last_stride() {
         let mut m = [true, false].map(|floor| {
             cfg.floor_contact = floor;
             let sol = solve(&tracks, &scene.set, &lengths, &cfg).expect("solve");
-            common::evaluate(&scene, &sol, common::init_frames(&scene))
+            (
+                common::evaluate(&scene, &sol, from),
+                wrong_signs(&scene, &sol, arm, from),
+            )
         });
-        let [on, off] = std::mem::take(&mut m);
-        eprintln!("seed {seed}: floor on {on:?}\n        floor off {off:?}");
+        let [(on, arm_on), (off, arm_off)] = std::mem::take(&mut m);
+        eprintln!(
+            "seed {seed}: on {on:?}, right upper arm wrong {arm_on}\n        off {off:?}, {arm_off}"
+        );
         assert!(
             on.sign_ok > off.sign_ok + 0.02,
             "seed {seed}: {on:?} vs {off:?}"
@@ -92,10 +111,33 @@ fn the_floor_decides_the_thigh_of_the_last_stride() {
             on.depth_mae < off.depth_mae,
             "seed {seed}: {on:?} vs {off:?}"
         );
+        assert!(
+            arm_on <= 3,
+            "seed {seed}: right upper arm wrong in {arm_on} frames"
+        );
         on_signs.push(on.sign_ok);
     }
     let mean = on_signs.iter().sum::<f64>() / on_signs.len() as f64;
-    assert!(mean >= 0.90, "mean sign with the floor {mean}");
+    assert!(mean >= 0.92, "mean sign with the floor {mean}");
+}
+
+/// Frames from `from` on where marker-set limb `limb` has |true depth angle| > 15° and the
+/// solution's depth sign differs.
+fn wrong_signs(
+    scene: &common::Scene,
+    sol: &monocap_solve::Solution,
+    limb: usize,
+    from: usize,
+) -> usize {
+    let n = scene.set.limbs.len();
+    (from..scene.truth.len())
+        .filter(|&t| {
+            let l = &scene.set.limbs[limb];
+            let truth = scene.truth[t][l.child].cam - scene.truth[t][l.parent].cam;
+            let d = monocap_core::angles::depth_deg(truth);
+            d.abs() > 15.0 && d.signum() != sol.angles[t * n + limb].depth_deg.signum()
+        })
+        .count()
 }
 
 #[test]

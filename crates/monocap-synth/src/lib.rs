@@ -47,7 +47,11 @@ pub enum SynthError {
     #[error("motion: {0}")]
     Motion(String),
     /// A scene name that does not exist.
-    #[error("unknown scene {0:?}; scenes are {list}", list = scenes::NAMES.join(", "))]
+    #[error(
+        "unknown scene {0:?}; scenes are {list}, {held_out}",
+        list = scenes::NAMES.join(", "),
+        held_out = scenes::HELD_OUT.join(", ")
+    )]
     UnknownScene(String),
     /// Reading a motion file failed.
     #[error("{0}")]

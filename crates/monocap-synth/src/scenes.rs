@@ -21,6 +21,10 @@ pub const NAMES: [&str; 9] = [
     "noise_blur",
 ];
 
+/// Scenes outside the suite above: `walk2`, a second walk kept for checking solver changes on
+/// a clip they were not tuned on.
+pub const HELD_OUT: [&str; 1] = ["walk2"];
+
 /// A scene: the motion to render and how.
 #[derive(Clone, Debug)]
 pub struct Scene {
@@ -34,6 +38,10 @@ pub struct Scene {
 
 /// The CMU walk: subject 131, "start, walk, stop".
 pub const WALK_FILE: &str = "cmu_131_01.bvh";
+/// A second CMU walk, slower and styled (subject 131, "start, walk, stop", take 2): held out
+/// from the nine-scene suite, for checking that a solver change that helps `walk` is not
+/// tuned to one clip.
+pub const WALK2_FILE: &str = "cmu_131_02.bvh";
 /// The CMU hop: subject 1, "playground, forward jumps, turn around".
 pub const HOP_FILE: &str = "cmu_01_01.bvh";
 
@@ -50,6 +58,15 @@ pub fn scene(name: &str, markers: &str, bvh_dir: &Path) -> Result<Scene, SynthEr
     };
     let (motion, config) = match name {
         "walk" => (read(WALK_FILE)?, walk_config(base)),
+        "walk2" => (
+            read(WALK2_FILE)?,
+            SceneConfig {
+                // Its walking stretch (the actor starts at 2.5 s and stops at 9.5 s).
+                start_s: 4.0,
+                duration_s: Some(3.0),
+                ..base
+            },
+        ),
         "hop" => (
             read(HOP_FILE)?,
             SceneConfig {
