@@ -23,7 +23,7 @@ pub const FLOOR_SIGMA_M: f64 = 0.03;
 /// Heights within this (m) of the floor cost nothing: the fitted floor and the root depth err
 /// by a centimetre or two, which must not choose between two nearly level solutions, while a
 /// wrong thigh sign lifts the foot 5 cm or more.
-pub const FLOOR_DEAD_ZONE_M: f64 = 0.025;
+pub const FLOOR_DEAD_ZONE_M: f64 = 0.01;
 /// A standing foot's cost stops growing at this many sigmas (the contact guess may be wrong).
 pub const FLOOR_CAP_SIGMAS: f64 = 3.0;
 /// Weight of one standing foot-frame at one sigma, in the sign solve's cost units (a
