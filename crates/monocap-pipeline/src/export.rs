@@ -57,9 +57,8 @@ pub fn solve_and_export(
     };
     let mut section = key_section(&keyed_glb, &solution.motion, tol);
     section["file"] = json!("take.glb");
-    // take.x has one key list for every joint: the union, refined until every curve holds.
-    let keyed_x = monocap_solve::reduce_shared(&solution.motion, tol, X_KEY_METHOD);
-    let mut x_section = key_section(&keyed_x, &solution.motion, tol);
+    // take.x: every joint's Animation its own keys, the root translation its own.
+    let mut x_section = key_section(&keyed, &solution.motion, tol);
     x_section["file"] = json!("take.x");
     section["x"] = x_section;
     report.stages.insert("keys".into(), section);
@@ -75,13 +74,13 @@ pub fn solve_and_export(
         .map_err(|e| io("joints.csv", &e))?;
     monocap_bvh::write_to(&take.path("take.bvh"), &solution.motion)
         .map_err(|e| io("take.bvh", &e))?;
-    let x_frames = keyed_x.root_frames.clone();
     let name = take_name(config);
     let x = monocap_xfile::write_take(
         &solution.motion,
         &name,
         &monocap_xfile::TakeOptions {
-            key_frames: Some(x_frames.clone()),
+            joint_key_frames: Some(keyed.joints.iter().map(|j| j.frames.clone()).collect()),
+            position_key_frames: Some(keyed.root_frames.clone()),
             ..monocap_xfile::TakeOptions::default()
         },
     )
@@ -112,6 +111,10 @@ pub fn solve_and_export(
     if let Some(ch) = &config.character {
         let character = monocap_xfile::XFile::read(ch).map_err(input)?;
         let map = monocap_xfile::JointMap::default_for(&solution.motion, &character);
+        // A character bone can combine several take joints, so it gets the one list that
+        // holds every take curve within the bound.
+        let x_frames =
+            monocap_solve::reduce_shared(&solution.motion, tol, X_KEY_METHOD).root_frames;
         let applied = monocap_xfile::apply_with(
             &character,
             &solution.motion,

@@ -141,9 +141,9 @@ pub fn reduce(motion: &Motion, tolerance_deg: f64, method: KeyMethod) -> KeyedMo
     }
 }
 
-/// One key list shared by every joint and the root translation, for formats with a single
-/// list per file (DirectX .x): the union of each curve's own keys from [`reduce`] (a slerp
-/// method), then the thesis's insertion loop over all curves at once, because a key another
+/// One key list shared by every joint and the root translation, for outputs whose curves mix
+/// several joints (character.x: a bone the joint map drives from a chain of take joints): the
+/// union of each curve's own keys from [`reduce`] (a slerp method), then the thesis's insertion loop over all curves at once, because a key another
 /// joint needs can make this joint's slerp stray where its own keys did not (the span on either
 /// side of the new key tilts toward that frame's value). The bound then holds on every curve.
 ///

@@ -30,6 +30,14 @@ pub struct TakeOptions {
     /// Frame indices to write keys at (ascending); None writes every frame. The key-reduction
     /// stage supplies its list here.
     pub key_frames: Option<Vec<usize>>,
+    /// Per skeleton joint, the frames of its own rotation keys (same rules as `key_frames`);
+    /// when given, it replaces `key_frames` for the rotations. .x gives every Animation its own
+    /// AnimationKey, so each joint keeps only what its curve needs (a list shared by all
+    /// joints keeps ~97 % of the frames on real motion, as some joint needs nearly every one).
+    pub joint_key_frames: Option<Vec<Vec<usize>>>,
+    /// With `joint_key_frames`: the frames of the animated positions (the root translation);
+    /// None keys them at `key_frames`.
+    pub position_key_frames: Option<Vec<usize>>,
     /// Write the octahedron mesh (skinned to the frames) so viewers show the figure.
     pub mesh: bool,
     /// Octahedron half-width as a fraction of the bone length.
@@ -43,6 +51,8 @@ impl Default for TakeOptions {
     fn default() -> Self {
         TakeOptions {
             key_frames: None,
+            joint_key_frames: None,
+            position_key_frames: None,
             mesh: true,
             bone_width: DEFAULT_BONE_WIDTH,
         }
@@ -223,6 +233,30 @@ pub fn take_tree(motion: &Motion, name: &str, options: &TakeOptions) -> Result<X
         return Err(XError::Apply("the motion has no frames".into()));
     }
     let key_frames = checked_key_frames(options.key_frames.as_deref(), n_frames)?;
+    let joint_keys: Vec<Vec<usize>> = match &options.joint_key_frames {
+        Some(per) => {
+            if per.len() != sk.len() {
+                return Err(XError::Apply(format!(
+                    "{} joint key lists for a skeleton of {} joints",
+                    per.len(),
+                    sk.len()
+                )));
+            }
+            per.iter()
+                .zip(sk.joints())
+                .map(|(k, j)| {
+                    checked_key_frames(Some(k), n_frames)
+                        .map_err(|e| XError::Apply(format!("joint {}: {e}", j.name)))
+                })
+                .collect::<Result<_, _>>()?
+        }
+        None => vec![key_frames.clone(); sk.len()],
+    };
+    let position_keys = match &options.position_key_frames {
+        Some(k) => checked_key_frames(Some(k), n_frames)
+            .map_err(|e| XError::Apply(format!("position keys: {e}")))?,
+        None => key_frames.clone(),
+    };
     let (ticks, per_frame) = ticks_for_fps(motion.fps());
 
     // Unique identifiers for the frames.
@@ -284,6 +318,7 @@ pub fn take_tree(motion: &Motion, name: &str, options: &TakeOptions) -> Result<X
 
     let mut set = DataObject::new("AnimationSet", Some(&identifier(name)));
     for (j, joint) in sk.joints().iter().enumerate() {
+        let key_frames = &joint_keys[j];
         let mut rots: Vec<DQuat> = key_frames
             .iter()
             .map(|&f| mirror_rotation(motion.frames[f].rotations[j]))
@@ -296,7 +331,7 @@ pub fn take_tree(motion: &Motion, name: &str, options: &TakeOptions) -> Result<X
             .collect();
         let animated_position = joint.parent.is_none() || joint.has_position();
         let pos_frames: &[usize] = if animated_position {
-            &key_frames
+            &position_keys
         } else {
             &key_frames[..1]
         };

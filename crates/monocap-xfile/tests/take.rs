@@ -306,3 +306,82 @@ fn assimp_sees_outward_faces() {
         "signed volume {volume}, expected {expected}"
     );
 }
+
+#[test]
+fn each_joint_gets_its_own_key_list() {
+    // .x gives every Animation its own AnimationKey: joint j is keyed at {0, 3 + j mod 5, 39},
+    // the root's position at {0, 20, 39}; assimp reads each channel with its own times.
+    let Some(m) = cmu(40) else { return };
+    let n = m.skeleton.len();
+    let lists: Vec<Vec<usize>> = (0..n).map(|j| vec![0, 3 + j % 5, 39]).collect();
+    let opts = TakeOptions {
+        joint_key_frames: Some(lists.clone()),
+        position_key_frames: Some(vec![0, 20, 39]),
+        ..Default::default()
+    };
+    let text = write_take(&m, "k", &opts).unwrap();
+    let x = XFile::parse(text.as_bytes(), "k.x").unwrap();
+    let sets = x.animation_sets().unwrap();
+    assert_eq!(sets[0].animations.len(), n);
+    let times = |a: &monocap_xfile::AnimationInfo, kind: KeyKind| {
+        a.keys
+            .iter()
+            .find(|k| k.kind == kind)
+            .unwrap()
+            .keys
+            .iter()
+            .map(|k| k.time as usize)
+            .collect::<Vec<_>>()
+    };
+    for (j, a) in sets[0].animations.iter().enumerate() {
+        assert_eq!(times(a, KeyKind::Rotation), lists[j], "joint {j}");
+        let pos = if j == 0 { vec![0, 20, 39] } else { vec![0] };
+        assert_eq!(times(a, KeyKind::Position), pos, "joint {j}");
+        // The keyed values are the motion's at those frames.
+        let rot = a.keys.iter().find(|k| k.kind == KeyKind::Rotation).unwrap();
+        for (k, &f) in rot.keys.iter().zip(&lists[j]) {
+            let q = rotation_from_key_values(&k.values).unwrap();
+            assert!(
+                same_rotation(q, mirror_rotation(m.frames[f].rotations[j])),
+                "joint {j} frame {f}"
+            );
+        }
+    }
+    // Bad lists are refused with the joint's name.
+    let short = TakeOptions {
+        joint_key_frames: Some(lists[..n - 1].to_vec()),
+        ..Default::default()
+    };
+    let e = write_take(&m, "k", &short).unwrap_err().to_string();
+    assert!(e.contains("joint key lists"), "{e}");
+    let mut bad = lists.clone();
+    bad[2] = vec![0, 40];
+    let e = write_take(
+        &m,
+        "k",
+        &TakeOptions {
+            joint_key_frames: Some(bad),
+            ..Default::default()
+        },
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains(&m.skeleton.joint(2).name) && e.contains("key frame 40"),
+        "{e}"
+    );
+    if !monocap_testkit::have_tool("assimp", "version") {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("k.x");
+    std::fs::write(&path, &text).unwrap();
+    let dump = assimp::dump(&path);
+    let anim = &dump.animations[0];
+    assert_eq!(anim.duration, 39.0);
+    for (j, joint) in m.skeleton.joints().iter().enumerate() {
+        let ch = &anim.channels[&joint.name];
+        let t: Vec<usize> = ch.rotations.iter().map(|(t, _)| *t as usize).collect();
+        assert_eq!(t, lists[j], "assimp, joint {}", joint.name);
+    }
+}
