@@ -51,7 +51,9 @@
 //!    show steps, each arm swings against its own leg), with
 //!    a sign change only where the two solutions nearly meet; groups are solved in turn
 //!    (coordinate descent, two rounds).
-//! 6. Exact reconstruction with the chosen signs; steps 3–6 run three times.
+//! 6. Exact reconstruction with the chosen signs (from the second pass on, the shoulders'
+//!    centre at the hips' depth unless the spine clearly leans: the torso is not rigid, so its
+//!    foreshortening near the image plane says nothing); steps 3–6 run three times.
 //! 7. Confidence per limb-frame from the sign margin (min-marginal), clamping and the tracks'
 //!    states; low-confidence runs are listed for [`Solution::flip`].
 //! 8. Skeleton (CMU joint names, [`rig`]) and local rotations: minimal swing from the rest

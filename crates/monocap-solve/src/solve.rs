@@ -217,6 +217,7 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         DepthBound::Midpoint
     };
     let mut feet = find_feet(&limbs, root, n);
+    let torso = find_torso(set);
     let measured_m: Vec<Vec<bool>> = states
         .iter()
         .map(|f| f.iter().map(|s| s.is_measured()).collect())
@@ -380,6 +381,14 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                     sols[t].1
                 };
                 clamp[t][i] = sols[t].2;
+            }
+            if outer > 0
+                && let Some(tr) = &torso
+                && let Some(k) = tr.shoulders.iter().position(|&sh| sh == l.child)
+                && matches!(l.role, Role::Torso { .. })
+                && tr.hips.iter().all(|&h| placed[h])
+            {
+                place_upright_shoulder(&mut p, tr, k, &rays, &joints, &signs_bits, i, init);
             }
             placed[l.child] = true;
         }
@@ -841,6 +850,77 @@ fn solve_signs(
         })
         .collect();
     signs::solve_group_with(&gl, &unary, margins)
+}
+
+/// The spine (hip centre to shoulder centre) counts as upright while its squared depth
+/// fraction (sin² of its tilt out of the plane, from its foreshortening against the init pose)
+/// is below this (18°): the torso is not rigid (the hip-to-shoulder distance varies ±2–5 %
+/// in the CMU takes, which alone reads as 0–18°), so below it the foreshortening says nothing,
+/// and above it only the excess is the lean.
+pub const SPINE_UPRIGHT_Q: f64 = 0.1;
+
+/// The markers of an upright-torso placement: the two hips (their centre) and the two
+/// shoulders (left, right).
+struct Torso {
+    hips: Vec<usize>,
+    shoulders: [usize; 2],
+}
+
+fn find_torso(set: &MarkerSet) -> Option<Torso> {
+    // Both hips: their centre's depth comes from the thighs' bound. With one `hip` marker
+    // (upper7) the root depth comes from the torso itself, and placing the shoulders at it
+    // measured worse (upper7 MPJPE 102 → 112 mm, 128 → 133 mm).
+    let hips = vec![set.find("l_hip")?, set.find("r_hip")?];
+    Some(Torso {
+        hips,
+        shoulders: [set.find("l_shoulder")?, set.find("r_shoulder")?],
+    })
+}
+
+/// Places shoulder `k` of `torso` (reached by torso limb `limb`) so that the shoulders' centre
+/// is at the hip centre's depth, less the spine's lean when its foreshortening shows one (side
+/// from the limb's chosen sign), with the shoulders' depth difference (the twist) of the
+/// previous pass `joints`. A hip-to-shoulder limb of fixed length put the shoulders 5–10 cm off
+/// in depth; this halved the walks' shoulder error (MPJPE 57 → 51 mm, see BENCHMARKS.md).
+#[allow(clippy::too_many_arguments)]
+fn place_upright_shoulder(
+    p: &mut [Vec<DVec3>],
+    torso: &Torso,
+    k: usize,
+    rays: &[Vec<DVec3>],
+    joints: &[Vec<DVec3>],
+    signs_bits: &[Vec<usize>],
+    limb: usize,
+    init: usize,
+) {
+    let mean = |v: &[usize], f: &dyn Fn(usize) -> DVec3| {
+        v.iter().map(|&m| f(m)).sum::<DVec3>() / v.len() as f64
+    };
+    let [sh, other] = [torso.shoulders[k], torso.shoulders[1 - k]];
+    // In-plane length (m) of the spine at the hip centre's depth `d`.
+    let spine = |t: usize, d: f64| {
+        let hip = mean(&torso.hips, &|m| rays[t][m]);
+        let shoulders = mean(&torso.shoulders, &|m| rays[t][m]);
+        ((shoulders - hip) * d).truncate().length()
+    };
+    let centre: Vec<f64> = (0..p.len())
+        .map(|t| mean(&torso.hips, &|m| p[t][m]).z.abs())
+        .collect();
+    let rest = spine(init, centre[init]);
+    if rest <= 0.0 {
+        return;
+    }
+    for t in 0..p.len() {
+        let q = 1.0 - (spine(t, centre[t]) / rest).powi(2);
+        let toward = if signs_bits[t][limb] == 0 { 1.0 } else { -1.0 };
+        let lean = if q > SPINE_UPRIGHT_Q {
+            toward * rest * (q - SPINE_UPRIGHT_Q).sqrt()
+        } else {
+            0.0
+        };
+        let twist = joints[t][sh].z - joints[t][other].z; // depth(other) − depth(sh)
+        p[t][sh] = rays[t][sh] * (centre[t] - lean - 0.5 * twist);
+    }
 }
 
 /// Counter-swing: in a walk each arm swings against its own leg, so an upper arm moving
