@@ -88,83 +88,45 @@ fn main() {
         };
         let m = common::evaluate(&sc, &sol, common::init_frames(&sc));
         println!(
-            "| {set} | {scene} | {} | {:.2} | {:.2} | {:.1} % of {} | {:.2} | {:.2} | {:.1} | {} ({:.1} ms) |",
+            "| {set} | {scene} | {} | {} | {} ({:.1} ms) |",
             tracks.frames.len(),
-            m.in_plane_mae,
-            m.depth_mae,
-            100.0 * m.sign_ok,
-            m.sign_frames,
-            m.dir_median,
-            m.dir_p90,
-            m.mpjpe_mm,
+            m.cells(),
             sol.low_confidence_runs.len(),
             1000.0 * el
         );
         if set == "full12" && scene == "walk" {
             // Key frames on the true CMU walk at 25 fps (the renderer's pose per frame).
-            let r = &sc.renderer;
-            let fps = r.config().fps;
-            let truth = monocap_core::Motion {
-                skeleton: r.skeleton().clone(),
-                frame_time: 1.0 / fps,
-                frames: (0..r.frame_count())
-                    .map(|i| r.pose_at(i as f64 / fps))
-                    .collect(),
+            let truth = common::true_motion(&sc);
+            let big = |j: &str| {
+                [
+                    "LeftHip",
+                    "LeftKnee",
+                    "LeftShoulder",
+                    "LeftElbow",
+                    "RightHip",
+                    "RightKnee",
+                    "RightShoulder",
+                    "RightElbow",
+                    "Hips",
+                ]
+                .contains(&j)
+            };
+            let moving = |j: &str| {
+                j != "Head" && !j.ends_with("Foot") && !j.ends_with("Hand") && j != "Neck"
             };
             for method in [KeyMethod::Thesis, KeyMethod::Split, KeyMethod::Cubic] {
                 let k = monocap_solve::reduce(&truth, 0.5, method);
-                let st = k.stats(&truth);
-                let line: Vec<String> = st
-                    .iter()
-                    .filter(|s| {
-                        [
-                            "LeftHip",
-                            "LeftKnee",
-                            "LeftShoulder",
-                            "LeftElbow",
-                            "RightHip",
-                            "RightKnee",
-                            "RightShoulder",
-                            "RightElbow",
-                            "Hips",
-                        ]
-                        .contains(&s.joint.as_str())
-                    })
-                    .map(|s| {
-                        format!(
-                            "{} {:.0}% (max {:.2}°, mean {:.3}°)",
-                            s.joint,
-                            100.0 * s.keys as f64 / s.frames as f64,
-                            s.max_error_deg,
-                            s.mean_error_deg
-                        )
-                    })
-                    .collect();
-                eprintln!("true-walk keys {method:?}: {}", line.join("; "));
+                eprintln!(
+                    "true-walk keys {method:?}: {}",
+                    common::key_line(&k, &truth, big)
+                );
             }
             for method in [KeyMethod::Thesis, KeyMethod::Split, KeyMethod::Cubic] {
                 let k = monocap_solve::reduce(&sol.motion, 0.5, method);
-                let st = k.stats(&sol.motion);
-                let frames = tracks.frames.len();
-                let line: Vec<String> = st
-                    .iter()
-                    .filter(|s| {
-                        s.joint != "Head"
-                            && !s.joint.ends_with("Foot")
-                            && !s.joint.ends_with("Hand")
-                            && s.joint != "Neck"
-                    })
-                    .map(|s| {
-                        format!(
-                            "{} {:.0}% (max {:.2}°, mean {:.3}°)",
-                            s.joint,
-                            100.0 * s.keys as f64 / frames as f64,
-                            s.max_error_deg,
-                            s.mean_error_deg
-                        )
-                    })
-                    .collect();
-                eprintln!("solved-walk keys {method:?}: {}", line.join("; "));
+                eprintln!(
+                    "solved-walk keys {method:?}: {}",
+                    common::key_line(&k, &sol.motion, moving)
+                );
             }
         }
     }

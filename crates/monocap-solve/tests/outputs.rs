@@ -127,23 +127,6 @@ fn skeleton_takes_the_cmu_rig_map_and_survives_bvh_and_the_renderer() {
     assert!(f.truth.markers.iter().filter(|k| k.visible > 0.5).count() >= 8);
 }
 
-/// Keys per joint as a percentage of the frames, with the max and mean error, one line.
-fn key_line(k: &keys::KeyedMotion, original: &monocap_core::Motion) -> String {
-    k.stats(original)
-        .iter()
-        .map(|s| {
-            format!(
-                "{} {:.0}% (max {:.2}°, mean {:.3}°)",
-                s.joint,
-                100.0 * s.keys as f64 / s.frames as f64,
-                s.max_error_deg,
-                s.mean_error_deg
-            )
-        })
-        .collect::<Vec<_>>()
-        .join("; ")
-}
-
 /// Asserts the bound at every frame by resampling (rotations within `tol_deg`, the root
 /// translation within the translation tolerance), and the key lists' shape.
 fn assert_bound(k: &keys::KeyedMotion, m: &monocap_core::Motion, tol_deg: f64, what: &str) {
@@ -188,7 +171,10 @@ fn key_frames_hold_the_bound_at_every_frame() {
         .map(|method| {
             let k = keys::reduce(m, 0.5, method);
             assert_bound(&k, m, 0.5, &format!("solved walk {method:?}"));
-            eprintln!("solved-walk keys {method:?}: {}", key_line(&k, m));
+            eprintln!(
+                "solved-walk keys {method:?}: {}",
+                common::key_line(&k, m, |_| true)
+            );
             k
         })
         .collect();
@@ -230,22 +216,16 @@ fn key_frames_on_the_true_walk_keep_few_frames() {
     let Some(scene) = common::scene("walk", "full12", Some(3.0)) else {
         return;
     };
-    let r = &scene.renderer;
-    let fps = r.config().fps;
-    let frames: Vec<_> = (0..r.frame_count())
-        .map(|i| r.pose_at(i as f64 / fps))
-        .collect();
-    let motion = monocap_core::Motion {
-        skeleton: r.skeleton().clone(),
-        frame_time: 1.0 / fps,
-        frames,
-    };
+    let motion = common::true_motion(&scene);
     let reduced: Vec<_> = [KeyMethod::Thesis, KeyMethod::Split, KeyMethod::Cubic]
         .into_iter()
         .map(|method| {
             let k = keys::reduce(&motion, 0.5, method);
             assert_bound(&k, &motion, 0.5, &format!("true walk {method:?}"));
-            eprintln!("true-walk keys {method:?}: {}", key_line(&k, &motion));
+            eprintln!(
+                "true-walk keys {method:?}: {}",
+                common::key_line(&k, &motion, |_| true)
+            );
             k
         })
         .collect();
@@ -430,32 +410,8 @@ fn end_to_end_through_the_real_tracker() {
     let Some(scene) = common::scene("walk", "full12", Some(1.0)) else {
         return;
     };
-    let r = &scene.renderer;
-    let images: Vec<_> = (0..r.frame_count()).map(|i| r.render(i).image).collect();
-    let cal = monocap_track::label_init(
-        &images[0],
-        0,
-        &scene.set,
-        &monocap_track::LabelConfig::default(),
-    )
-    .expect("label");
-    let run = monocap_track::track_all(
-        images.iter(),
-        &cal,
-        &monocap_track::TrackConfig {
-            fps: r.config().fps,
-            ..Default::default()
-        },
-        &[],
-    )
-    .expect("track");
-    let sol = solve(
-        &run.tracks,
-        &scene.set,
-        &cal.limb_lengths_px,
-        &common::config(&scene),
-    )
-    .expect("solve");
+    let (tracks, lengths) = common::tracked(&scene);
+    let sol = solve(&tracks, &scene.set, &lengths, &common::config(&scene)).expect("solve");
     let m = common::evaluate(&scene, &sol, common::init_frames(&scene));
     eprintln!("through the tracker: {m:?}");
     assert!(m.in_plane_mae < 2.0, "{m:?}");

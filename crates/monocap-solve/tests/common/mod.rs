@@ -198,3 +198,81 @@ pub fn init_frames(scene: &Scene) -> usize {
     let c = scene.renderer.config();
     ((c.init_s + c.blend_s) * c.fps).round() as usize
 }
+
+impl Metrics {
+    /// The table cells after the frame count: in-plane, depth, sign, direction median and p90,
+    /// MPJPE (the accuracy and tracked examples print the same columns).
+    pub fn cells(&self) -> String {
+        format!(
+            "{:.2} | {:.2} | {:.1} % of {} | {:.2} | {:.2} | {:.1}",
+            self.in_plane_mae,
+            self.depth_mae,
+            100.0 * self.sign_ok,
+            self.sign_frames,
+            self.dir_median,
+            self.dir_p90,
+            self.mpjpe_mm
+        )
+    }
+}
+
+/// The scene's true motion at its frame rate (the renderer's pose of every frame).
+pub fn true_motion(scene: &Scene) -> monocap_core::Motion {
+    let r = &scene.renderer;
+    let fps = r.config().fps;
+    monocap_core::Motion {
+        skeleton: r.skeleton().clone(),
+        frame_time: 1.0 / fps,
+        frames: (0..r.frame_count())
+            .map(|i| r.pose_at(i as f64 / fps))
+            .collect(),
+    }
+}
+
+/// Keys per joint (those `keep` accepts) as a percentage of the frames, with the max and mean
+/// error, one line.
+pub fn key_line(
+    k: &monocap_solve::KeyedMotion,
+    original: &monocap_core::Motion,
+    keep: impl Fn(&str) -> bool,
+) -> String {
+    k.stats(original)
+        .iter()
+        .filter(|s| keep(&s.joint))
+        .map(|s| {
+            format!(
+                "{} {:.0}% (max {:.2}°, mean {:.3}°)",
+                s.joint,
+                100.0 * s.keys as f64 / s.frames as f64,
+                s.max_error_deg,
+                s.mean_error_deg
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// The scene rendered, labelled from frame 0 and tracked by the real tracker: the tracks and
+/// the calibration's limb lengths (px).
+pub fn tracked(scene: &Scene) -> (Tracks, Vec<f64>) {
+    let r = &scene.renderer;
+    let images: Vec<_> = (0..r.frame_count()).map(|i| r.render(i).image).collect();
+    let cal = monocap_track::label_init(
+        &images[0],
+        0,
+        &scene.set,
+        &monocap_track::LabelConfig::default(),
+    )
+    .expect("label");
+    let run = monocap_track::track_all(
+        images.iter(),
+        &cal,
+        &monocap_track::TrackConfig {
+            fps: r.config().fps,
+            ..Default::default()
+        },
+        &[],
+    )
+    .expect("track");
+    (run.tracks, cal.limb_lengths_px)
+}
