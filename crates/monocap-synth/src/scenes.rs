@@ -36,6 +36,10 @@ pub struct Scene {
     pub config: SceneConfig,
 }
 
+/// Camera distance of the `occlusion` scene (m): far enough that its walk across the
+/// three-quarter view stays inside the image from the first frame to the last.
+pub const OCCLUSION_DISTANCE_M: f64 = 8.5;
+
 /// The CMU walk: subject 131, "start, walk, stop".
 pub const WALK_FILE: &str = "cmu_131_01.bvh";
 /// A second CMU walk, slower and styled (subject 131, "start, walk, stop", take 2): held out
@@ -105,9 +109,12 @@ pub fn scene(name: &str, markers: &str, bvh_dir: &Path) -> Result<Scene, SynthEr
         "occlusion" => (
             read(WALK_FILE)?,
             SceneConfig {
-                // A three-quarter view: the far arm and leg pass behind the body.
+                // A three-quarter view: the far arm and leg pass behind the body. From 8.5 m
+                // the whole walk stays in the image (the auto-fit distance let the walker leave
+                // it after 58 of 100 frames, so the scene tested leaving the frame instead).
                 camera: CameraConfig {
                     yaw_deg: 70.0,
+                    distance_m: Some(OCCLUSION_DISTANCE_M),
                     ..CameraConfig::default()
                 },
                 ..walk_config(base)

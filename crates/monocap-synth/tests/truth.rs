@@ -29,7 +29,7 @@ fn marker_pixels_sit_at_the_ground_truth() {
         let radius_px = 12i64;
         let mut checked = 0;
         let mut worst: f64 = 0.0;
-        for i in (0..r.frame_count()).step_by(7) {
+        for i in (0..r.frame_count()).step_by(2) {
             let f = r.render(i);
             let ms = &f.truth.markers;
             for (k, m) in ms.iter().enumerate() {
@@ -133,19 +133,33 @@ fn occlusion_scene_hides_markers_behind_the_body() {
     let Some(r) = renderer("occlusion", "full12", 3.0) else {
         return;
     };
-    let hidden: usize = (0..r.frame_count())
-        .map(|i| {
-            r.render(i)
-                .truth
-                .markers
-                .iter()
-                .filter(|m| m.visible < 0.5)
-                .count()
-        })
-        .sum();
+    let (w, h) = (f64::from(r.config().width), f64::from(r.config().height));
+    let mut hidden = 0;
+    for i in 0..r.frame_count() {
+        for (m, mk) in r
+            .render(i)
+            .truth
+            .markers
+            .iter()
+            .zip(&r.marker_set().markers)
+        {
+            // The whole walk stays in the image: a marker outside it is not occluded, and a
+            // scene that lets the walker leave tests leaving the frame instead.
+            assert!(
+                (0.0..w).contains(&m.x) && (0.0..h).contains(&m.y),
+                "frame {i}: {} at ({:.0}, {:.0}) is outside the {w}x{h} image",
+                mk.name,
+                m.x,
+                m.y
+            );
+            if m.visible < 0.5 {
+                hidden += 1;
+            }
+        }
+    }
     assert!(
-        hidden > 20,
-        "the three-quarter walk hid only {hidden} marker-frames"
+        hidden > 100,
+        "the three-quarter walk hid only {hidden} marker-frames behind the body"
     );
 }
 

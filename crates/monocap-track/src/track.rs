@@ -155,9 +155,12 @@ pub const MISS_COST: f64 = 1e6;
 /// Extra cost for the second and later marker sharing one merged blob, so separate blobs are
 /// preferred whenever they exist.
 pub const SHARE_COST: f64 = 9.0;
-/// Extra cost per frame a marker has been unseen (up to ten frames), so that re-acquiring
-/// markers lose a contested blob to markers tracked up to now.
-pub const UNSEEN_COST_PER_FRAME: f64 = 5.0;
+/// Extra cost of a marker unseen last frame, so that it loses a contested blob to a marker
+/// tracked up to now. A flat fee, not one per unseen frame: between two unseen markers the
+/// distances to their predictions decide. Growing with the frames unseen (up to ten), it gave a
+/// reappearing hand's blob to a foot hidden for one frame 50 px away, and the two swapped (the
+/// three-quarter walk of the `occlusion` scene).
+pub const UNSEEN_COST: f64 = 5.0;
 /// Two same-coloured markers whose swapped assignment costs less than this more than the chosen
 /// one are flagged as a doubtful identity.
 pub const AMBIGUITY_COST: f64 = 1.0;
@@ -905,9 +908,11 @@ impl Tracker {
                     if s > 0 {
                         cst += SHARE_COST * s as f64;
                     }
-                    // A marker unseen for a while yields a contested blob to one that was
+                    // A marker unseen last frame yields a contested blob to one that was
                     // tracked up to now: its own gate is wide and its guess is weak.
-                    cst += UNSEEN_COST_PER_FRAME * self.tracks[i].missed.min(10) as f64;
+                    if self.tracks[i].missed > 0 {
+                        cst += UNSEEN_COST;
+                    }
                     // Limb reach is a hard rule for the wide stage and for markers already
                     // unseen (their gates have grown); a soft cost for markers tracked last frame.
                     let strict = strict || reacquire[i] || self.tracks[i].missed > 0;
