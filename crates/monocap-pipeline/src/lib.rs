@@ -93,7 +93,7 @@ impl GlbKeys {
 }
 
 /// Gaps up to a second at 25 fps are bridged by interpolation; longer ones stay predicted.
-pub const DEFAULT_MAX_GAP_FRAMES: usize = 25;
+pub use monocap_track::DEFAULT_MAX_GAP_FRAMES;
 /// Frames shown in the overlay preview strip.
 pub const PREVIEW_FRAMES: usize = 6;
 

@@ -7,9 +7,10 @@
 use crate::track::{TrackPoint, Tracks};
 use monocap_core::MarkerSet;
 
-/// Longest gap filled, in seconds: longer gaps are left to the tracker's own carrying, which
-/// follows the neighbouring markers instead of a curve that cannot know what happened.
-pub const MAX_FILL_GAP_S: f64 = 2.0;
+/// Longest gap filled by default, in frames (a second at 25 fps): longer gaps are left to the
+/// tracker's own carrying, which follows the neighbouring markers instead of a curve that cannot
+/// know what happened.
+pub const DEFAULT_MAX_GAP_FRAMES: usize = 25;
 
 /// Fills gaps of at most `max_gap` frames in place; returns how many points were filled.
 pub fn fill_gaps(tracks: &mut Tracks, set: &MarkerSet, max_gap: usize) -> usize {

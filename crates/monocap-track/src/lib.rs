@@ -44,7 +44,7 @@ pub use colour::ColourClasses;
 pub use correct::{parse_corrections, read_corrections};
 pub use detect::{Blob, DetectConfig, Detection, Rect, Threshold, detect};
 pub use error::TrackError;
-pub use fill::fill_gaps;
+pub use fill::{DEFAULT_MAX_GAP_FRAMES, fill_gaps};
 pub use label::{Calibration, LabelConfig, label_init};
 pub use track::{
     Correction, HelpKind, HelpRequest, TrackConfig, TrackPoint, TrackRun, TrackState, Tracker,

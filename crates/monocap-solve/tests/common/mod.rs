@@ -252,8 +252,8 @@ pub fn key_line(
         .join("; ")
 }
 
-/// The scene rendered, labelled from frame 0 and tracked by the real tracker: the tracks and
-/// the calibration's limb lengths (px).
+/// The scene rendered, labelled from frame 0, tracked by the real tracker and gap-filled as
+/// `monocap capture` does: the tracks and the calibration's limb lengths (px).
 pub fn tracked(scene: &Scene) -> (Tracks, Vec<f64>) {
     let r = &scene.renderer;
     let images: Vec<_> = (0..r.frame_count()).map(|i| r.render(i).image).collect();
@@ -274,5 +274,7 @@ pub fn tracked(scene: &Scene) -> (Tracks, Vec<f64>) {
         &[],
     )
     .expect("track");
-    (run.tracks, cal.limb_lengths_px)
+    let mut tracks = run.tracks;
+    monocap_track::fill_gaps(&mut tracks, &scene.set, monocap_track::DEFAULT_MAX_GAP_FRAMES);
+    (tracks, cal.limb_lengths_px)
 }
