@@ -105,6 +105,23 @@ pub fn mark_contacts(
     }
 }
 
+/// Per frame: the feet take steps around it — within `window` frames each of two feet stood
+/// while the other did not (a two-footed jump lands both together, so it does not count).
+/// All false unless there are exactly two feet.
+pub fn stepping(feet: &[Foot], window: usize) -> Vec<bool> {
+    let [a, b] = feet else {
+        return vec![false; feet.first().map_or(0, |f| f.contact.len())];
+    };
+    let (a, b) = (&a.contact, &b.contact);
+    let n = a.len();
+    (0..n)
+        .map(|t| {
+            let (lo, hi) = (t.saturating_sub(window), (t + window).min(n.saturating_sub(1)));
+            (lo..=hi).any(|k| a[k] && !b[k]) && (lo..=hi).any(|k| b[k] && !a[k])
+        })
+        .collect()
+}
+
 /// Fits the floor to the standing feet of a reconstruction (`joints[t][m]`): least squares with
 /// the slopes held near level (a ridge term), then twice more without the points farther than
 /// three robust sigmas (or 2 cm) from the median residual. `None` with too few standing frames.

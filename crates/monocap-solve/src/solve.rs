@@ -279,12 +279,13 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
             None
         };
         let root_est: Vec<DVec3> = (0..n).map(|t| rays[t][root] * z0[t]).collect();
+        let stepping = floor::stepping(&feet, (STEP_WINDOW_S * tracks.fps).round() as usize);
         let ground = floor_fit.as_ref().map(|f| Ground {
             floor: f,
             feet: &feet,
+            stepping: &stepping,
             root: &root_est,
             len: &len_m,
-            fps: tracks.fps,
         });
 
         // 2. Candidates per limb-frame: near (+) and far (−) child positions.
@@ -388,7 +389,7 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                 && matches!(l.role, Role::Torso { .. })
                 && tr.hips.iter().all(|&h| placed[h])
             {
-                place_upright_shoulder(&mut p, tr, k, &rays, &joints, &signs_bits, i, init);
+                place_upright_shoulder(&mut p, tr, k, &rays, &joints, &signs_bits, i, init, tracks.fps, &stepping);
             }
             placed[l.child] = true;
         }
@@ -859,6 +860,59 @@ fn solve_signs(
 /// and above it only the excess is the lean.
 pub const SPINE_UPRIGHT_Q: f64 = 0.1;
 
+/// Lean of the spine into the hips' horizontal acceleration (radians per m/s², toward the
+/// camera positive): a body speeding up or slowing down leans into it to keep its balance (the
+/// whole body's line by about a/g, 0.10; the spine by about half of that). Fitted between 0 and
+/// 0.10 on the CMU scenes, where the spine's lean in depth follows the hips' acceleration with a
+/// correlation of 0.7–0.8 (see BENCHMARKS.md).
+pub const LEAN_PER_ACCEL: f64 = 0.06;
+/// Forward lean of the spine while walking (radians, ~3.4°), in the direction of travel.
+pub const WALK_LEAN: f64 = 0.06;
+/// Speed (m/s) at which the walking lean is two thirds there (a tanh): standing still has none.
+pub const WALK_LEAN_SPEED_M_S: f64 = 0.3;
+/// Cut-off (Hz) of the low-pass on the hips' path before its speed and acceleration are taken
+/// (steps shake the hips at 2 Hz; a change of pace is slower).
+pub const LEAN_CUTOFF_HZ: f64 = 0.7;
+
+/// Per frame, the lean of the spine toward the camera that the hips' motion predicts (radians:
+/// times the spine's length it is the shoulders' depth offset): into the horizontal acceleration
+/// always, and forward in the walking direction where the feet take steps (`stepping`, from
+/// [`floor::stepping`]; a jump's flight has no walking lean). Used where the spine's
+/// foreshortening is too small to say anything: near the image plane it gives |lean|, never
+/// its side, and the walks' spines sway ±10° there.
+fn lean_from_motion(hips: &[DVec3], stepping: &[bool], fps: f64) -> Vec<f64> {
+    let n = hips.len();
+    let low = |v: Vec<f64>| smooth::butterworth_filtfilt(&v, fps, LEAN_CUTOFF_HZ);
+    let rate = |v: &[f64]| -> Vec<f64> {
+        (0..n)
+            .map(|t| {
+                let (a, b) = (t.saturating_sub(1), (t + 1).min(n.saturating_sub(1)));
+                if b > a {
+                    (v[b] - v[a]) * fps / (b - a) as f64
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    };
+    let x = low(hips.iter().map(|h| h.x).collect());
+    let z = low(hips.iter().map(|h| h.z).collect());
+    let walking = low(stepping.iter().map(|&w| f64::from(u8::from(w))).collect());
+    let (vx, vz) = (rate(&x), rate(&z));
+    let az = rate(&vz);
+    (0..n)
+        .map(|t| {
+            let speed = vx[t].hypot(vz[t]);
+            let forward = if speed > 1e-9 {
+                vz[t] / speed * (speed / WALK_LEAN_SPEED_M_S).tanh()
+            } else {
+                0.0
+            };
+            LEAN_PER_ACCEL * az[t] + WALK_LEAN * walking[t].clamp(0.0, 1.0) * forward
+        })
+        .collect()
+}
+
 /// The markers of an upright-torso placement: the two hips (their centre) and the two
 /// shoulders (left, right).
 struct Torso {
@@ -892,6 +946,8 @@ fn place_upright_shoulder(
     signs_bits: &[Vec<usize>],
     limb: usize,
     init: usize,
+    fps: f64,
+    stepping: &[bool],
 ) {
     let mean = |v: &[usize], f: &dyn Fn(usize) -> DVec3| {
         v.iter().map(|&m| f(m)).sum::<DVec3>() / v.len() as f64
@@ -910,13 +966,15 @@ fn place_upright_shoulder(
     if rest <= 0.0 {
         return;
     }
+    let hips: Vec<DVec3> = (0..p.len()).map(|t| mean(&torso.hips, &|m| p[t][m])).collect();
+    let leaning = lean_from_motion(&hips, stepping, fps);
     for t in 0..p.len() {
         let q = 1.0 - (spine(t, centre[t]) / rest).powi(2);
         let toward = if signs_bits[t][limb] == 0 { 1.0 } else { -1.0 };
         let lean = if q > SPINE_UPRIGHT_Q {
             toward * rest * (q - SPINE_UPRIGHT_Q).sqrt()
         } else {
-            0.0
+            rest * leaning[t]
         };
         let twist = joints[t][sh].z - joints[t][other].z; // depth(other) − depth(sh)
         p[t][sh] = rays[t][sh] * (centre[t] - lean - 0.5 * twist);
@@ -960,17 +1018,10 @@ fn add_counter_swing(
     else {
         return;
     };
-    let [a, b] = match ground.feet {
-        [a, b] => [&a.contact, &b.contact],
-        _ => return,
-    };
     let n = cand.len();
-    let window = (STEP_WINDOW_S * ground.fps).round() as usize;
     let mut dirs = vec![DVec3::ZERO; limbs.len()];
     for t in 1..n.saturating_sub(1) {
-        let (lo, hi) = (t.saturating_sub(window), (t + window).min(n - 1));
-        let steps = (lo..=hi).any(|k| a[k] && !b[k]) && (lo..=hi).any(|k| b[k] && !a[k]);
-        if !steps {
+        if !ground.stepping[t] {
             continue;
         }
         for (q, d) in dirs.iter_mut().enumerate() {
@@ -1001,9 +1052,10 @@ fn add_counter_swing(
 struct Ground<'a> {
     floor: &'a Floor,
     feet: &'a [Foot],
+    /// Per frame: the feet take steps around it ([`floor::stepping`]).
+    stepping: &'a [bool],
     root: &'a [DVec3],
     len: &'a [f64],
-    fps: f64,
 }
 
 impl Ground<'_> {
@@ -1184,4 +1236,45 @@ fn low_confidence_runs(
     }
     out.sort_by_key(|r| (r.first_frame, r.limb));
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Hips 4 m from the camera at 25 fps, moving in depth by `z(t)` (toward the camera +).
+    fn hips(z: impl Fn(f64) -> f64) -> Vec<DVec3> {
+        (0..150)
+            .map(|i| DVec3::new(0.0, -0.2, -4.0 + z(i as f64 / 25.0)))
+            .collect()
+    }
+
+    #[test]
+    fn the_spine_leans_into_acceleration_and_forward_while_walking() {
+        // Speeding up toward the camera at 1 m/s² (mid-take, away from the filter's ends):
+        // the lean is LEAN_PER_ACCEL per m/s², toward the camera.
+        let speeding = hips(|t| 0.5 * t * t);
+        let still = vec![false; 150];
+        let lean = lean_from_motion(&speeding, &still, 25.0);
+        assert!(
+            (lean[75] - LEAN_PER_ACCEL).abs() < 0.1 * LEAN_PER_ACCEL,
+            "{}",
+            lean[75]
+        );
+        // Walking away from the camera at a steady 1.2 m/s: no acceleration, and the forward
+        // lean (away: negative) only where the feet take steps.
+        let walking = hips(|t| -1.2 * t);
+        let steps = vec![true; 150];
+        let with = lean_from_motion(&walking, &steps, 25.0);
+        let without = lean_from_motion(&walking, &still, 25.0);
+        let expected = -WALK_LEAN * (1.2 / WALK_LEAN_SPEED_M_S).tanh();
+        assert!((with[75] - expected).abs() < 0.05 * WALK_LEAN, "{}", with[75]);
+        assert!(without[75].abs() < 0.05 * WALK_LEAN, "{}", without[75]);
+        // Walking across the image (in x) leans in the image plane: nothing in depth.
+        let across: Vec<DVec3> = (0..150)
+            .map(|i| DVec3::new(1.2 * i as f64 / 25.0, -0.2, -4.0))
+            .collect();
+        let lean = lean_from_motion(&across, &steps, 25.0);
+        assert!(lean[75].abs() < 0.05 * WALK_LEAN, "{}", lean[75]);
+    }
 }

@@ -287,7 +287,8 @@ fn the_shoulders_stand_over_the_hips() {
     // A hip-to-shoulder limb of fixed length put the shoulders 5–10 cm off in depth (the torso
     // is not rigid, and it is near the image plane, where foreshortening says nothing); with
     // the shoulders' centre at the hips' depth unless the spine clearly leans, the two walks'
-    // MPJPE over seeds 2, 3, 7 is 43–59 mm (mean 47), and was 57–63 mm before (eight-seed means).
+    // MPJPE over seeds 2, 3, 7 was 47 mm on average (57–63 mm before); with the lean the hips'
+    // motion predicts there (into the acceleration, forward while stepping), 43 mm.
     let mut all = Vec::new();
     for name in ["walk", "walk2"] {
         let Some(scene) = common::scene(name, "full12", None) else {
@@ -303,5 +304,5 @@ fn the_shoulders_stand_over_the_hips() {
         }
     }
     let mean = all.iter().sum::<f64>() / all.len() as f64;
-    assert!(mean < 52.0, "mean MPJPE {mean} mm over {all:?}");
+    assert!(mean < 45.0, "mean MPJPE {mean} mm over {all:?}");
 }
