@@ -116,7 +116,10 @@ pub fn stepping(feet: &[Foot], window: usize) -> Vec<bool> {
     let n = a.len();
     (0..n)
         .map(|t| {
-            let (lo, hi) = (t.saturating_sub(window), (t + window).min(n.saturating_sub(1)));
+            let (lo, hi) = (
+                t.saturating_sub(window),
+                (t + window).min(n.saturating_sub(1)),
+            );
             (lo..=hi).any(|k| a[k] && !b[k]) && (lo..=hi).any(|k| b[k] && !a[k])
         })
         .collect()

@@ -77,8 +77,8 @@ mod solve;
 
 pub use keys::{KeyMethod, KeyStats, KeyedMotion, reduce, reduce_shared};
 pub use solve::{
-    CLAMP_SCALE, DEPTH_SMOOTHING_PERIOD_S, LOW_CONFIDENCE, ORTHO_FOCAL_PX, ORTHO_NOMINAL_DEPTH_M,
-    SWITCH_MAX_DEG, ray_sphere,
+    ADAPTIVE_STRAY, CLAMP_SCALE, DEPTH_FAST_CUTOFF_HZ, DEPTH_SMOOTHING_PERIOD_S, LOW_CONFIDENCE,
+    ORTHO_FOCAL_PX, ORTHO_NOMINAL_DEPTH_M, SWITCH_MAX_DEG, ray_sphere,
 };
 
 use monocap_core::glam::DVec3;
@@ -128,7 +128,9 @@ pub const DEFAULT_CUTOFF_HZ: f64 = 6.0;
 pub const DEFAULT_FOV_DEG: f64 = 40.0;
 
 /// Default cut-off of the depth-fraction low-pass (Hz): limb swings reach 1–2 Hz, so their
-/// squared depth up to ~4 Hz; chosen by measurement (see the bench notes).
+/// squared depth up to ~4 Hz; chosen by measurement (see the bench notes). It is the slow half
+/// of an adaptive pair: where it strays from the samples, an 8 Hz one takes over
+/// ([`DEPTH_FAST_CUTOFF_HZ`]).
 pub const DEFAULT_DEPTH_CUTOFF_HZ: f64 = 4.0;
 
 /// A sign a person fixed: limb `limb` takes solution `sign` (+1 the nearer child position, −1
@@ -163,7 +165,8 @@ pub struct SolveConfig {
     /// Signs fixed by a person (see [`Solution::flip`]).
     pub forced_signs: Vec<ForcedSign>,
     /// Cut-off (Hz) of the low-pass on each limb's squared depth fraction before the square
-    /// root (removes the noise bias near the image plane); `None` = off.
+    /// root (removes the noise bias near the image plane), blended to
+    /// [`DEPTH_FAST_CUTOFF_HZ`] where it strays from the samples; `None` = off.
     pub depth_cutoff_hz: Option<f64>,
     /// Ground contact: a foot standing still as the lowest foot is on the floor, one plane for
     /// the whole take ([`floor`]); where the feet show steps, each upper arm swings against

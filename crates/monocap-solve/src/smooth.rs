@@ -152,6 +152,35 @@ pub fn lower_envelope(y: &[f64], w: &[f64], lambda: f64, p: f64, iterations: usi
     z
 }
 
+/// Zero-phase low-pass that keeps quick features: the `slow_hz` Butterworth where it explains
+/// the samples to within their noise, blending to the `fast_hz` one where its residual (RMS over
+/// five samples) exceeds `stray` times the take's noise level (the residual's robust sigma:
+/// 1.4826 × its median absolute value), fully at twice that. Noise alone stays on the slow
+/// filter; a dip lasting a few samples, which the slow filter fills, is followed.
+pub fn adaptive_lowpass(x: &[f64], fps: f64, slow_hz: f64, fast_hz: f64, stray: f64) -> Vec<f64> {
+    let n = x.len();
+    let slow = butterworth_filtfilt(x, fps, slow_hz);
+    if n < 3 {
+        return slow;
+    }
+    let fast = butterworth_filtfilt(x, fps, fast_hz);
+    let r: Vec<f64> = x.iter().zip(&slow).map(|(a, b)| a - b).collect();
+    let mut abs: Vec<f64> = r.iter().map(|v| v.abs()).collect();
+    abs.sort_by(f64::total_cmp);
+    let sigma = 1.4826 * abs[n / 2];
+    if sigma <= 0.0 || !sigma.is_finite() || stray <= 0.0 {
+        return slow;
+    }
+    (0..n)
+        .map(|t| {
+            let (lo, hi) = (t.saturating_sub(2), (t + 2).min(n - 1));
+            let rms = ((lo..=hi).map(|k| r[k] * r[k]).sum::<f64>() / (hi - lo + 1) as f64).sqrt();
+            let w = ((rms / sigma - stray) / stray).clamp(0.0, 1.0);
+            (1.0 - w) * slow[t] + w * fast[t]
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -204,5 +233,42 @@ mod tests {
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
         assert!(worst < 0.05, "{worst}");
+    }
+
+    #[test]
+    fn adaptive_lowpass_keeps_a_quick_dip_and_smooths_noise_like_the_slow_filter() {
+        // A squared depth fraction: 0.3 with noise, dipping to 0 for ~3 frames (a limb swinging
+        // through the image plane), at 25 fps: the slow filter leaves 0.095 (18°) of the dip,
+        // the adaptive one 0.025 (9°).
+        let mut rng = 12345u64;
+        let mut noise = || {
+            rng = rng
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.02
+        };
+        let truth: Vec<f64> = (0..100)
+            .map(|t| {
+                let u = (t as f64 - 50.0) / 1.5;
+                0.3 * (1.0 - (-u * u).exp())
+            })
+            .collect();
+        let x: Vec<f64> = truth.iter().map(|v| v + noise()).collect();
+        let slow = butterworth_filtfilt(&x, 25.0, 4.0);
+        let adaptive = adaptive_lowpass(&x, 25.0, 4.0, 8.0, 1.5);
+        assert!(
+            slow[50] > 0.08,
+            "the slow filter fills the dip: {}",
+            slow[50]
+        );
+        assert!(adaptive[50] < 0.04, "the dip is kept: {}", adaptive[50]);
+        // Away from the dip it is the slow filter (the noise alone never strays that far).
+        let off: f64 = (0..35)
+            .map(|t| (adaptive[t] - slow[t]).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            off < 1e-3,
+            "noise-only stretch left the slow filter by {off}"
+        );
     }
 }

@@ -389,7 +389,18 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                 && matches!(l.role, Role::Torso { .. })
                 && tr.hips.iter().all(|&h| placed[h])
             {
-                place_upright_shoulder(&mut p, tr, k, &rays, &joints, &signs_bits, i, init, tracks.fps, &stepping);
+                place_upright_shoulder(
+                    &mut p,
+                    tr,
+                    k,
+                    &rays,
+                    &joints,
+                    &signs_bits,
+                    i,
+                    init,
+                    tracks.fps,
+                    &stepping,
+                );
             }
             placed[l.child] = true;
         }
@@ -966,7 +977,9 @@ fn place_upright_shoulder(
     if rest <= 0.0 {
         return;
     }
-    let hips: Vec<DVec3> = (0..p.len()).map(|t| mean(&torso.hips, &|m| p[t][m])).collect();
+    let hips: Vec<DVec3> = (0..p.len())
+        .map(|t| mean(&torso.hips, &|m| p[t][m]))
+        .collect();
     let leaning = lean_from_motion(&hips, stepping, fps);
     for t in 0..p.len() {
         let q = 1.0 - (spine(t, centre[t]) / rest).powi(2);
@@ -1131,10 +1144,21 @@ pub fn ray_sphere(parent: DVec3, ray: DVec3, len: f64) -> (DVec3, DVec3, f64) {
     }
 }
 
+/// Cut-off (Hz) of the depth fraction's fast low-pass, used where the slow one
+/// ([`SolveConfig::depth_cutoff_hz`]) strays from the samples: a thigh swinging through the
+/// image plane at push-off dips to it for two or three frames, and 4 Hz filled the dip, so the
+/// sign solve saw a thigh that turned back 15° short of the plane (the walk's right leg, every
+/// noise seed).
+pub const DEPTH_FAST_CUTOFF_HZ: f64 = 8.0;
+/// How far (in the take's own noise level) the slow low-pass may stray from the depth
+/// fraction's samples before the fast one takes over (fully at twice this).
+pub const ADAPTIVE_STRAY: f64 = 1.5;
+
 /// Both child positions of one limb over the take, with the parent at `parents[t]`: the
 /// squared depth fraction `q = 1 − (d/L)²` (d = the ray's distance from the parent, so q is
 /// sin² of the depth angle for a distant camera) is low-passed over time before the square
-/// root, which removes the upward bias that noise gives |depth| near the image plane.
+/// root, which removes the upward bias that noise gives |depth| near the image plane; the
+/// low-pass is [`smooth::adaptive_lowpass`], so a quick swing through the plane keeps its dip.
 fn limb_solutions(
     parents: &[DVec3],
     rays: &[Vec<DVec3>],
@@ -1151,7 +1175,7 @@ fn limb_solutions(
         })
         .collect();
     let q = match config.depth_cutoff_hz {
-        Some(c) => smooth::butterworth_filtfilt(&q, fps, c),
+        Some(c) => smooth::adaptive_lowpass(&q, fps, c, DEPTH_FAST_CUTOFF_HZ, ADAPTIVE_STRAY),
         None => q,
     };
     (0..n)
@@ -1268,7 +1292,11 @@ mod tests {
         let with = lean_from_motion(&walking, &steps, 25.0);
         let without = lean_from_motion(&walking, &still, 25.0);
         let expected = -WALK_LEAN * (1.2 / WALK_LEAN_SPEED_M_S).tanh();
-        assert!((with[75] - expected).abs() < 0.05 * WALK_LEAN, "{}", with[75]);
+        assert!(
+            (with[75] - expected).abs() < 0.05 * WALK_LEAN,
+            "{}",
+            with[75]
+        );
         assert!(without[75].abs() < 0.05 * WALK_LEAN, "{}", without[75]);
         // Walking across the image (in x) leans in the image plane: nothing in depth.
         let across: Vec<DVec3> = (0..150)

@@ -306,3 +306,38 @@ fn the_shoulders_stand_over_the_hips() {
     let mean = all.iter().sum::<f64>() / all.len() as f64;
     assert!(mean < 45.0, "mean MPJPE {mean} mm over {all:?}");
 }
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn the_right_thigh_swings_through_the_plane_at_push_off() {
+    // At push-off (frames ~61–67) the walk's right thigh swings through the image plane to 15°
+    // behind it and back in six frames. A fixed 4 Hz low-pass of its squared depth fraction
+    // filled that dip, so the thigh turned back 15° short of the plane and the right foot was
+    // 65–68 mm off over the take on every noise seed; the adaptive low-pass keeps the dip
+    // (seeds 2, 3, 7: 44 / 42 / 22 mm).
+    let Some(scene) = common::scene("walk", "full12", None) else {
+        return;
+    };
+    let (lh, rh, foot) = (
+        scene.set.find("l_hip").unwrap(),
+        scene.set.find("r_hip").unwrap(),
+        scene.set.find("r_foot").unwrap(),
+    );
+    let from = common::init_frames(&scene);
+    let mut errors = Vec::new();
+    for seed in [2, 3, 7] {
+        let tracks = common::tracks(&scene, 0.2, seed);
+        let lengths = common::init_lengths(&tracks, &scene.set);
+        let sol = solve(&tracks, &scene.set, &lengths, &common::config(&scene)).expect("solve");
+        let mut sum = 0.0;
+        for t in from..scene.truth.len() {
+            let (s, g) = (&sol.joints_cam[t], &scene.truth[t]);
+            let solved = s[foot] - 0.5 * (s[lh] + s[rh]);
+            let truth = g[foot].cam - 0.5 * (g[lh].cam + g[rh].cam);
+            sum += (solved - truth).length();
+        }
+        errors.push(1000.0 * sum / (scene.truth.len() - from) as f64);
+    }
+    let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+    assert!(mean < 50.0, "right foot {mean:.1} mm over {errors:?}");
+}

@@ -275,6 +275,10 @@ pub fn tracked(scene: &Scene) -> (Tracks, Vec<f64>) {
     )
     .expect("track");
     let mut tracks = run.tracks;
-    monocap_track::fill_gaps(&mut tracks, &scene.set, monocap_track::DEFAULT_MAX_GAP_FRAMES);
+    monocap_track::fill_gaps(
+        &mut tracks,
+        &scene.set,
+        monocap_track::DEFAULT_MAX_GAP_FRAMES,
+    );
     (tracks, cal.limb_lengths_px)
 }
