@@ -54,12 +54,49 @@ fn render_all(r: &Renderer) -> (Vec<RgbImage>, Vec<FrameTruth>) {
 }
 
 fn run(name: &str, set: &str, tweak: impl FnOnce(&mut SceneConfig)) -> Option<Report> {
+    run_frames(name, set, tweak, |_| {})
+}
+
+/// The render passed through 8-bit BT.601 4:2:0 and back by monocap-video's own converters, as
+/// a Y4M 4:2:0 file, an H.264 stream or a DV camera gives it: chroma at half resolution blurs
+/// the colour of small markers into their neighbours'.
+fn through_420(im: &mut RgbImage) {
+    use monocap_video::yuv::{Chroma, Matrix, Planes, rgb_to_planes};
+    let (w, h) = (im.width(), im.height());
+    let buf = rgb_to_planes(im, Chroma::C420).expect("to 4:2:0");
+    let (cw, ch) = Chroma::C420.plane_size(w, h);
+    let (ys, cs) = ((w * h) as usize, (cw * ch) as usize);
+    *im = Planes {
+        y: &buf[..ys],
+        y_stride: w as usize,
+        u: &buf[ys..ys + cs],
+        v: &buf[ys + cs..ys + 2 * cs],
+        c_stride: cw as usize,
+        width: w,
+        height: h,
+        chroma: Chroma::C420,
+        full_range: false,
+        matrix: Matrix::Bt601,
+    }
+    .to_rgb()
+    .expect("from 4:2:0");
+}
+
+fn run_frames(
+    name: &str,
+    set: &str,
+    tweak: impl FnOnce(&mut SceneConfig),
+    post: impl Fn(&mut RgbImage),
+) -> Option<Report> {
     let dir = bvh_dir()?;
     let scene = scenes::scene(name, set, &dir).expect("scene");
     let mut cfg = scene.config.clone();
     tweak(&mut cfg);
     let r = Renderer::new(&scene.motion, cfg).expect("renderer");
-    let (frames, truths) = render_all(&r);
+    let (mut frames, truths) = render_all(&r);
+    for f in &mut frames {
+        post(f);
+    }
     let cal = label_init(&frames[0], 0, r.marker_set(), &LabelConfig::default()).expect("label");
     check_labels(&cal, &truths[0]);
     let mut tracker = Tracker::new(
@@ -267,6 +304,25 @@ fn fast_motion() {
 #[test]
 fn occlusion() {
     both_sets("occlusion", |_, _| {});
+}
+
+#[test]
+fn occlusion_in_4_2_0_chroma() {
+    // The three-quarter walk's markers are ~3 px in radius, and at half chroma resolution the
+    // hidden far hand, carried past the near hip of the same colour, took the hip's blob when
+    // the hip reappeared (a tie, broken toward the marker none of whose neighbours is placed
+    // since UNANCHORED_COST): 29 identity errors in the bench's MP4 capture before.
+    for set in ["full12", "upper7"] {
+        let Some(rep) = run_frames("occlusion", set, |_| {}, through_420) else {
+            return;
+        };
+        assert!(
+            rep.identity_errors.len() <= 2,
+            "occlusion/{set} in 4:2:0: identity errors {:?}",
+            &rep.identity_errors[..rep.identity_errors.len().min(10)]
+        );
+        assert_eq!(rep.lost, 0, "occlusion/{set} in 4:2:0: lost frames");
+    }
 }
 
 #[test]
