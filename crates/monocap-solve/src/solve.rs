@@ -389,6 +389,19 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                 && matches!(l.role, Role::Torso { .. })
                 && tr.hips.iter().all(|&h| placed[h])
             {
+                // The lean from motion needs metric depth, which the orthographic model lacks
+                // (its root depth is a scale, not a distance).
+                let leaning = if intr.ortho {
+                    vec![0.0; n]
+                } else {
+                    let hips: Vec<DVec3> = p
+                        .iter()
+                        .map(|f| {
+                            tr.hips.iter().map(|&h| f[h]).sum::<DVec3>() / tr.hips.len() as f64
+                        })
+                        .collect();
+                    lean_from_motion(&hips, &stepping, tracks.fps)
+                };
                 place_upright_shoulder(
                     &mut p,
                     tr,
@@ -398,8 +411,7 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                     &signs_bits,
                     i,
                     init,
-                    tracks.fps,
-                    &stepping,
+                    &leaning,
                 );
             }
             placed[l.child] = true;
@@ -945,8 +957,10 @@ fn find_torso(set: &MarkerSet) -> Option<Torso> {
 /// Places shoulder `k` of `torso` (reached by torso limb `limb`) so that the shoulders' centre
 /// is at the hip centre's depth, less the spine's lean when its foreshortening shows one (side
 /// from the limb's chosen sign), with the shoulders' depth difference (the twist) of the
-/// previous pass `joints`. A hip-to-shoulder limb of fixed length put the shoulders 5–10 cm off
-/// in depth; this halved the walks' shoulder error (MPJPE 57 → 51 mm, see BENCHMARKS.md).
+/// previous pass `joints`; below the lean threshold the spine takes `leaning` (radians, toward
+/// the camera: [`lean_from_motion`]). A hip-to-shoulder limb of fixed length put the shoulders
+/// 5–10 cm off in depth; this halved the walks' shoulder error (MPJPE 57 → 51 mm, see
+/// BENCHMARKS.md).
 #[allow(clippy::too_many_arguments)]
 fn place_upright_shoulder(
     p: &mut [Vec<DVec3>],
@@ -957,8 +971,7 @@ fn place_upright_shoulder(
     signs_bits: &[Vec<usize>],
     limb: usize,
     init: usize,
-    fps: f64,
-    stepping: &[bool],
+    leaning: &[f64],
 ) {
     let mean = |v: &[usize], f: &dyn Fn(usize) -> DVec3| {
         v.iter().map(|&m| f(m)).sum::<DVec3>() / v.len() as f64
@@ -977,10 +990,6 @@ fn place_upright_shoulder(
     if rest <= 0.0 {
         return;
     }
-    let hips: Vec<DVec3> = (0..p.len())
-        .map(|t| mean(&torso.hips, &|m| p[t][m]))
-        .collect();
-    let leaning = lean_from_motion(&hips, stepping, fps);
     for t in 0..p.len() {
         let q = 1.0 - (spine(t, centre[t]) / rest).powi(2);
         let toward = if signs_bits[t][limb] == 0 { 1.0 } else { -1.0 };

@@ -142,7 +142,7 @@ fn wrong_signs(
 
 #[test]
 #[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
-fn the_floor_is_left_out_of_orthographic_solves() {
+fn the_floor_and_the_lean_from_motion_are_left_out_of_orthographic_solves() {
     // Parallel rays: a sign moves a foot in depth only, so the floor cannot tell the signs
     // apart; before it was left out, its cost broke ties at random (seed 1: sign 83.5 → 80.0 %).
     let Some(scene) = common::scene("walk", "full12", None) else {
@@ -163,6 +163,14 @@ fn the_floor_is_left_out_of_orthographic_solves() {
         .filter(|(a, b)| a != b)
         .count();
     assert_eq!(differ, 0, "{differ} frames' signs differ with the floor on");
+    // Nor the lean from motion: the orthographic root depth is a scale, not a distance, and
+    // its "acceleration" once put the shoulders metres off (MPJPE 15 m).
+    let m = common::evaluate(&scene, &on, common::init_frames(&scene));
+    assert!(
+        m.mpjpe_mm < 200.0,
+        "orthographic walk MPJPE {} mm",
+        m.mpjpe_mm
+    );
 }
 
 #[test]
