@@ -105,15 +105,15 @@ pub fn mark_contacts(
     }
 }
 
-/// Per frame: the feet take steps around it — within `window` frames each of two feet stood
-/// while the other did not (a two-footed jump lands both together, so it does not count).
-/// All false unless there are exactly two feet.
-pub fn stepping(feet: &[Foot], window: usize) -> Vec<bool> {
+/// Per frame of `n`: the feet take steps around it — within `window` frames each of two feet
+/// stood while the other did not (a two-footed jump lands both together, so it does not count).
+/// All false unless there are exactly two feet (a marker set without foot markers has none).
+pub fn stepping(feet: &[Foot], window: usize, n: usize) -> Vec<bool> {
     let [a, b] = feet else {
-        return vec![false; feet.first().map_or(0, |f| f.contact.len())];
+        return vec![false; n];
     };
     let (a, b) = (&a.contact, &b.contact);
-    let n = a.len();
+    let n = n.min(a.len()).min(b.len());
     (0..n)
         .map(|t| {
             let (lo, hi) = (

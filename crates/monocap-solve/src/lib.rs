@@ -170,8 +170,9 @@ pub struct SolveConfig {
     pub depth_cutoff_hz: Option<f64>,
     /// Ground contact: a foot standing still as the lowest foot is on the floor, one plane for
     /// the whole take ([`floor`]); where the feet show steps, each upper arm swings against
-    /// its own thigh. Off for takes without a floor under the feet (sitting on a stool, a
-    /// trampoline, the feet out of shot). Perspective only: ignored when `fov_deg` is `None`.
+    /// its own thigh, and the spine leans forward in the direction of travel. Off for takes
+    /// without a floor under the feet (sitting on a stool, a trampoline, the feet out of shot).
+    /// Perspective only: ignored when `fov_deg` is `None`.
     pub floor_contact: bool,
 }
 

@@ -279,7 +279,7 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
             None
         };
         let root_est: Vec<DVec3> = (0..n).map(|t| rays[t][root] * z0[t]).collect();
-        let stepping = floor::stepping(&feet, (STEP_WINDOW_S * tracks.fps).round() as usize);
+        let stepping = floor::stepping(&feet, (STEP_WINDOW_S * tracks.fps).round() as usize, n);
         let ground = floor_fit.as_ref().map(|f| Ground {
             floor: f,
             feet: &feet,
@@ -371,6 +371,7 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
             p[t][root] = rays[t][root] * z0[t];
         }
         placed[root] = true;
+        let mut leaning: Option<Vec<f64>> = None;
         for &i in &order {
             let l = &limbs[i];
             let parents: Vec<DVec3> = p.iter().map(|f| f[l.parent]).collect();
@@ -390,18 +391,21 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                 && tr.hips.iter().all(|&h| placed[h])
             {
                 // The lean from motion needs metric depth, which the orthographic model lacks
-                // (its root depth is a scale, not a distance).
-                let leaning = if intr.ortho {
-                    vec![0.0; n]
-                } else {
-                    let hips: Vec<DVec3> = p
-                        .iter()
-                        .map(|f| {
-                            tr.hips.iter().map(|&h| f[h]).sum::<DVec3>() / tr.hips.len() as f64
-                        })
-                        .collect();
-                    lean_from_motion(&hips, &stepping, tracks.fps)
-                };
+                // (its root depth is a scale, not a distance). Once per pass: the hips are
+                // placed before either shoulder.
+                let leaning = leaning.get_or_insert_with(|| {
+                    if intr.ortho {
+                        vec![0.0; n]
+                    } else {
+                        let hips: Vec<DVec3> = p
+                            .iter()
+                            .map(|f| {
+                                tr.hips.iter().map(|&h| f[h]).sum::<DVec3>() / tr.hips.len() as f64
+                            })
+                            .collect();
+                        lean_from_motion(&hips, &stepping, tracks.fps)
+                    }
+                });
                 place_upright_shoulder(
                     &mut p,
                     tr,
@@ -411,7 +415,7 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                     &signs_bits,
                     i,
                     init,
-                    &leaning,
+                    leaning,
                 );
             }
             placed[l.child] = true;
@@ -889,9 +893,11 @@ pub const SPINE_UPRIGHT_Q: f64 = 0.1;
 /// 0.10 on the CMU scenes, where the spine's lean in depth follows the hips' acceleration with a
 /// correlation of 0.7–0.8 (see BENCHMARKS.md).
 pub const LEAN_PER_ACCEL: f64 = 0.06;
-/// Forward lean of the spine while walking (radians, ~3.4°), in the direction of travel.
+/// Forward lean of the spine while walking (radians, ~3.4°; 3 cm on a 0.5 m spine), in the
+/// direction of travel. Needs the feet's contacts, so it is off with ground contact off.
 pub const WALK_LEAN: f64 = 0.06;
-/// Speed (m/s) at which the walking lean is two thirds there (a tanh): standing still has none.
+/// Speed (m/s) at which the walking lean is three quarters there (a tanh): standing still has
+/// none.
 pub const WALK_LEAN_SPEED_M_S: f64 = 0.3;
 /// Cut-off (Hz) of the low-pass on the hips' path before its speed and acceleration are taken
 /// (steps shake the hips at 2 Hz; a change of pace is slower).
@@ -993,11 +999,11 @@ fn place_upright_shoulder(
     for t in 0..p.len() {
         let q = 1.0 - (spine(t, centre[t]) / rest).powi(2);
         let toward = if signs_bits[t][limb] == 0 { 1.0 } else { -1.0 };
-        let lean = if q > SPINE_UPRIGHT_Q {
-            toward * rest * (q - SPINE_UPRIGHT_Q).sqrt()
-        } else {
-            rest * leaning[t]
-        };
+        // The foreshortening's lean (beyond the threshold) takes over from the predicted one
+        // over [Q, 2Q], so the shoulders do not jump where q crosses the threshold.
+        let seen = toward * rest * (q - SPINE_UPRIGHT_Q).max(0.0).sqrt();
+        let w = ((q - SPINE_UPRIGHT_Q) / SPINE_UPRIGHT_Q).clamp(0.0, 1.0);
+        let lean = seen + (1.0 - w) * rest * leaning[t];
         let twist = joints[t][sh].z - joints[t][other].z; // depth(other) − depth(sh)
         p[t][sh] = rays[t][sh] * (centre[t] - lean - 0.5 * twist);
     }
@@ -1184,7 +1190,9 @@ fn limb_solutions(
         })
         .collect();
     let q = match config.depth_cutoff_hz {
-        Some(c) => smooth::adaptive_lowpass(&q, fps, c, DEPTH_FAST_CUTOFF_HZ, ADAPTIVE_STRAY),
+        Some(c) => {
+            smooth::adaptive_lowpass(&q, fps, c, DEPTH_FAST_CUTOFF_HZ.max(c), ADAPTIVE_STRAY)
+        }
         None => q,
     };
     (0..n)

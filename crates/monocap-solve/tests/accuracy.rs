@@ -349,3 +349,29 @@ fn the_right_thigh_swings_through_the_plane_at_push_off() {
     let mean = errors.iter().sum::<f64>() / errors.len() as f64;
     assert!(mean < 50.0, "right foot {mean:.1} mm over {errors:?}");
 }
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn a_set_with_hips_and_shoulders_but_no_feet_solves() {
+    // Hips and shoulders give the upright torso and its lean; without foot markers there are
+    // no feet to take steps, and the step gate once came back empty and panicked the solve.
+    let Some(scene) = common::scene("walk", "full12", Some(1.5)) else {
+        return;
+    };
+    let mut tracks = common::tracks(&scene, 0.2, 7);
+    let lengths = common::init_lengths(&tracks, &scene.set);
+    let mut set = scene.set.clone();
+    for m in set.markers.iter_mut() {
+        if let Some(side) = m.name.strip_suffix("_foot") {
+            m.name = format!("{side}_heel");
+        }
+    }
+    tracks.markers = set.markers.iter().map(|m| m.name.clone()).collect();
+    let sol = solve(&tracks, &set, &lengths, &common::config(&scene)).expect("solve");
+    assert!(
+        sol.joints_cam.iter().flatten().all(|p| p.is_finite()),
+        "non-finite joints"
+    );
+    let m = common::evaluate(&scene, &sol, common::init_frames(&scene));
+    assert!(m.mpjpe_mm < 150.0, "MPJPE {} mm without feet", m.mpjpe_mm);
+}

@@ -161,11 +161,12 @@ pub const SHARE_COST: f64 = 9.0;
 /// reappearing hand's blob to a foot hidden for one frame 50 px away, and the two swapped (the
 /// three-quarter walk of the `occlusion` scene).
 pub const UNSEEN_COST: f64 = 5.0;
-/// Extra cost of a blob for a marker none of whose neighbours is placed this frame (nothing
-/// holds its guess to the skeleton): a tie between a hidden hand carried past the hip and the
-/// reappearing hip of the same colour goes to the hip. Without it, in 4:2:0 video of the
-/// `occlusion` scene the hand took the hip's blob and the two swapped (56 marker-frames tracked
-/// more than 9 px off; 7 with it; none in any other scene, with or without).
+/// Extra cost of a blob for a marker none of whose limb neighbours has a position to check it
+/// against (found this frame, pinned, or tracked last frame; a marker with no limbs always
+/// pays): nothing holds its guess to the skeleton. A tie between a hidden hand carried past the
+/// hip and the reappearing hip of the same colour goes to the hip. Without it, in 4:2:0 video
+/// of the `occlusion` scene the hand took the hip's blob and the two swapped (56 marker-frames
+/// tracked more than 9 px off; 7 with it; none in any other scene, with or without).
 pub const UNANCHORED_COST: f64 = 2.0;
 /// Two same-coloured markers whose swapped assignment costs less than this more than the chosen
 /// one are flagged as a doubtful identity.

@@ -38,6 +38,9 @@ struct Report {
     max_tracked_error: f64,
     states: [usize; 5],
     help: usize,
+    /// Measured points more than IDENTITY_TOLERANCE_PX from their own marker's truth, hidden
+    /// markers included (a hidden marker measured on another's blob is wrong too).
+    measured_off: usize,
 }
 
 fn render_all(r: &Renderer) -> (Vec<RgbImage>, Vec<FrameTruth>) {
@@ -198,10 +201,13 @@ fn score(
                 rep.lost += 1;
             }
             let t = tr.markers[m];
+            let own = (p.x - t.x).hypot(p.y - t.y);
+            if p.state.is_measured() && own > IDENTITY_TOLERANCE_PX {
+                rep.measured_off += 1;
+            }
             if t.visible <= VISIBLE {
                 continue;
             }
-            let own = (p.x - t.x).hypot(p.y - t.y);
             if p.state != TrackState::Tracked {
                 rep.visible_untracked += 1;
             } else {
@@ -310,18 +316,32 @@ fn occlusion() {
 fn occlusion_in_4_2_0_chroma() {
     // The three-quarter walk's markers are ~3 px in radius, and at half chroma resolution the
     // hidden far hand, carried past the near hip of the same colour, took the hip's blob when
-    // the hip reappeared (a tie, broken toward the marker none of whose neighbours is placed
-    // since UNANCHORED_COST): 29 identity errors in the bench's MP4 capture before.
+    // the hip reappeared: a tie, now broken against the marker none of whose neighbours can
+    // check its guess (UNANCHORED_COST). Without it: 29 identity errors, and 56 marker-frames
+    // measured more than IDENTITY_TOLERANCE_PX from their own truth (hidden ones included:
+    // at this scale that tolerance is three marker radii, so it is counted too).
     for set in ["full12", "upper7"] {
         let Some(rep) = run_frames("occlusion", set, |_| {}, through_420) else {
             return;
         };
+        let what = format!("occlusion/{set} in 4:2:0");
         assert!(
             rep.identity_errors.len() <= 2,
-            "occlusion/{set} in 4:2:0: identity errors {:?}",
+            "{what}: identity errors {:?}",
             &rep.identity_errors[..rep.identity_errors.len().min(10)]
         );
-        assert_eq!(rep.lost, 0, "occlusion/{set} in 4:2:0: lost frames");
+        assert!(
+            rep.measured_off <= 10,
+            "{what}: {} measured points off their own marker",
+            rep.measured_off
+        );
+        assert_eq!(rep.lost, 0, "{what}: lost frames");
+        let total: usize = rep.states.iter().sum();
+        assert!(
+            rep.visible_untracked * 20 < total,
+            "{what}: {} of {total} visible marker-frames not tracked",
+            rep.visible_untracked
+        );
     }
 }
 
