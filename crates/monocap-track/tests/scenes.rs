@@ -245,8 +245,14 @@ fn score(
 }
 
 fn assert_clean(rep: &Report, what: &str) {
+    assert_tracked(rep, what, 0);
+}
+
+/// No more than `identity_errors` identity errors, nothing lost, and few visible markers left
+/// unmeasured.
+fn assert_tracked(rep: &Report, what: &str, identity_errors: usize) {
     assert!(
-        rep.identity_errors.is_empty(),
+        rep.identity_errors.len() <= identity_errors,
         "{what}: identity errors {:?}",
         &rep.identity_errors[..rep.identity_errors.len().min(10)]
     );
@@ -325,22 +331,11 @@ fn occlusion_in_4_2_0_chroma() {
             return;
         };
         let what = format!("occlusion/{set} in 4:2:0");
-        assert!(
-            rep.identity_errors.len() <= 2,
-            "{what}: identity errors {:?}",
-            &rep.identity_errors[..rep.identity_errors.len().min(10)]
-        );
+        assert_tracked(&rep, &what, 2);
         assert!(
             rep.measured_off <= 10,
             "{what}: {} measured points off their own marker",
             rep.measured_off
-        );
-        assert_eq!(rep.lost, 0, "{what}: lost frames");
-        let total: usize = rep.states.iter().sum();
-        assert!(
-            rep.visible_untracked * 20 < total,
-            "{what}: {} of {total} visible marker-frames not tracked",
-            rep.visible_untracked
         );
     }
 }
