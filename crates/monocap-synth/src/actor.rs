@@ -26,10 +26,12 @@ fn tpose_direction(parent_marker: &str, child_marker: &str) -> Option<DVec3> {
     }
 }
 
-/// The T-pose local rotations: rest pose with the arms straight out sideways and the legs
-/// straight down, facing +z; built from the bone lengths alone.
+/// The T-pose local rotations: rest pose with the torso upright (shoulders over the hips), the
+/// arms straight out sideways and the legs straight down, facing +z; built from the bone lengths
+/// alone.
 pub fn tpose(skeleton: &Skeleton, markers: &MarkerSet, sites: &[Vec<usize>]) -> Pose {
     let mut pose = Pose::rest(skeleton.len());
+    stand_upright(skeleton, markers, sites, &mut pose);
     // Limbs in parents-first order of their parent site joint, so a shoulder is set before its elbow.
     let mut limbs: Vec<(usize, usize, DVec3)> = markers
         .limbs
@@ -63,6 +65,57 @@ pub fn tpose(skeleton: &Skeleton, markers: &MarkerSet, sites: &[Vec<usize>]) -> 
         pose.rotations[joint] = (parent_rot.conjugate() * new_world).normalize();
     }
     pose
+}
+
+/// Turns the spine so the shoulders' midpoint stands straight over the hips' (no lean toward or
+/// away from the camera), as an actor told to stand in a T-pose does. A rig's rest pose need not:
+/// the CMU rigs rest with the shoulder joints 6–9 cm behind the hip joints (their ASF bone
+/// directions, not a posture), and an init pose that leans where no image can show it would
+/// put that lean into every solved frame. No-op for a set without shoulder and hip markers.
+fn stand_upright(skeleton: &Skeleton, markers: &MarkerSet, sites: &[Vec<usize>], pose: &mut Pose) {
+    let joints_of = |names: &[&str]| -> Vec<usize> {
+        names
+            .iter()
+            .filter_map(|n| markers.find(n))
+            .flat_map(|m| sites[m].iter().copied())
+            .collect()
+    };
+    let shoulders = joints_of(&["l_shoulder", "r_shoulder"]);
+    let hips = joints_of(&["l_hip", "r_hip", "hip"]);
+    let (Some(&shoulder), false) = (shoulders.first(), hips.is_empty()) else {
+        return;
+    };
+    let ancestors = |j: usize| {
+        std::iter::successors(Some(j), |&k| skeleton.joint(k).parent).collect::<Vec<_>>()
+    };
+    let hip_chains: Vec<Vec<usize>> = hips.iter().map(|&h| ancestors(h)).collect();
+    // The pivot is the lowest spine joint: the highest ancestor of a shoulder that no hip hangs
+    // from, so turning it moves the whole upper body and nothing below the waist.
+    let Some(pivot) = ancestors(shoulder)
+        .into_iter()
+        .take_while(|j| !hip_chains.iter().any(|c| c.contains(j)))
+        .last()
+    else {
+        return;
+    };
+    let world = skeleton.world_transforms(pose);
+    let mid = |js: &[usize]| js.iter().map(|&j| world[j].position).sum::<DVec3>() / js.len() as f64;
+    let v = mid(&shoulders) - world[pivot].position;
+    let target_z = mid(&hips).z - world[pivot].position.z;
+    let r = v.y.hypot(v.z);
+    if r < 1e-9 {
+        return;
+    }
+    // A turn by θ about +x moves the angle from +y toward +z by θ; the torso points up, so the
+    // branch of asin near zero is the one.
+    let theta = (target_z / r).clamp(-1.0, 1.0).asin() - v.z.atan2(v.y);
+    let parent_rot = skeleton
+        .joint(pivot)
+        .parent
+        .map(|p| world[p].rotation)
+        .unwrap_or(DQuat::IDENTITY);
+    let new_world = DQuat::from_rotation_x(theta) * world[pivot].rotation;
+    pose.rotations[pivot] = (parent_rot.conjugate() * new_world).normalize();
 }
 
 /// Height of a pose in the skeleton's units: top to bottom over joints and end sites.
@@ -229,6 +282,66 @@ child = "l_knee"
         assert!((thigh + DVec3::Y).length() < 1e-9, "{thigh}");
         // Bone lengths are untouched.
         assert!(((w[3] - w[2]).length() - DVec3::new(0.0, -0.25, 0.1).length()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn tpose_stands_the_shoulders_over_the_hips() {
+        // A rest pose leaning back: the shoulders 12 cm behind a spine joint, the hips 3 cm in
+        // front of the root (the CMU rigs rest like this, 6–9 cm apart).
+        let ch = vec![Channel::Zrotation, Channel::Xrotation, Channel::Yrotation];
+        let j = |name: &str, parent: Option<usize>, o: [f64; 3]| Joint {
+            name: name.into(),
+            parent,
+            offset: DVec3::from_array(o),
+            channels: ch.clone(),
+            end_site: None,
+        };
+        let skel = Skeleton::new(vec![
+            j("root", None, [0.0, 0.0, 0.0]),
+            j("spine", Some(0), [0.0, 0.1, 0.0]),
+            j("lsh", Some(1), [0.2, 0.4, -0.12]),
+            j("rsh", Some(1), [-0.2, 0.4, -0.12]),
+            j("lhip", Some(0), [0.1, -0.05, 0.03]),
+            j("rhip", Some(0), [-0.1, -0.05, 0.03]),
+        ])
+        .unwrap();
+        let set = MarkerSet::from_toml_str(
+            r#"
+[[markers]]
+name = "l_shoulder"
+joint = "lsh"
+[[markers]]
+name = "r_shoulder"
+joint = "rsh"
+[[markers]]
+name = "l_hip"
+joint = "lhip"
+[[markers]]
+name = "r_hip"
+joint = "rhip"
+[[limbs]]
+parent = "l_shoulder"
+child = "r_shoulder"
+[[limbs]]
+parent = "l_hip"
+child = "r_hip"
+[[limbs]]
+parent = "l_hip"
+child = "l_shoulder"
+"#,
+            "torso",
+        )
+        .unwrap();
+        let sites = set.resolve(&skel, None).unwrap();
+        let rest = skel.world_positions(&Pose::rest(skel.len()));
+        let w = skel.world_positions(&tpose(&skel, &set, &sites));
+        let shoulders = 0.5 * (w[2] + w[3]);
+        let hips = 0.5 * (w[4] + w[5]);
+        assert!((shoulders.z - hips.z).abs() < 1e-9, "{shoulders} over {hips}");
+        assert!(shoulders.y > hips.y + 0.4, "still upright: {shoulders}");
+        // Only the spine turned: the hips stay, and the shoulder line keeps its width.
+        assert!((w[4] - rest[4]).length() < 1e-12 && (w[5] - rest[5]).length() < 1e-12);
+        assert!(((w[2] - w[3]).length() - 0.4).abs() < 1e-12);
     }
 
     #[test]

@@ -175,6 +175,14 @@ pub const AMBIGUITY_COST: f64 = 1.0;
 /// markers are missed in their tight gates at once, and accepted when it explains at least
 /// this many and three quarters of them.
 pub const GLOBAL_SHIFT_MIN_MARKERS: usize = 3;
+/// An unseen marker may take a slot of a merged blob only if its prediction lies within this
+/// many marker radii of the blob's bounding box.
+pub const MERGED_REJOIN_RADII: f64 = 2.0;
+/// Weight of the newest frame in a neighbour's offset wobble: about the last ten frames, a
+/// step or an arm's swing.
+pub const WOBBLE_MEMORY: f64 = 0.1;
+/// Frames of earlier tracks a resumed tracker replays into the wobble (a few memories long).
+const WOBBLE_REPLAY_FRAMES: usize = 30;
 /// Velocity kept per frame once a marker is occluded, so the extrapolation settles.
 const OCCLUDED_VELOCITY_DAMPING: f64 = 0.6;
 /// Velocity kept per frame while a marker is briefly unseen (`predicted`).
@@ -281,6 +289,10 @@ pub struct Tracker {
     radius: f64,
     area: f64,
     neighbours: Vec<Vec<(usize, f64)>>,
+    /// Per marker, per entry of `neighbours`: how much their offset wobbles from frame to
+    /// frame while both are measured (px², [`WOBBLE_MEMORY`]-weighted mean), so a marker that
+    /// vanishes rides with the neighbour that moved most rigidly with it.
+    wobble: Vec<Vec<f64>>,
     parents: Vec<Option<usize>>,
     tracks: Vec<MarkerTrack>,
     out: Vec<TrackPoint>,
@@ -341,6 +353,7 @@ impl Tracker {
             radius: (area / std::f64::consts::PI).sqrt(),
             area,
             parents: set.parents(),
+            wobble: neighbours.iter().map(|v| vec![0.0; v.len()]).collect(),
             neighbours,
             tracks,
             out,
@@ -424,7 +437,36 @@ impl Tracker {
             t.tracks[m] = tr;
             t.out[m] = last;
         }
+        // The offsets' wobble from the frames before, as if they had been tracked just now.
+        for f in upto.saturating_sub(WOBBLE_REPLAY_FRAMES) + 1..upto {
+            let (Some(prev), Some(cur)) = (tracks.frames.get(f - 1), tracks.frames.get(f)) else {
+                continue;
+            };
+            let measured: Vec<bool> = (0..t.tracks.len())
+                .map(|m| {
+                    prev.get(m).is_some_and(|p| p.state.is_measured())
+                        && cur.get(m).is_some_and(|p| p.state.is_measured())
+                })
+                .collect();
+            t.update_wobble(prev, cur, &measured);
+        }
         t
+    }
+
+    /// Adds one frame to the wobble of every limb whose two markers are `measured` (in both the
+    /// frame `prev` and the frame `cur`).
+    fn update_wobble(&mut self, prev: &[TrackPoint], cur: &[TrackPoint], measured: &[bool]) {
+        for (i, nb) in self.neighbours.iter().enumerate() {
+            for (e, &(k, _)) in nb.iter().enumerate() {
+                if !(measured[i] && measured[k]) {
+                    continue;
+                }
+                let dx = (cur[i].x - cur[k].x) - (prev[i].x - prev[k].x);
+                let dy = (cur[i].y - cur[k].y) - (prev[i].y - prev[k].y);
+                let w = &mut self.wobble[i][e];
+                *w = (1.0 - WOBBLE_MEMORY) * *w + WOBBLE_MEMORY * (dx * dx + dy * dy);
+            }
+        }
     }
 
     /// The calibration in use.
@@ -651,6 +693,10 @@ impl Tracker {
                 done[i] = true;
             }
         }
+        // Found this frame (a blob or a pin): what an unseen marker is carried by and held to.
+        let found: Vec<bool> = (0..n)
+            .map(|i| pinned[i].is_some() || result[i].is_some())
+            .collect();
         // Missing markers: choose a carrier when they vanish, then place them.
         for i in 0..n {
             if done[i] {
@@ -658,11 +704,19 @@ impl Tracker {
             }
             if self.tracks[i].missed == 0 {
                 let prev = prev_out[i];
+                // The neighbour it moved with most rigidly (a hip rides with the other hip
+                // or the shoulder, not with a knee swinging 20 px about it); the parent on ties.
                 let best = self.neighbours[i]
                     .iter()
-                    .map(|&(k, _)| k)
-                    .filter(|&k| done[k])
-                    .min_by_key(|&k| (self.parents[i] != Some(k)) as u8);
+                    .zip(&self.wobble[i])
+                    .filter(|((k, _), _)| found[*k])
+                    .min_by(|((a, _), wa), ((b, _), wb)| {
+                        wa.total_cmp(wb).then_with(|| {
+                            ((self.parents[i] != Some(*a)) as u8)
+                                .cmp(&((self.parents[i] != Some(*b)) as u8))
+                        })
+                    })
+                    .map(|((k, _), _)| *k);
                 // Where it stood relative to that neighbour when last seen.
                 self.tracks[i].carry =
                     best.map(|k| (k, [prev.x - prev_out[k].x, prev.y - prev_out[k].y]));
@@ -687,9 +741,11 @@ impl Tracker {
                     Some(pred[i])
                 };
                 let Some(mut pos) = pos else { continue };
-                // An unseen marker stays within reach of its placed neighbours.
+                // An unseen marker stays within reach of its neighbours found this frame; held
+                // also to other unseen markers' guesses, the hidden far arm drifted with them
+                // (the `occlusion` scene's unseen points: 12.0 px off on average, 13.0 so).
                 for &(k, len) in &self.neighbours[i] {
-                    if !done[k] || len <= 0.0 {
+                    if !found[k] || len <= 0.0 {
                         continue;
                     }
                     let max = len * LIMB_STRETCH;
@@ -767,6 +823,11 @@ impl Tracker {
                 }
             }
         }
+        let measured: Vec<bool> = (0..n)
+            .map(|i| found[i] && prev_out[i].state.is_measured())
+            .collect();
+        let cur = self.out.clone();
+        self.update_wobble(&prev_out, &cur, &measured);
         self.flag_doubts(frame, &result, &pred, &sigma);
         &self.out
     }
@@ -912,6 +973,17 @@ impl Tracker {
                     }
                     let sg = sigma[i] + self.radius;
                     let mut cst = (d / sg).powi(2) + COLOUR_WEIGHT * (cd / 0.1).powi(2);
+                    // A marker unseen last frame may join a blob that looks like several
+                    // markers only where its guess falls on the blob: a merged blob has a slot
+                    // for anyone, and the hidden far shoulder took the near hand's from 46 px
+                    // away (the `occlusion` scene), while a hand coming out from behind the hip
+                    // reappears on the merged blob right where it was expected.
+                    if merged
+                        && self.tracks[i].missed > 0
+                        && outside(&b.bbox, pred[i]) > MERGED_REJOIN_RADII * self.radius
+                    {
+                        continue;
+                    }
                     if s > 0 {
                         cst += SHARE_COST * s as f64;
                     }
@@ -1078,6 +1150,17 @@ impl TrackConfig {
         self.lost_after_frames
             .unwrap_or((LOST_AFTER_S * self.fps).round().max(1.0) as usize)
     }
+}
+
+/// How far (px) point `p` lies outside rectangle `r` (0 inside).
+fn outside(r: &Rect, p: [f64; 2]) -> f64 {
+    let dx = (f64::from(r.x0) - p[0])
+        .max(p[0] - f64::from(r.x1))
+        .max(0.0);
+    let dy = (f64::from(r.y0) - p[1])
+        .max(p[1] - f64::from(r.y1))
+        .max(0.0);
+    dx.hypot(dy)
 }
 
 /// Markers neither assigned nor pinned.

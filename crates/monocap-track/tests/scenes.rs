@@ -41,6 +41,17 @@ struct Report {
     /// Measured points more than IDENTITY_TOLERANCE_PX from their own marker's truth, hidden
     /// markers included (a hidden marker measured on another's blob is wrong too).
     measured_off: usize,
+    /// Unmeasured (predicted, occluded) marker-frames and the sum of their distances (px) from
+    /// the truth: how well a hidden marker is carried.
+    unseen: usize,
+    unseen_error: f64,
+}
+
+impl Report {
+    /// Mean distance (px) of an unmeasured point from its marker's truth.
+    fn unseen_mean(&self) -> f64 {
+        self.unseen_error / self.unseen.max(1) as f64
+    }
 }
 
 fn render_all(r: &Renderer) -> (Vec<RgbImage>, Vec<FrameTruth>) {
@@ -205,6 +216,10 @@ fn score(
             if p.state.is_measured() && own > IDENTITY_TOLERANCE_PX {
                 rep.measured_off += 1;
             }
+            if !p.state.is_measured() {
+                rep.unseen += 1;
+                rep.unseen_error += own;
+            }
             if t.visible <= VISIBLE {
                 continue;
             }
@@ -315,7 +330,22 @@ fn fast_motion() {
 
 #[test]
 fn occlusion() {
-    both_sets("occlusion", |_, _| {});
+    // A hidden marker rides with the neighbour it moved with most rigidly, and is held only to
+    // neighbours found this frame. Carried by the first neighbour found, the near hip rode with
+    // its swinging knee, 30 px off for 15 frames: the unseen points were 14.4 px off on
+    // average (full12), 13.0 with the rigid carrier alone, 12.0 with both.
+    both_sets("occlusion", |rep, what| {
+        println!(
+            "{what}: unseen points {:.1} px off on average",
+            rep.unseen_mean()
+        );
+        // upper7 has no knees or second hip to ride with (16.6 px).
+        assert!(
+            what.ends_with("upper7") || rep.unseen_mean() < 12.5,
+            "{what}: unseen points {:.1} px off on average",
+            rep.unseen_mean()
+        );
+    });
 }
 
 #[test]
