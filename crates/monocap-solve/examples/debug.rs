@@ -147,6 +147,16 @@ fn main() {
         rel += s / g;
         c += 1;
     }
+    {
+        let tc: Vec<_> = sc.truth[0].iter().map(|x| x.cam).collect();
+        let r0 = hip(&sol.joints_cam[0]).z / hip(&tc).z;
+        println!(
+            "init solved/true {:.4}, motion mean solved/true {:.4}, motion/init {:.4}",
+            r0,
+            rel / c as f64,
+            rel / c as f64 / r0
+        );
+    }
     println!(
         "root z MAE {:.3} m, mean solved/true {:.3}",
         e / c as f64,

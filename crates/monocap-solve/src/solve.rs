@@ -264,6 +264,20 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         // Frames without a bound take the nearest frame's value (the smoother ignores them).
         fill_missing(&mut y, &w);
         z0 = smooth::lower_envelope(&y, &w, lambda, ENVELOPE_ASYMMETRY, ENVELOPE_ITERATIONS);
+        // The init frame is where the lengths were measured, so there the root stands at the
+        // depth that makes them hold exactly; the envelope of noisy per-frame bounds sits
+        // 0.5–2 % nearer (it rests on their low excursions), and a near root reads every limb
+        // that much foreshortened: 8–10° out of the plane for limbs that lie in it. So the
+        // whole curve is scaled to meet that depth at the init frame. Only with the thighs'
+        // bound: the torso's (upper7) errs by the spine's own stretch, 2–5 % in a walk, and
+        // scaled so it measured far worse (upper7 walk MPJPE 102 → 154 mm). Not in the
+        // orthographic mode, whose root depth is a scale (measured worse there: sign 83 → 79 %).
+        if bound_kind == DepthBound::Exact && !intr.ortho && z0[init] > 0.0 {
+            let k = intr.focal / px_per_m / z0[init];
+            for z in z0.iter_mut() {
+                *z *= k;
+            }
+        }
 
         // The floor, from the standing feet of the previous pass's reconstruction. Not in the
         // orthographic mode: its rays are parallel, so a sign moves a foot in depth only, never
@@ -372,16 +386,19 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         }
         placed[root] = true;
         let mut leaning: Option<Vec<f64>> = None;
+        let mut line_fixed: Option<usize> = None;
         for &i in &order {
             let l = &limbs[i];
             let parents: Vec<DVec3> = p.iter().map(|f| f[l.parent]).collect();
             let sols = limb_solutions(&parents, &rays, l.child, len_m[i], config, tracks.fps);
             for t in 0..n {
-                p[t][l.child] = if signs_bits[t][i] == 0 {
-                    sols[t].0
-                } else {
-                    sols[t].1
-                };
+                if line_fixed != Some(i) {
+                    p[t][l.child] = if signs_bits[t][i] == 0 {
+                        sols[t].0
+                    } else {
+                        sols[t].1
+                    };
+                }
                 clamp[t][i] = sols[t].2;
             }
             if outer > 0
@@ -406,17 +423,39 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                         lean_from_motion(&hips, &stepping, tracks.fps)
                     }
                 });
-                place_upright_shoulder(
+                let [sh, other] = [tr.shoulders[k], tr.shoulders[1 - k]];
+                // depth(other) − depth(sh), first from the previous pass…
+                let twist: Vec<f64> = joints.iter().map(|f| f[sh].z - f[other].z).collect();
+                let mid = place_upright_shoulder(
                     &mut p,
                     tr,
                     k,
                     &rays,
-                    &joints,
                     &signs_bits,
                     i,
                     init,
                     leaning,
+                    &twist,
                 );
+                // Where the shoulder line hangs from this shoulder, both shoulders are placed
+                // about that centre at once (symmetric_line).
+                if let Some(j) = limbs
+                    .iter()
+                    .position(|m| m.parent == sh && m.child == other)
+                {
+                    symmetric_line(
+                        &mut p,
+                        [sh, other],
+                        &mid,
+                        &rays,
+                        len_m[j],
+                        &signs_bits,
+                        j,
+                        config,
+                        tracks.fps,
+                    );
+                    line_fixed = Some(j);
+                }
             }
             placed[l.child] = true;
         }
@@ -962,9 +1001,10 @@ fn find_torso(set: &MarkerSet) -> Option<Torso> {
 
 /// Places shoulder `k` of `torso` (reached by torso limb `limb`) so that the shoulders' centre
 /// is at the hip centre's depth, less the spine's lean when its foreshortening shows one (side
-/// from the limb's chosen sign), with the shoulders' depth difference (the twist) of the
-/// previous pass `joints`; below the lean threshold the spine takes `leaning` (radians, toward
-/// the camera: [`lean_from_motion`]). A hip-to-shoulder limb of fixed length put the shoulders
+/// from the limb's chosen sign), with the shoulders' depth difference `twist` (depth of the
+/// other shoulder less this one's, per frame); below the lean threshold the spine takes
+/// `leaning` (radians, toward the camera: [`lean_from_motion`]). Returns the depth of the
+/// shoulders' centre per frame. A hip-to-shoulder limb of fixed length put the shoulders
 /// 5–10 cm off in depth; this halved the walks' shoulder error (MPJPE 57 → 51 mm, see
 /// BENCHMARKS.md).
 #[allow(clippy::too_many_arguments)]
@@ -973,16 +1013,16 @@ fn place_upright_shoulder(
     torso: &Torso,
     k: usize,
     rays: &[Vec<DVec3>],
-    joints: &[Vec<DVec3>],
     signs_bits: &[Vec<usize>],
     limb: usize,
     init: usize,
     leaning: &[f64],
-) {
+    twist: &[f64],
+) -> Vec<f64> {
     let mean = |v: &[usize], f: &dyn Fn(usize) -> DVec3| {
         v.iter().map(|&m| f(m)).sum::<DVec3>() / v.len() as f64
     };
-    let [sh, other] = [torso.shoulders[k], torso.shoulders[1 - k]];
+    let sh = torso.shoulders[k];
     // In-plane length (m) of the spine at the hip centre's depth `d`.
     let spine = |t: usize, d: f64| {
         let hip = mean(&torso.hips, &|m| rays[t][m]);
@@ -994,8 +1034,9 @@ fn place_upright_shoulder(
         .collect();
     let rest = spine(init, centre[init]);
     if rest <= 0.0 {
-        return;
+        return centre;
     }
+    let mut mid = centre.clone();
     for t in 0..p.len() {
         let q = 1.0 - (spine(t, centre[t]) / rest).powi(2);
         let toward = if signs_bits[t][limb] == 0 { 1.0 } else { -1.0 };
@@ -1004,8 +1045,52 @@ fn place_upright_shoulder(
         let seen = toward * rest * (q - SPINE_UPRIGHT_Q).max(0.0).sqrt();
         let w = ((q - SPINE_UPRIGHT_Q) / SPINE_UPRIGHT_Q).clamp(0.0, 1.0);
         let lean = seen + (1.0 - w) * rest * leaning[t];
-        let twist = joints[t][sh].z - joints[t][other].z; // depth(other) − depth(sh)
-        p[t][sh] = rays[t][sh] * (centre[t] - lean - 0.5 * twist);
+        p[t][sh] = rays[t][sh] * (centre[t] - lean - 0.5 * twist[t]);
+        mid[t] = centre[t] - lean;
+    }
+    mid
+}
+
+/// Places the two shoulders `[parent, child]` of the shoulder line (limb `limb`, length `len`)
+/// symmetrically about the depth `mid` of their centre, the child nearer the camera where its
+/// sign bit is 0. Hanging the line from a shoulder placed with the previous pass's twist fed
+/// back: a shoulder placed nearer sees the line shorter, reads more twist, and is placed nearer
+/// still (walk2's T-pose read 13° of twist where there are 2°).
+#[allow(clippy::too_many_arguments)]
+fn symmetric_line(
+    p: &mut [Vec<DVec3>],
+    [parent, child]: [usize; 2],
+    mid: &[f64],
+    rays: &[Vec<DVec3>],
+    len: f64,
+    signs_bits: &[Vec<usize>],
+    limb: usize,
+    config: &SolveConfig,
+    fps: f64,
+) {
+    let n = p.len();
+    // With depths mid ∓ Δ/2 along the rays: |mid·a + Δ·b|² = len², a = r_c − r_p,
+    // b = (r_c + r_p)/2, a quadratic in Δ; q is its discriminant over |b|²·len², the squared
+    // depth fraction that limb_solutions low-passes.
+    let geom: Vec<(f64, f64, f64)> = (0..n)
+        .map(|t| {
+            let (rp, rc) = (rays[t][parent], rays[t][child]);
+            let (a, b) = (rc - rp, 0.5 * (rc + rp));
+            let (ab, bb) = (a.dot(b), b.length_squared());
+            let m = mid[t];
+            let disc = m * m * ab * ab - bb * (m * m * a.length_squared() - len * len);
+            (ab, bb, disc / (bb * len * len))
+        })
+        .collect();
+    let q: Vec<f64> = geom.iter().map(|g| g.2).collect();
+    let q = lowpass_depth_fraction(q, config, fps);
+    for t in 0..n {
+        let (ab, bb, _) = geom[t];
+        let root = (q[t].max(0.0) * bb * len * len).sqrt();
+        let side = if signs_bits[t][limb] == 0 { -1.0 } else { 1.0 };
+        let delta = (-mid[t] * ab + side * root) / bb;
+        p[t][parent] = rays[t][parent] * (mid[t] - 0.5 * delta);
+        p[t][child] = rays[t][child] * (mid[t] + 0.5 * delta);
     }
 }
 
@@ -1169,6 +1254,17 @@ pub const DEPTH_FAST_CUTOFF_HZ: f64 = 8.0;
 /// fraction's samples before the fast one takes over (fully at twice this).
 pub const ADAPTIVE_STRAY: f64 = 1.5;
 
+/// The squared depth fractions `q` of one limb over the take, low-passed as configured
+/// ([`SolveConfig::depth_cutoff_hz`], adaptively: [`smooth::adaptive_lowpass`]).
+fn lowpass_depth_fraction(q: Vec<f64>, config: &SolveConfig, fps: f64) -> Vec<f64> {
+    match config.depth_cutoff_hz {
+        Some(c) => {
+            smooth::adaptive_lowpass(&q, fps, c, DEPTH_FAST_CUTOFF_HZ.max(c), ADAPTIVE_STRAY)
+        }
+        None => q,
+    }
+}
+
 /// Both child positions of one limb over the take, with the parent at `parents[t]`: the
 /// squared depth fraction `q = 1 − (d/L)²` (d = the ray's distance from the parent, so q is
 /// sin² of the depth angle for a distant camera) is low-passed over time before the square
@@ -1189,12 +1285,7 @@ fn limb_solutions(
             1.0 - r.cross(parents[t]).length_squared() / (r.length_squared() * len * len)
         })
         .collect();
-    let q = match config.depth_cutoff_hz {
-        Some(c) => {
-            smooth::adaptive_lowpass(&q, fps, c, DEPTH_FAST_CUTOFF_HZ.max(c), ADAPTIVE_STRAY)
-        }
-        None => q,
-    };
+    let q = lowpass_depth_fraction(q, config, fps);
     (0..n)
         .map(|t| {
             let r = rays[t][child];

@@ -375,3 +375,73 @@ fn a_set_with_hips_and_shoulders_but_no_feet_solves() {
     let m = common::evaluate(&scene, &sol, common::init_frames(&scene));
     assert!(m.mpjpe_mm < 150.0, "MPJPE {} mm without feet", m.mpjpe_mm);
 }
+
+/// Solves scene `name` (full12, the whole scene) with 0.2 px of noise for each seed.
+fn solve_seeds(name: &str, seeds: &[u64]) -> Option<(common::Scene, Vec<monocap_solve::Solution>)> {
+    let scene = common::scene(name, "full12", None)?;
+    let sols = seeds
+        .iter()
+        .map(|&seed| {
+            let tracks = common::tracks(&scene, 0.2, seed);
+            let lengths = common::init_lengths(&tracks, &scene.set);
+            solve(&tracks, &scene.set, &lengths, &common::config(&scene)).expect("solve")
+        })
+        .collect();
+    Some((scene, sols))
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn the_t_pose_reads_in_the_image_plane() {
+    // The lengths are measured in the init frame, so there the root depth is the one that makes
+    // them hold exactly. The envelope of the thighs' noisy depth bounds sat 1.5 % nearer (walk,
+    // hop), which read every limb of the standing T-pose foreshortened: a mean |depth angle| of
+    // 4.4° / 3.4° (seeds 2, 3, 7), 3.3° / 2.8° with the root scaled to meet it there.
+    let mut means = Vec::new();
+    for name in ["walk", "hop"] {
+        let Some((scene, sols)) = solve_seeds(name, &[2, 3, 7]) else {
+            return;
+        };
+        let c = scene.renderer.config();
+        let still = (c.init_s * c.fps).round() as usize;
+        let (sum, count) = sols
+            .iter()
+            .flat_map(|s| s.angles.iter().filter(|a| a.frame < still))
+            .fold((0.0, 0), |(s, n), a| (s + a.depth_deg.abs(), n + 1));
+        means.push(sum / f64::from(count));
+    }
+    let mean = means.iter().sum::<f64>() / means.len() as f64;
+    assert!(
+        mean < 3.5,
+        "T-pose mean |depth angle| {mean:.2}° ({means:?})"
+    );
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn the_shoulders_centre_is_placed_where_the_lean_puts_it() {
+    // The left shoulder was placed with the previous pass's twist and the right one hung from
+    // it by the shoulder line: a shoulder placed nearer sees the line shorter, reads more
+    // twist, and is placed nearer still, so the shoulders' centre drifted off the spine's lean
+    // (walk2's centre 39.5 mm off in depth over seeds 2, 3, 7). Both shoulders placed about the
+    // centre at once: 27.6 mm.
+    let Some((scene, sols)) = solve_seeds("walk2", &[2, 3, 7]) else {
+        return;
+    };
+    let f = |n: &str| scene.set.find(n).unwrap();
+    let (ls, rs, lh, rh) = (f("l_shoulder"), f("r_shoulder"), f("l_hip"), f("r_hip"));
+    let lean = |p: &[monocap_core::glam::DVec3]| 0.5 * ((p[ls] + p[rs]).z - (p[lh] + p[rh]).z);
+    let from = common::init_frames(&scene);
+    let mut errors = Vec::new();
+    for sol in &sols {
+        for t in from..scene.truth.len() {
+            let truth: Vec<_> = scene.truth[t].iter().map(|x| x.cam).collect();
+            errors.push((lean(&sol.joints_cam[t]) - lean(&truth)).abs());
+        }
+    }
+    let mean_mm = 1000.0 * errors.iter().sum::<f64>() / errors.len() as f64;
+    assert!(
+        mean_mm < 34.0,
+        "shoulders' centre {mean_mm:.1} mm off in depth"
+    );
+}
