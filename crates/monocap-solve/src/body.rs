@@ -131,9 +131,12 @@ pub const HIP_EXTENSION_DEG: f64 = 35.0;
 pub const SHOULDER_EXTENSION_DEG: f64 = 65.0;
 /// Shoulder and hip lines may differ by this much (spine twist stays under ~45°).
 pub const TORSO_TWIST_DEG: f64 = 50.0;
-/// With the upper arm hanging within this angle of straight down, the elbow cannot bend the
-/// hand backward (the humerus turns at most ~90° outward).
-pub const ARM_DOWN_DEG: f64 = 50.0;
+/// With the upper arm within this angle of straight down (up to 10° above horizontal), the
+/// elbow cannot bend the hand backward: the humerus turns at most ~90° outward, which points a
+/// horizontal arm's bend straight up, never behind. Raised higher, the hand may go behind the
+/// head. At 50° (hanging arms only) the `arms` scene's signs were 71 % right, at 100° 78 %
+/// (eight seeds; no other scene moved by more than 0.7 mm).
+pub const ARM_DOWN_DEG: f64 = 100.0;
 /// How far (degrees, as the bend's backward component) a hanging arm's elbow may seem to bend
 /// the hand backward before the prior objects: marker noise and carrying angle.
 pub const ELBOW_BACK_DEG: f64 = 10.0;

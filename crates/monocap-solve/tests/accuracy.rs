@@ -445,3 +445,41 @@ fn the_shoulders_centre_is_placed_where_the_lean_puts_it() {
         "shoulders' centre {mean_mm:.1} mm off in depth"
     );
 }
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn a_lowered_arm_never_bends_the_hand_behind_it() {
+    // The arms scene bends the elbows forward while the arms swing ±40° in depth and rise and
+    // fall ±55° about the horizontal. The prior that a hand cannot bend behind the arm held
+    // only for arms hanging within 50° of down; up to 10° above horizontal (the humerus turns
+    // at most ~90° outward), the forearms' signs over seeds 2, 3, 7 went from 69.6 % to 86.1 %
+    // right.
+    let Some((scene, sols)) = solve_seeds("arms", &[2, 3, 7]) else {
+        return;
+    };
+    let from = common::init_frames(&scene);
+    let (mut right, mut all) = (0, 0);
+    for sol in &sols {
+        for name in ["l", "r"] {
+            let (e, h) = (
+                scene.set.find(&format!("{name}_elbow")).unwrap(),
+                scene.set.find(&format!("{name}_hand")).unwrap(),
+            );
+            for t in from..scene.truth.len() {
+                let g = scene.truth[t][h].cam - scene.truth[t][e].cam;
+                let s = sol.joints_cam[t][h] - sol.joints_cam[t][e];
+                let (gd, sd) = (
+                    monocap_core::angles::depth_deg(g),
+                    monocap_core::angles::depth_deg(s),
+                );
+                if gd.abs() > 15.0 {
+                    all += 1;
+                    right += usize::from(gd.signum() == sd.signum());
+                }
+            }
+        }
+    }
+    let share = right as f64 / all as f64;
+    eprintln!("forearm signs {:.1} % right of {all}", 100.0 * share);
+    assert!(share > 0.78, "forearm signs {:.1} % right", 100.0 * share);
+}
