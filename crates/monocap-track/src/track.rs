@@ -930,8 +930,14 @@ impl Tracker {
             Some(p) => p.to_vec(),
             None => vec![None; n],
         };
+        // Markers unseen last frame wait for the later stages, so the ones tracked up to now
+        // take theirs first, wide gates included: a hidden marker's gate grows past 250 px in
+        // two frames, and through H.264 the hidden hand took the blob of its foot (same
+        // colour), which had swung 40 px out of its tight gate; the two swapped for the rest
+        // of the take (the `occlusion` scene's MP4, 20 identity errors).
         let rows: Vec<usize> = (0..n)
             .filter(|&i| pinned[i].is_none() && out[i].is_none())
+            .filter(|&i| strict || self.tracks[i].missed == 0)
             .collect();
         let mut used = vec![0usize; self.blobs.len()];
         for m in out.iter().flatten() {

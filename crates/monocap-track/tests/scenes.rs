@@ -96,11 +96,57 @@ fn through_420(im: &mut RgbImage) {
     .expect("from 4:2:0");
 }
 
+/// The render encoded as H.264 High (libx264, B-frames, crf 18: the capture bench's MP4s) by
+/// the ffmpeg CLI and decoded by monocap-video's own decoder; `None` (the test skips) without
+/// ffmpeg.
+fn through_h264(frames: &mut Vec<RgbImage>, fps: f64) -> Option<()> {
+    if !monocap_testkit::have_tool("ffmpeg", "-version") {
+        return None;
+    }
+    let (w, h) = (frames[0].width(), frames[0].height());
+    let path = std::env::temp_dir().join(format!("monocap-track-h264-{}.mp4", std::process::id()));
+    let mut enc = monocap_video::FfmpegWriter::with_args(
+        &path,
+        w,
+        h,
+        monocap_video::Rational::new(fps.round() as u32, 1),
+        monocap_video::FfmpegFormat::H264Mp4 { crf: 18 },
+        &["-profile:v", "high", "-bf", "3", "-preset", "medium"],
+        &monocap_video::FfmpegLocation::Auto,
+    )
+    .expect("start ffmpeg");
+    for f in frames.iter() {
+        enc.write_frame(f).expect("encode");
+    }
+    enc.finish().expect("finish the MP4");
+    let mut src = monocap_video::open(&path).expect("open the MP4");
+    frames.clear();
+    while let Some(f) = src.next_frame().expect("decode") {
+        frames.push(f.image);
+    }
+    let _ = std::fs::remove_file(&path);
+    Some(())
+}
+
 fn run_frames(
     name: &str,
     set: &str,
     tweak: impl FnOnce(&mut SceneConfig),
     post: impl Fn(&mut RgbImage),
+) -> Option<Report> {
+    run_video(name, set, tweak, |frames, _| {
+        frames.iter_mut().for_each(&post);
+        Some(())
+    })
+}
+
+/// [`run_frames`] with the whole rendered sequence passed through `video` (frames, fps) before
+/// tracking; `None` from it skips.
+fn run_video(
+    name: &str,
+    set: &str,
+    tweak: impl FnOnce(&mut SceneConfig),
+    video: impl FnOnce(&mut Vec<RgbImage>, f64) -> Option<()>,
 ) -> Option<Report> {
     let dir = bvh_dir()?;
     let scene = scenes::scene(name, set, &dir).expect("scene");
@@ -108,9 +154,8 @@ fn run_frames(
     tweak(&mut cfg);
     let r = Renderer::new(&scene.motion, cfg).expect("renderer");
     let (mut frames, truths) = render_all(&r);
-    for f in &mut frames {
-        post(f);
-    }
+    video(&mut frames, r.config().fps)?;
+    assert_eq!(frames.len(), truths.len(), "{name}: frames decoded");
     let cal = label_init(&frames[0], 0, r.marker_set(), &LabelConfig::default()).expect("label");
     check_labels(&cal, &truths[0]);
     let mut tracker = Tracker::new(
@@ -368,6 +413,19 @@ fn occlusion_in_4_2_0_chroma() {
             rep.measured_off
         );
     }
+}
+
+#[test]
+fn occlusion_in_h264() {
+    // Through a real H.264 encoder the foot swinging 40 px a frame left its tight gate, and the
+    // hand hidden two frames (its gate grown past 250 px) took the foot's blob first: the two
+    // swapped for the rest of the take (the capture bench's MP4 row had 20 identity errors).
+    // Markers unseen last frame now wait until the ones tracked up to now, wide gates included,
+    // have taken theirs.
+    let Some(rep) = run_video("occlusion", "full12", |_| {}, through_h264) else {
+        return;
+    };
+    assert_tracked(&rep, "occlusion/full12 in H.264", 0);
 }
 
 #[test]
