@@ -337,7 +337,10 @@ child = "l_shoulder"
         let w = skel.world_positions(&tpose(&skel, &set, &sites));
         let shoulders = 0.5 * (w[2] + w[3]);
         let hips = 0.5 * (w[4] + w[5]);
-        assert!((shoulders.z - hips.z).abs() < 1e-9, "{shoulders} over {hips}");
+        assert!(
+            (shoulders.z - hips.z).abs() < 1e-9,
+            "{shoulders} over {hips}"
+        );
         assert!(shoulders.y > hips.y + 0.4, "still upright: {shoulders}");
         // Only the spine turned: the hips stay, and the shoulder line keeps its width.
         assert!((w[4] - rest[4]).length() < 1e-12 && (w[5] - rest[5]).length() < 1e-12);
