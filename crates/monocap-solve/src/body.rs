@@ -137,7 +137,7 @@ pub const TORSO_TWIST_DEG: f64 = 50.0;
 /// head. At 50° (hanging arms only) the `arms` scene's signs were 71 % right, at 100° 78 %
 /// (eight seeds; no other scene moved by more than 0.7 mm).
 pub const ARM_DOWN_DEG: f64 = 100.0;
-/// How far (degrees, as the bend's backward component) a hanging arm's elbow may seem to bend
+/// How far (degrees, as the bend's backward component) a lowered arm's elbow may seem to bend
 /// the hand backward before the prior objects: marker noise and carrying angle.
 pub const ELBOW_BACK_DEG: f64 = 10.0;
 /// The trunk may lean back this far from vertical (lumbar extension is ~25°; the camera is

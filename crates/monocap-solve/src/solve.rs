@@ -264,11 +264,14 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         // Frames without a bound take the nearest frame's value (the smoother ignores them).
         fill_missing(&mut y, &w);
         z0 = smooth::lower_envelope(&y, &w, lambda, ENVELOPE_ASYMMETRY, ENVELOPE_ITERATIONS);
-        // The init frame is where the lengths were measured, so there the root stands at the
-        // depth that makes them hold exactly; the envelope of noisy per-frame bounds sits
-        // 0.5–2 % nearer (it rests on their low excursions), and a near root reads every limb
-        // that much foreshortened: 8–10° out of the plane for limbs that lie in it. So the
-        // whole curve is scaled to meet that depth at the init frame. Only with the thighs'
+        // The init frame is where the lengths were measured (the caller's `lengths` come from
+        // `config.init_frame`), so there the root stands at the depth that makes them hold
+        // exactly; the envelope of noisy per-frame bounds sits 0.5–2.2 % nearer (it rests on
+        // their low excursions), and a near root reads every in-plane limb that much
+        // foreshortened. So the whole curve is scaled to meet that depth at the init frame.
+        // The cost: in a stride, with fewer tight bounds than the standing T-pose, the root now
+        // reads 1–3 % far, so more limb-frames are clamped (low-confidence runs on the seed-7
+        // occlusion scene 11 → 17). Only with the thighs'
         // bound: the torso's (upper7) errs by the spine's own stretch, 2–5 % in a walk, and
         // scaled so it measured far worse (upper7 walk MPJPE 102 → 154 mm). Not in the
         // orthographic mode, whose root depth is a scale (measured worse there: sign 83 → 79 %).
@@ -424,7 +427,8 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                     }
                 });
                 let [sh, other] = [tr.shoulders[k], tr.shoulders[1 - k]];
-                // depth(other) − depth(sh), first from the previous pass…
+                // depth(other) − depth(sh) from the previous pass, for a set whose shoulders
+                // are not joined by a line hanging from this one.
                 let twist: Vec<f64> = joints.iter().map(|f| f[sh].z - f[other].z).collect();
                 let mid = place_upright_shoulder(
                     &mut p,
@@ -439,9 +443,10 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                 );
                 // Where the shoulder line hangs from this shoulder, both shoulders are placed
                 // about that centre at once (symmetric_line).
-                if let Some(j) = limbs
-                    .iter()
-                    .position(|m| m.parent == sh && m.child == other)
+                if let Some(mid) = mid
+                    && let Some(j) = limbs
+                        .iter()
+                        .position(|m| m.parent == sh && m.child == other)
                 {
                     symmetric_line(
                         &mut p,
@@ -1004,7 +1009,7 @@ fn find_torso(set: &MarkerSet) -> Option<Torso> {
 /// from the limb's chosen sign), with the shoulders' depth difference `twist` (depth of the
 /// other shoulder less this one's, per frame); below the lean threshold the spine takes
 /// `leaning` (radians, toward the camera: [`lean_from_motion`]). Returns the depth of the
-/// shoulders' centre per frame. A hip-to-shoulder limb of fixed length put the shoulders
+/// shoulders' centre per frame, `None` (nothing placed) when the init spine has no length. A hip-to-shoulder limb of fixed length put the shoulders
 /// 5–10 cm off in depth; this halved the walks' shoulder error (MPJPE 57 → 51 mm, see
 /// BENCHMARKS.md).
 #[allow(clippy::too_many_arguments)]
@@ -1018,7 +1023,7 @@ fn place_upright_shoulder(
     init: usize,
     leaning: &[f64],
     twist: &[f64],
-) -> Vec<f64> {
+) -> Option<Vec<f64>> {
     let mean = |v: &[usize], f: &dyn Fn(usize) -> DVec3| {
         v.iter().map(|&m| f(m)).sum::<DVec3>() / v.len() as f64
     };
@@ -1034,7 +1039,7 @@ fn place_upright_shoulder(
         .collect();
     let rest = spine(init, centre[init]);
     if rest <= 0.0 {
-        return centre;
+        return None;
     }
     let mut mid = centre.clone();
     for t in 0..p.len() {
@@ -1048,7 +1053,7 @@ fn place_upright_shoulder(
         p[t][sh] = rays[t][sh] * (centre[t] - lean - 0.5 * twist[t]);
         mid[t] = centre[t] - lean;
     }
-    mid
+    Some(mid)
 }
 
 /// Places the two shoulders `[parent, child]` of the shoulder line (limb `limb`, length `len`)
@@ -1089,8 +1094,9 @@ fn symmetric_line(
         let root = (q[t].max(0.0) * bb * len * len).sqrt();
         let side = if signs_bits[t][limb] == 0 { -1.0 } else { 1.0 };
         let delta = (-mid[t] * ab + side * root) / bb;
-        p[t][parent] = rays[t][parent] * (mid[t] - 0.5 * delta);
-        p[t][child] = rays[t][child] * (mid[t] + 0.5 * delta);
+        // In front of the camera, as limb_solutions keeps its near solution.
+        p[t][parent] = rays[t][parent] * (mid[t] - 0.5 * delta).max(1e-6);
+        p[t][child] = rays[t][child] * (mid[t] + 0.5 * delta).max(1e-6);
     }
 }
 

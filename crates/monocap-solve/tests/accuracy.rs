@@ -448,7 +448,7 @@ fn the_shoulders_centre_is_placed_where_the_lean_puts_it() {
 
 #[test]
 #[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
-fn a_lowered_arm_never_bends_the_hand_behind_it() {
+fn lowered_arms_bend_their_hands_forward_not_behind() {
     // The arms scene bends the elbows forward while the arms swing ±40° in depth and rise and
     // fall ±55° about the horizontal. The prior that a hand cannot bend behind the arm held
     // only for arms hanging within 50° of down; up to 10° above horizontal (the humerus turns

@@ -98,6 +98,14 @@ fn stand_upright(skeleton: &Skeleton, markers: &MarkerSet, sites: &[Vec<usize>],
     else {
         return;
     };
+    // It must carry both shoulders and be neither of them: arms hung straight off the root have
+    // no spine joint to turn.
+    if shoulders
+        .iter()
+        .any(|&s| s == pivot || !ancestors(s).contains(&pivot))
+    {
+        return;
+    }
     let world = skeleton.world_transforms(pose);
     let mid = |js: &[usize]| js.iter().map(|&j| world[j].position).sum::<DVec3>() / js.len() as f64;
     let v = mid(&shoulders) - world[pivot].position;

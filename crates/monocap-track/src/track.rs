@@ -181,8 +181,6 @@ pub const MERGED_REJOIN_RADII: f64 = 2.0;
 /// Weight of the newest frame in a neighbour's offset wobble: about the last ten frames, a
 /// step or an arm's swing.
 pub const WOBBLE_MEMORY: f64 = 0.1;
-/// Frames of earlier tracks a resumed tracker replays into the wobble (a few memories long).
-const WOBBLE_REPLAY_FRAMES: usize = 30;
 /// Velocity kept per frame once a marker is occluded, so the extrapolation settles.
 const OCCLUDED_VELOCITY_DAMPING: f64 = 0.6;
 /// Velocity kept per frame while a marker is briefly unseen (`predicted`).
@@ -290,8 +288,9 @@ pub struct Tracker {
     area: f64,
     neighbours: Vec<Vec<(usize, f64)>>,
     /// Per marker, per entry of `neighbours`: how much their offset wobbles from frame to
-    /// frame while both are measured (px², [`WOBBLE_MEMORY`]-weighted mean), so a marker that
-    /// vanishes rides with the neighbour that moved most rigidly with it.
+    /// frame while both are measured (px², [`WOBBLE_MEMORY`]-weighted mean; infinite until they
+    /// have been), so a marker that vanishes rides with the neighbour that moved most rigidly
+    /// with it.
     wobble: Vec<Vec<f64>>,
     parents: Vec<Option<usize>>,
     tracks: Vec<MarkerTrack>,
@@ -353,7 +352,10 @@ impl Tracker {
             radius: (area / std::f64::consts::PI).sqrt(),
             area,
             parents: set.parents(),
-            wobble: neighbours.iter().map(|v| vec![0.0; v.len()]).collect(),
+            wobble: neighbours
+                .iter()
+                .map(|v| vec![f64::INFINITY; v.len()])
+                .collect(),
             neighbours,
             tracks,
             out,
@@ -379,6 +381,7 @@ impl Tracker {
         frame: usize,
     ) -> Tracker {
         let mut t = Tracker::new(calibration, config);
+        let init_out = t.out.clone();
         t.frame = frame;
         let upto = frame.min(tracks.frames.len());
         let lost_after = t.config.lost_after();
@@ -437,18 +440,20 @@ impl Tracker {
             t.tracks[m] = tr;
             t.out[m] = last;
         }
-        // The offsets' wobble from the frames before, as if they had been tracked just now.
-        for f in upto.saturating_sub(WOBBLE_REPLAY_FRAMES) + 1..upto {
-            let (Some(prev), Some(cur)) = (tracks.frames.get(f - 1), tracks.frames.get(f)) else {
-                continue;
-            };
-            let measured: Vec<bool> = (0..t.tracks.len())
-                .map(|m| {
-                    prev.get(m).is_some_and(|p| p.state.is_measured())
-                        && cur.get(m).is_some_and(|p| p.state.is_measured())
-                })
+        // The offsets' wobble, replayed over every frame before from the init positions, as an
+        // uninterrupted run would have built it.
+        let mut prev = init_out;
+        for cur in tracks.frames.iter().take(upto) {
+            if cur.len() != prev.len() {
+                break;
+            }
+            let measured: Vec<bool> = prev
+                .iter()
+                .zip(cur)
+                .map(|(p, c)| p.state.is_measured() && c.state.is_measured())
                 .collect();
-            t.update_wobble(prev, cur, &measured);
+            t.update_wobble(&prev, cur, &measured);
+            prev.clone_from(cur);
         }
         t
     }
@@ -464,7 +469,14 @@ impl Tracker {
                 let dx = (cur[i].x - cur[k].x) - (prev[i].x - prev[k].x);
                 let dy = (cur[i].y - cur[k].y) - (prev[i].y - prev[k].y);
                 let w = &mut self.wobble[i][e];
-                *w = (1.0 - WOBBLE_MEMORY) * *w + WOBBLE_MEMORY * (dx * dx + dy * dy);
+                let sample = dx * dx + dy * dy;
+                // Infinite until the pair has been measured together once: unknown, never
+                // the most rigid.
+                *w = if w.is_finite() {
+                    (1.0 - WOBBLE_MEMORY) * *w + WOBBLE_MEMORY * sample
+                } else {
+                    sample
+                };
             }
         }
     }
@@ -582,7 +594,14 @@ impl Tracker {
         // Pins claim the blob under them.
         let mut pinned = vec![None; n];
         self.claim_pins(pins, &mut pinned);
-        let mut result = self.assign(&pred, &sigma, &gate, &reacquire, &pinned, None);
+        // The tight stage places only the markers tracked up to now; those unseen last frame
+        // join in the later stages, where a tracked marker that left its tight gate competes
+        // with them on cost (`UNSEEN_COST`) instead of finding its blob already taken: a hidden
+        // marker's gate grows past 250 px in two frames, and through H.264 the hidden hand took
+        // the blob of its foot (same colour), which had swung 40 px out of its tight gate; the
+        // two swapped for the rest of the take (the `occlusion` scene's MP4, 20 identity
+        // errors).
+        let mut result = self.assign(&pred, &sigma, &gate, &reacquire, &pinned, None, false);
         // Found in the tight gate by a marker also found last frame: trusted for limb lengths.
         let confident = |r: &[Option<Match>], tracks: &[MarkerTrack]| -> Vec<bool> {
             (0..n)
@@ -597,29 +616,28 @@ impl Tracker {
                 self.claim_pins(pins, &mut pinned);
                 // Same blobs near every marker as in the windows, so the same answer; this
                 // gives it indices into the full-frame list.
-                result = self.assign(&pred, &sigma, &gate, &reacquire, &pinned, None);
+                result = self.assign(&pred, &sigma, &gate, &reacquire, &pinned, None, false);
                 trusted = confident(&result, &self.tracks);
             }
-            // Many markers missed by the same jump (the whole actor dashing sideways): find the
-            // common shift and look again with the tight gates around the shifted predictions.
-            let lost = missing(&result, &pinned);
+            // Many markers tracked up to now missed by the same jump (the whole actor dashing
+            // sideways): find the common shift and look again with the tight gates around the
+            // shifted predictions. Markers already unseen say nothing about a jump.
+            let lost: Vec<usize> = missing(&result, &pinned)
+                .into_iter()
+                .filter(|&i| self.tracks[i].missed == 0)
+                .collect();
             if lost.len() >= GLOBAL_SHIFT_MIN_MARKERS.max(n / 2)
                 && let Some(d) = self.common_shift(&lost, &pred, &gate)
             {
                 for &k in &lost {
                     pred[k] = [pred[k][0] + d[0], pred[k][1] + d[1]];
                 }
-                result = self.assign(&pred, &sigma, &gate, &reacquire, &pinned, Some(&result));
+                let prior = Some(result.as_slice());
+                result = self.assign(&pred, &sigma, &gate, &reacquire, &pinned, prior, true);
             }
             if !missing(&result, &pinned).is_empty() {
-                result = self.assign(
-                    &pred,
-                    &sigma,
-                    &wide_gate,
-                    &reacquire,
-                    &pinned,
-                    Some(&result),
-                );
+                let prior = Some(result.as_slice());
+                result = self.assign(&pred, &sigma, &wide_gate, &reacquire, &pinned, prior, true);
             }
         }
         // 3. Update.
@@ -913,7 +931,8 @@ impl Tracker {
     /// One global assignment of markers to blob slots. With `prior` (the tight stage's result)
     /// only the markers it left unassigned are placed, on the slots it left free, and a limb
     /// stretched beyond [`LIMB_STRETCH`] is forbidden rather than penalised: the wide gate must
-    /// not reshuffle what the tight one found.
+    /// not reshuffle what the tight one found. Markers unseen last frame take part only with
+    /// `unseen`.
     #[allow(clippy::too_many_arguments)]
     fn assign(
         &self,
@@ -923,6 +942,7 @@ impl Tracker {
         reacquire: &[bool],
         pinned: &[Option<[f64; 2]>],
         prior: Option<&[Option<Match>]>,
+        unseen: bool,
     ) -> Vec<Option<Match>> {
         let n = self.tracks.len();
         let strict = prior.is_some();
@@ -930,14 +950,10 @@ impl Tracker {
             Some(p) => p.to_vec(),
             None => vec![None; n],
         };
-        // Markers unseen last frame wait for the later stages, so the ones tracked up to now
-        // take theirs first, wide gates included: a hidden marker's gate grows past 250 px in
-        // two frames, and through H.264 the hidden hand took the blob of its foot (same
-        // colour), which had swung 40 px out of its tight gate; the two swapped for the rest
-        // of the take (the `occlusion` scene's MP4, 20 identity errors).
+        // Rows: the markers still without a blob; those unseen last frame only if `unseen`.
         let rows: Vec<usize> = (0..n)
             .filter(|&i| pinned[i].is_none() && out[i].is_none())
-            .filter(|&i| strict || self.tracks[i].missed == 0)
+            .filter(|&i| unseen || self.tracks[i].missed == 0)
             .collect();
         let mut used = vec![0usize; self.blobs.len()];
         for m in out.iter().flatten() {
@@ -1158,13 +1174,14 @@ impl TrackConfig {
     }
 }
 
-/// How far (px) point `p` lies outside rectangle `r` (0 inside).
+/// How far (px) point `p` lies outside the pixels of rectangle `r` (0 on them).
 fn outside(r: &Rect, p: [f64; 2]) -> f64 {
+    // Pixel centres: the last column and row inside are x1 − 1 and y1 − 1.
     let dx = (f64::from(r.x0) - p[0])
-        .max(p[0] - f64::from(r.x1))
+        .max(p[0] - (f64::from(r.x1) - 1.0))
         .max(0.0);
     let dy = (f64::from(r.y0) - p[1])
-        .max(p[1] - f64::from(r.y1))
+        .max(p[1] - (f64::from(r.y1) - 1.0))
         .max(0.0);
     dx.hypot(dy)
 }

@@ -384,6 +384,7 @@ fn occlusion() {
             "{what}: unseen points {:.1} px off on average",
             rep.unseen_mean()
         );
+        assert!(rep.unseen > 0, "{what}: nothing was hidden");
         // upper7 has no knees or second hip to ride with (16.6 px).
         assert!(
             what.ends_with("upper7") || rep.unseen_mean() < 12.5,
@@ -420,8 +421,8 @@ fn occlusion_in_h264() {
     // Through a real H.264 encoder the foot swinging 40 px a frame left its tight gate, and the
     // hand hidden two frames (its gate grown past 250 px) took the foot's blob first: the two
     // swapped for the rest of the take (the capture bench's MP4 row had 20 identity errors).
-    // Markers unseen last frame now wait until the ones tracked up to now, wide gates included,
-    // have taken theirs.
+    // Markers unseen last frame are now left out of the tight stage, so the foot competes with
+    // the hand in the wide one, on cost.
     let Some(rep) = run_video("occlusion", "full12", |_| {}, through_h264) else {
         return;
     };
