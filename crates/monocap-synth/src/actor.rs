@@ -224,16 +224,19 @@ mod tests {
     use super::*;
     use monocap_core::{Channel, Joint};
 
-    /// A tiny rig whose arm rests pointing down and whose leg rests splayed.
-    fn rig() -> (Skeleton, MarkerSet, Vec<Vec<usize>>) {
-        let ch = vec![Channel::Zrotation, Channel::Xrotation, Channel::Yrotation];
-        let j = |name: &str, parent: Option<usize>, o: [f64; 3]| Joint {
+    /// A test joint with three rotation channels.
+    fn j(name: &str, parent: Option<usize>, offset: [f64; 3]) -> Joint {
+        Joint {
             name: name.into(),
             parent,
-            offset: DVec3::from_array(o),
-            channels: ch.clone(),
+            offset: DVec3::from_array(offset),
+            channels: vec![Channel::Zrotation, Channel::Xrotation, Channel::Yrotation],
             end_site: None,
-        };
+        }
+    }
+
+    /// A tiny rig whose arm rests pointing down and whose leg rests splayed.
+    fn rig() -> (Skeleton, MarkerSet, Vec<Vec<usize>>) {
         let skel = Skeleton::new(vec![
             j("root", None, [0.0, 0.0, 0.0]),
             j("sh", Some(0), [0.2, 0.5, 0.0]),
@@ -296,14 +299,6 @@ child = "l_knee"
     fn tpose_stands_the_shoulders_over_the_hips() {
         // A rest pose leaning back: the shoulders 12 cm behind a spine joint, the hips 3 cm in
         // front of the root (the CMU rigs rest like this, 6–9 cm apart).
-        let ch = vec![Channel::Zrotation, Channel::Xrotation, Channel::Yrotation];
-        let j = |name: &str, parent: Option<usize>, o: [f64; 3]| Joint {
-            name: name.into(),
-            parent,
-            offset: DVec3::from_array(o),
-            channels: ch.clone(),
-            end_site: None,
-        };
         let skel = Skeleton::new(vec![
             j("root", None, [0.0, 0.0, 0.0]),
             j("spine", Some(0), [0.0, 0.1, 0.0]),
