@@ -483,3 +483,24 @@ fn lowered_arms_bend_their_hands_forward_not_behind() {
     eprintln!("forearm signs {:.1} % right of {all}", 100.0 * share);
     assert!(share > 0.78, "forearm signs {:.1} % right", 100.0 * share);
 }
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn the_far_arm_of_a_three_quarter_walk_stays_out_of_the_chest() {
+    // In the occlusion scene's three-quarter view the far arm was solved pointing toward the
+    // body's midline, behind or through the chest, on most noise seeds (right upper arm signs
+    // 5 and 9 of 57 right on seeds 1 and 2; MPJPE 87.5 mm over seeds 1, 2, 3). An upper arm
+    // may point toward the midline only as far as it also points forward (ARM_ADDUCTION_DEG):
+    // 64.9 mm.
+    let Some((scene, sols)) = solve_seeds("occlusion", &[1, 2, 3]) else {
+        return;
+    };
+    let from = common::init_frames(&scene);
+    let mpjpe: Vec<f64> = sols
+        .iter()
+        .map(|s| common::evaluate(&scene, s, from).mpjpe_mm)
+        .collect();
+    let mean = mpjpe.iter().sum::<f64>() / mpjpe.len() as f64;
+    eprintln!("occlusion MPJPE {mpjpe:?}");
+    assert!(mean < 70.0, "occlusion MPJPE {mean:.1} mm ({mpjpe:?})");
+}
