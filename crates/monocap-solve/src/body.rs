@@ -135,6 +135,9 @@ pub const SHOULDER_EXTENSION_DEG: f64 = 65.0;
 /// `occlusion` walk was solved pointing through the chest on most noise seeds (MPJPE 84 → 62
 /// mm over eight seeds with it; 10° cost the walk 2.6 mm, 30° the occlusion 1.6 mm).
 pub const ARM_ADDUCTION_DEG: f64 = 20.0;
+/// Raised more than this above horizontal (degrees), an upper arm may point toward the midline
+/// without pointing forward: arms crossed or hands clapped over the head.
+pub const ARM_OVERHEAD_DEG: f64 = 45.0;
 /// Shoulder and hip lines may differ by this much (spine twist stays under ~45°).
 pub const TORSO_TWIST_DEG: f64 = 50.0;
 /// With the upper arm within this angle of straight down (up to 10° above horizontal), the
@@ -297,10 +300,13 @@ impl BodyIndex {
                 let back = (-u.dot(fr.forward)).clamp(-1.0, 1.0).asin();
                 cost += 0.5 * over(back, SHOULDER_EXTENSION_DEG);
                 // Toward the midline only in front of the body: the arm cannot pass through it.
-                let medial = if s == 0 { -fr.left } else { fr.left };
-                let inward = u.dot(medial).clamp(-1.0, 1.0).asin();
-                let ahead = u.dot(fr.forward).clamp(0.0, 1.0).asin();
-                cost += 0.5 * over(inward - ahead, ARM_ADDUCTION_DEG);
+                // Raised high, it may cross over the head.
+                if u.dot(fr.up) < ARM_OVERHEAD_DEG.to_radians().sin() {
+                    let medial = if s == 0 { -fr.left } else { fr.left };
+                    let inward = u.dot(medial).clamp(-1.0, 1.0).asin();
+                    let ahead = u.dot(fr.forward).clamp(0.0, 1.0).asin();
+                    cost += 0.5 * over(inward - ahead, ARM_ADDUCTION_DEG);
+                }
                 if let Some(f) = on(self.forearm[s]) {
                     let f = dirs[f];
                     if (-u.dot(fr.up)) > ARM_DOWN_DEG.to_radians().cos() {
