@@ -271,10 +271,10 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         // foreshortened. So the whole curve is scaled to meet that depth at the init frame.
         // The cost: in a stride, with fewer tight bounds than the standing T-pose, the root now
         // reads 1–3 % far, so more limb-frames are clamped (low-confidence runs on the seed-7
-        // occlusion scene 11 → 17). Only with the thighs'
-        // bound: the torso's (upper7) errs by the spine's own stretch, 2–5 % in a walk, and
-        // scaled so it measured far worse (upper7 walk MPJPE 102 → 154 mm). Not in the
-        // orthographic mode, whose root depth is a scale (measured worse there: sign 83 → 79 %).
+        // occlusion scene 11 → 17). Only with the thighs' bound: the torso's (upper7) errs by
+        // the spine's own stretch, 2–5 % in a walk, and scaled so it measured far worse (upper7
+        // walk MPJPE 102 → 154 mm). Not in the orthographic mode, whose root depth is a scale
+        // (measured worse there: sign 83 → 79 %).
         if bound_kind == DepthBound::Exact && !intr.ortho && z0[init] > 0.0 {
             let k = intr.focal / px_per_m / z0[init];
             for z in z0.iter_mut() {
@@ -427,39 +427,35 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                     }
                 });
                 let [sh, other] = [tr.shoulders[k], tr.shoulders[1 - k]];
-                // depth(other) − depth(sh) from the previous pass, for a set whose shoulders
-                // are not joined by a line hanging from this one.
-                let twist: Vec<f64> = joints.iter().map(|f| f[sh].z - f[other].z).collect();
-                let mid = place_upright_shoulder(
-                    &mut p,
-                    tr,
-                    k,
-                    &rays,
-                    &signs_bits,
-                    i,
-                    init,
-                    leaning,
-                    &twist,
-                );
-                // Where the shoulder line hangs from this shoulder, both shoulders are placed
-                // about that centre at once (symmetric_line).
-                if let Some(mid) = mid
-                    && let Some(j) = limbs
+                if let Some(mid) =
+                    shoulder_centre_depth(&p, tr, &rays, &signs_bits, i, init, leaning)
+                {
+                    // Where the shoulder line hangs from this shoulder, both shoulders are
+                    // placed about that centre at once (symmetric_line); otherwise this one
+                    // keeps the previous pass's depth difference from the other.
+                    if let Some(j) = limbs
                         .iter()
                         .position(|m| m.parent == sh && m.child == other)
-                {
-                    symmetric_line(
-                        &mut p,
-                        [sh, other],
-                        &mid,
-                        &rays,
-                        len_m[j],
-                        &signs_bits,
-                        j,
-                        config,
-                        tracks.fps,
-                    );
-                    line_fixed = Some(j);
+                    {
+                        symmetric_line(
+                            &mut p,
+                            [sh, other],
+                            &mid,
+                            &rays,
+                            len_m[j],
+                            &signs_bits,
+                            j,
+                            config,
+                            tracks.fps,
+                        );
+                        line_fixed = Some(j);
+                    } else {
+                        for t in 0..n {
+                            // depth(other) − depth(sh)
+                            let twist = joints[t][sh].z - joints[t][other].z;
+                            p[t][sh] = rays[t][sh] * (mid[t] - 0.5 * twist);
+                        }
+                    }
                 }
             }
             placed[l.child] = true;
@@ -1004,30 +1000,24 @@ fn find_torso(set: &MarkerSet) -> Option<Torso> {
     })
 }
 
-/// Places shoulder `k` of `torso` (reached by torso limb `limb`) so that the shoulders' centre
-/// is at the hip centre's depth, less the spine's lean when its foreshortening shows one (side
-/// from the limb's chosen sign), with the shoulders' depth difference `twist` (depth of the
-/// other shoulder less this one's, per frame); below the lean threshold the spine takes
-/// `leaning` (radians, toward the camera: [`lean_from_motion`]). Returns the depth of the
-/// shoulders' centre per frame, `None` (nothing placed) when the init spine has no length. A hip-to-shoulder limb of fixed length put the shoulders
-/// 5–10 cm off in depth; this halved the walks' shoulder error (MPJPE 57 → 51 mm, see
-/// BENCHMARKS.md).
-#[allow(clippy::too_many_arguments)]
-fn place_upright_shoulder(
-    p: &mut [Vec<DVec3>],
+/// The depth per frame of the shoulders' centre of `torso` (reached by torso limb `limb`): the
+/// hip centre's depth, less the spine's lean when its foreshortening shows one (side from the
+/// limb's chosen sign); below the lean threshold the spine takes `leaning` (radians, toward
+/// the camera: [`lean_from_motion`]). `None` when the init spine has no length. A
+/// hip-to-shoulder limb of fixed length put the shoulders 5–10 cm off in depth; this halved the
+/// walks' shoulder error (MPJPE 57 → 51 mm, see BENCHMARKS.md).
+fn shoulder_centre_depth(
+    p: &[Vec<DVec3>],
     torso: &Torso,
-    k: usize,
     rays: &[Vec<DVec3>],
     signs_bits: &[Vec<usize>],
     limb: usize,
     init: usize,
     leaning: &[f64],
-    twist: &[f64],
 ) -> Option<Vec<f64>> {
     let mean = |v: &[usize], f: &dyn Fn(usize) -> DVec3| {
         v.iter().map(|&m| f(m)).sum::<DVec3>() / v.len() as f64
     };
-    let sh = torso.shoulders[k];
     // In-plane length (m) of the spine at the hip centre's depth `d`.
     let spine = |t: usize, d: f64| {
         let hip = mean(&torso.hips, &|m| rays[t][m]);
@@ -1050,7 +1040,6 @@ fn place_upright_shoulder(
         let seen = toward * rest * (q - SPINE_UPRIGHT_Q).max(0.0).sqrt();
         let w = ((q - SPINE_UPRIGHT_Q) / SPINE_UPRIGHT_Q).clamp(0.0, 1.0);
         let lean = seen + (1.0 - w) * rest * leaning[t];
-        p[t][sh] = rays[t][sh] * (centre[t] - lean - 0.5 * twist[t]);
         mid[t] = centre[t] - lean;
     }
     Some(mid)

@@ -452,33 +452,10 @@ impl Tracker {
                 .zip(cur)
                 .map(|(p, c)| p.state.is_measured() && c.state.is_measured())
                 .collect();
-            t.update_wobble(&prev, cur, &measured);
+            update_wobble(&mut t.wobble, &t.neighbours, &prev, cur, &measured);
             prev.clone_from(cur);
         }
         t
-    }
-
-    /// Adds one frame to the wobble of every limb whose two markers are `measured` (in both the
-    /// frame `prev` and the frame `cur`).
-    fn update_wobble(&mut self, prev: &[TrackPoint], cur: &[TrackPoint], measured: &[bool]) {
-        for (i, nb) in self.neighbours.iter().enumerate() {
-            for (e, &(k, _)) in nb.iter().enumerate() {
-                if !(measured[i] && measured[k]) {
-                    continue;
-                }
-                let dx = (cur[i].x - cur[k].x) - (prev[i].x - prev[k].x);
-                let dy = (cur[i].y - cur[k].y) - (prev[i].y - prev[k].y);
-                let w = &mut self.wobble[i][e];
-                let sample = dx * dx + dy * dy;
-                // Infinite until the pair has been measured together once: unknown, never
-                // the most rigid.
-                *w = if w.is_finite() {
-                    (1.0 - WOBBLE_MEMORY) * *w + WOBBLE_MEMORY * sample
-                } else {
-                    sample
-                };
-            }
-        }
     }
 
     /// The calibration in use.
@@ -844,8 +821,13 @@ impl Tracker {
         let measured: Vec<bool> = (0..n)
             .map(|i| found[i] && prev_out[i].state.is_measured())
             .collect();
-        let cur = self.out.clone();
-        self.update_wobble(&prev_out, &cur, &measured);
+        update_wobble(
+            &mut self.wobble,
+            &self.neighbours,
+            &prev_out,
+            &self.out,
+            &measured,
+        );
         self.flag_doubts(frame, &result, &pred, &sigma);
         &self.out
     }
@@ -993,8 +975,6 @@ impl Tracker {
                     if !reacquire[i] && d > gate[i] {
                         continue;
                     }
-                    let sg = sigma[i] + self.radius;
-                    let mut cst = (d / sg).powi(2) + COLOUR_WEIGHT * (cd / 0.1).powi(2);
                     // A marker unseen last frame may join a blob that looks like several
                     // markers only where its guess falls on the blob: a merged blob has a slot
                     // for anyone, and the hidden far shoulder took the near hand's from 46 px
@@ -1006,6 +986,8 @@ impl Tracker {
                     {
                         continue;
                     }
+                    let sg = sigma[i] + self.radius;
+                    let mut cst = (d / sg).powi(2) + COLOUR_WEIGHT * (cd / 0.1).powi(2);
                     if s > 0 {
                         cst += SHARE_COST * s as f64;
                     }
@@ -1171,6 +1153,35 @@ impl TrackConfig {
     fn lost_after(&self) -> usize {
         self.lost_after_frames
             .unwrap_or((LOST_AFTER_S * self.fps).round().max(1.0) as usize)
+    }
+}
+
+/// Adds one frame to `wobble` (per marker, per entry of its `neighbours`) for every limb whose
+/// two markers are `measured` (in both the frame `prev` and the frame `cur`).
+fn update_wobble(
+    wobble: &mut [Vec<f64>],
+    neighbours: &[Vec<(usize, f64)>],
+    prev: &[TrackPoint],
+    cur: &[TrackPoint],
+    measured: &[bool],
+) {
+    for (i, nb) in neighbours.iter().enumerate() {
+        for (e, &(k, _)) in nb.iter().enumerate() {
+            if !(measured[i] && measured[k]) {
+                continue;
+            }
+            let dx = (cur[i].x - cur[k].x) - (prev[i].x - prev[k].x);
+            let dy = (cur[i].y - cur[k].y) - (prev[i].y - prev[k].y);
+            let w = &mut wobble[i][e];
+            let sample = dx * dx + dy * dy;
+            // Infinite until the pair has been measured together once: unknown, never the most
+            // rigid.
+            *w = if w.is_finite() {
+                (1.0 - WOBBLE_MEMORY) * *w + WOBBLE_MEMORY * sample
+            } else {
+                sample
+            };
+        }
     }
 }
 
