@@ -1,7 +1,7 @@
 //! Per-limb breakdown of the solver's errors on one scene (a development aid):
 //! `cargo run --release -p monocap-solve --example debug -- walk full12 [noise] [seed]`; `LIMB=i` adds
 //! that limb's depth per frame, `CAND=i` both of its candidates from the solved parent; `NOFLOOR=1`
-//! solves without ground contact.
+//! solves without ground contact, `NOREFINE=1` without the joint refinement.
 #[path = "../tests/common/mod.rs"]
 mod common;
 fn main() {
@@ -15,6 +15,7 @@ fn main() {
     let lengths = common::init_lengths(&tracks, &sc.set);
     let mut cfg = common::config(&sc);
     cfg.floor_contact = std::env::var("NOFLOOR").is_err();
+    cfg.refine = std::env::var("NOREFINE").is_err();
     let sol = monocap_solve::solve(&tracks, &sc.set, &lengths, &cfg).unwrap();
     let from = common::init_frames(&sc);
     for (i, l) in sol.limbs.iter().enumerate() {

@@ -1,9 +1,10 @@
 //! The solver through the real tracker on the rendered scenes (a development aid):
-//! `cargo run --release -p monocap-solve --example tracked [-- --no-floor]`.
+//! `cargo run --release -p monocap-solve --example tracked [-- --no-floor] [--no-refine]`.
 #[path = "../tests/common/mod.rs"]
 mod common;
 fn main() {
     let no_floor = std::env::args().any(|a| a == "--no-floor");
+    let no_refine = std::env::args().any(|a| a == "--no-refine");
     println!(
         "| scene | frames | in-plane MAE ° | depth MAE ° | sign ok | dir median ° | dir p90 ° | MPJPE mm |"
     );
@@ -15,6 +16,7 @@ fn main() {
         let (tracks, lengths) = common::tracked(&scene);
         let mut cfg = common::config(&scene);
         cfg.floor_contact = !no_floor;
+        cfg.refine = !no_refine;
         let sol = monocap_solve::solve(&tracks, &scene.set, &lengths, &cfg).expect("solve");
         let m = common::evaluate(&scene, &sol, common::init_frames(&scene));
         println!("| {name} | {} | {} |", tracks.frames.len(), m.cells());

@@ -56,7 +56,11 @@
 //!    foreshortening near the image plane says nothing); steps 3–6 run three times.
 //! 7. Confidence per limb-frame from the sign margin (min-marginal), clamping and the tracks'
 //!    states; low-confidence runs are listed for [`Solution::flip`].
-//! 8. Skeleton (CMU joint names, [`rig`]) and local rotations: minimal swing from the rest
+//! 8. Joint refinement ([`refine`], [`SolveConfig::refine`]): every marker's depth along its
+//!    ray, over the whole take at once, by Levenberg–Marquardt on limb lengths, smooth 3-D
+//!    paths, standing feet that stay put and the init frame's root depth, each marker within a
+//!    few centimetres of step 6 (so the signs stay as decided).
+//! 9. Skeleton (CMU joint names, [`rig`]) and local rotations: minimal swing from the rest
 //!    direction in the parent's frame, so roll about each limb stays at its rest value.
 //!
 //! Solver limbs are the marker set's limbs in order, followed by links the solver adds to join
@@ -70,6 +74,7 @@
 pub mod body;
 pub mod floor;
 pub mod keys;
+pub mod refine;
 pub mod rig;
 pub mod signs;
 pub mod smooth;
@@ -174,6 +179,10 @@ pub struct SolveConfig {
     /// without a floor under the feet (sitting on a stool, a trampoline, the feet out of shot).
     /// Perspective only: ignored when `fov_deg` is `None`.
     pub floor_contact: bool,
+    /// Refine the reconstruction jointly over the take after the signs are decided
+    /// ([`refine`]: limb lengths, smooth 3-D paths, standing feet that stay put). On by
+    /// default; off gives the limb-by-limb reconstruction alone.
+    pub refine: bool,
 }
 
 impl Default for SolveConfig {
@@ -188,6 +197,7 @@ impl Default for SolveConfig {
             forced_signs: Vec::new(),
             depth_cutoff_hz: Some(DEFAULT_DEPTH_CUTOFF_HZ),
             floor_contact: true,
+            refine: true,
         }
     }
 }

@@ -4,6 +4,7 @@
 
 use crate::body::{self, BodyIndex, Role, SolverLimb};
 use crate::floor::{self, Floor, Foot};
+use crate::refine;
 use crate::signs::{self, GroupLimb, MAX_GROUP};
 use crate::smooth;
 use crate::{LimbAngles, LowConfidenceRun, RunReason, Smoothing, SolveConfig, SolveError};
@@ -500,6 +501,21 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         }
     }
     let runs = low_confidence_runs(&confidence, &reasons, &limbs, set);
+
+    if config.refine {
+        refine_joints(
+            &mut joints,
+            &mut z0,
+            &rays,
+            &limbs,
+            &len_m,
+            &feet,
+            &measured_m,
+            torso.as_ref(),
+            tracks.fps,
+            (init, root),
+        );
+    }
 
     // Orthographic mode: put the root at a nominal depth that follows the scale change.
     if intr.ortho {
@@ -1086,6 +1102,81 @@ fn symmetric_line(
         // In front of the camera, as limb_solutions keeps its near solution.
         p[t][parent] = rays[t][parent] * (mid[t] - 0.5 * delta).max(1e-6);
         p[t][child] = rays[t][child] * (mid[t] + 0.5 * delta).max(1e-6);
+    }
+}
+
+/// Refines the reconstruction `joints` jointly over the take ([`refine`]) and puts the root
+/// depth `z0` where it ended: the rigid limbs (the spine is not: its shoulders keep the depth
+/// offset from the hips that the lean gave them), each marker's smoothness, the standing feet
+/// of `feet`, and the root's depth at the init frame.
+#[allow(clippy::too_many_arguments)]
+fn refine_joints(
+    joints: &mut [Vec<DVec3>],
+    z0: &mut [f64],
+    rays: &[Vec<DVec3>],
+    limbs: &[SolverLimb],
+    len_m: &[f64],
+    feet: &[Foot],
+    measured: &[Vec<bool>],
+    torso: Option<&Torso>,
+    fps: f64,
+    (init, root): (usize, usize),
+) {
+    let segments: Vec<refine::Segment> = limbs
+        .iter()
+        .zip(len_m)
+        .filter(|(l, _)| l.set_limb.is_some() && !matches!(l.role, Role::Torso { .. }))
+        .map(|(l, &len)| refine::Segment {
+            parent: l.parent,
+            child: l.child,
+            len,
+        })
+        .collect();
+    let standing: Vec<(usize, &[bool])> = feet
+        .iter()
+        .map(|f| (f.marker, f.contact.as_slice()))
+        .collect();
+    // Depth offsets held where the limb-by-limb solve put them (a sum of depths per frame).
+    let held = |coeffs: Vec<(usize, f64)>, sigma: f64| {
+        let target = joints
+            .iter()
+            .map(|f| coeffs.iter().map(|&(m, c)| -c * f[m].z).sum())
+            .collect();
+        refine::Linear {
+            coeffs,
+            target,
+            sigma,
+        }
+    };
+    let mut linear = Vec::new();
+    if let Some(tr) = torso {
+        let mut coeffs: Vec<(usize, f64)> = tr.shoulders.iter().map(|&m| (m, 0.5)).collect();
+        let k = 1.0 / tr.hips.len() as f64;
+        coeffs.extend(tr.hips.iter().map(|&m| (m, -k)));
+        linear.push(held(coeffs, refine::TORSO_OFFSET_SIGMA_M));
+        if let [l, r] = tr.hips[..] {
+            linear.push(held(vec![(l, 1.0), (r, -1.0)], refine::HIP_LINE_SIGMA_M));
+        }
+    }
+    let problem = refine::Problem {
+        rays,
+        measured,
+        segments: &segments,
+        feet: &standing,
+        linear: &linear,
+        fps,
+        anchor: Some((init, root, z0[init])),
+    };
+    let mut depth: Vec<Vec<f64>> = joints
+        .iter()
+        .map(|f| f.iter().map(|p| -p.z).collect())
+        .collect();
+    refine::refine(&problem, &mut depth);
+    for (t, d) in depth.iter().enumerate() {
+        for (m, &dm) in d.iter().enumerate() {
+            joints[t][m] = rays[t][m] * dm;
+        }
+        z0[t] = d[root];
     }
 }
 

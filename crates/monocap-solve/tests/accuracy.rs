@@ -378,13 +378,24 @@ fn a_set_with_hips_and_shoulders_but_no_feet_solves() {
 
 /// Solves scene `name` (full12, the whole scene) with 0.2 px of noise for each seed.
 fn solve_seeds(name: &str, seeds: &[u64]) -> Option<(common::Scene, Vec<monocap_solve::Solution>)> {
+    solve_seeds_with(name, seeds, |_| {})
+}
+
+/// [`solve_seeds`] with the scene's config changed by `tweak`.
+fn solve_seeds_with(
+    name: &str,
+    seeds: &[u64],
+    tweak: impl Fn(&mut monocap_solve::SolveConfig),
+) -> Option<(common::Scene, Vec<monocap_solve::Solution>)> {
     let scene = common::scene(name, "full12", None)?;
     let sols = seeds
         .iter()
         .map(|&seed| {
             let tracks = common::tracks(&scene, 0.2, seed);
             let lengths = common::init_lengths(&tracks, &scene.set);
-            solve(&tracks, &scene.set, &lengths, &common::config(&scene)).expect("solve")
+            let mut cfg = common::config(&scene);
+            tweak(&mut cfg);
+            solve(&tracks, &scene.set, &lengths, &cfg).expect("solve")
         })
         .collect();
     Some((scene, sols))
@@ -503,4 +514,62 @@ fn the_far_arm_of_a_three_quarter_walk_stays_out_of_the_chest() {
     let mean = mpjpe.iter().sum::<f64>() / mpjpe.len() as f64;
     eprintln!("occlusion MPJPE {mpjpe:?}");
     assert!(mean < 70.0, "occlusion MPJPE {mean:.1} mm ({mpjpe:?})");
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn the_joint_refinement_lowers_the_walks_and_hops_errors() {
+    // Limb by limb, each child hangs from its parent's error and the root follows the thighs'
+    // bounds alone; refined jointly (lengths, smooth paths, standing feet that stay put), the
+    // walk's MPJPE over seeds 1, 2, 3 went from 38.6 to 32.7 mm and the hop's from 64.0 to
+    // 60.9 mm, and the feet standing in the truth moved 6.3 → 2.5 mm a frame (hop: 19.2 →
+    // 14.7, where a thigh's wrong sign moves its standing foot).
+    for (name, gain, still) in [("walk", 3.0, 0.6), ("hop", 1.5, 0.9)] {
+        let (Some((scene, on)), Some((_, off))) = (
+            solve_seeds(name, &[1, 2, 3]),
+            solve_seeds_with(name, &[1, 2, 3], |c| c.refine = false),
+        ) else {
+            return;
+        };
+        let from = common::init_frames(&scene);
+        let mean = |sols: &[monocap_solve::Solution]| {
+            sols.iter()
+                .map(|s| common::evaluate(&scene, s, from).mpjpe_mm)
+                .sum::<f64>()
+                / sols.len() as f64
+        };
+        let (a, b) = (mean(&on), mean(&off));
+        eprintln!("{name}: MPJPE refined {a:.1} mm, limb by limb {b:.1} mm");
+        assert!(
+            a < b - gain,
+            "{name}: refined {a:.1} mm, limb by limb {b:.1} mm"
+        );
+        // Feet that stand still in the truth (under 5 cm/s) move less from frame to frame.
+        let feet = [
+            scene.set.find("l_foot").unwrap(),
+            scene.set.find("r_foot").unwrap(),
+        ];
+        let fps = scene.renderer.config().fps;
+        let step = |sols: &[monocap_solve::Solution]| {
+            let (mut sum, mut count) = (0.0, 0usize);
+            for s in sols {
+                for t in from..scene.truth.len() - 1 {
+                    for &f in &feet {
+                        let truth = (scene.truth[t + 1][f].cam - scene.truth[t][f].cam).length();
+                        if truth * fps < 0.05 {
+                            sum += (s.joints_cam[t + 1][f] - s.joints_cam[t][f]).length();
+                            count += 1;
+                        }
+                    }
+                }
+            }
+            1000.0 * sum / count.max(1) as f64
+        };
+        let (a, b) = (step(&on), step(&off));
+        eprintln!("{name}: standing feet move {a:.1} mm a frame refined, {b:.1} mm limb by limb");
+        assert!(
+            a < still * b,
+            "{name}: standing feet {a:.1} vs {b:.1} mm a frame"
+        );
+    }
 }

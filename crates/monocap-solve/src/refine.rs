@@ -1,0 +1,511 @@
+//! Joint refinement of the reconstruction: every marker's depth along its pixel's ray, over
+//! the whole take at once, by Levenberg–Marquardt on limb lengths, 3-D smoothness, standing
+//! feet that stay put, and the spine's lean.
+//!
+//! The reconstruction before it places each child from its parent, limb by limb down the tree,
+//! and the root from the thighs' depth bounds alone: each limb's error lands on everything
+//! below it, and where no thigh crosses the image plane (a crouch, a stride) the root follows a
+//! smooth guess. Solved together, the limbs share their errors, a foot on the floor carries the
+//! depth it had when it landed into the frames it stands through, and every marker's path is
+//! smooth in 3-D, not only each limb's depth fraction in time. The signs stay as decided: each
+//! marker may move only a few centimetres in depth ([`DEPTH_PRIOR_SIGMA_M`]), far less than
+//! the distance between a limb's two solutions wherever the sign matters.
+//!
+//! Written by hand: the problem is a least-squares one with a band structure in time (each
+//! term couples at most three consecutive frames), which a banded Cholesky solves in time and
+//! memory linear in the take's length; no maintained Rust crate offers banded sparse
+//! least-squares.
+
+use monocap_core::glam::DVec3;
+
+/// Spread (m) of a limb's marker-to-marker length about its init value: the solve's own
+/// lengths are exact, the markers' 0.2–0.5 px noise and the skin move them by millimetres.
+/// The figures in this module are sixteen-seed means of MPJPE, walk / walk2 / hop / occlusion
+/// (mm): as set, 33.3 / 46.6 / 62.4 / 60.7; with 3 mm here 34.0 / 47.4 / 62.3 / 59.3, with
+/// 10 mm 35.2 / 46.9 / 62.7 / 62.5.
+pub const LENGTH_SIGMA_M: f64 = 0.005;
+/// Spread (m/s²) of a marker's 3-D acceleration: a walk's hands and feet reach 10–20 m/s² at
+/// the turns of a swing, the hips 2–3 (5: 34.3 / 48.4 / 63.2 / 62.1, 20: 34.0 / 46.5 / 62.4 /
+/// 60.3).
+pub const ACCEL_SIGMA_M_S2: f64 = 10.0;
+/// Spread (m) of a standing foot's movement from one frame to the next: an ankle marker rolls
+/// a few millimetres through a stance (without the term: 35.7 / 47.5 / 64.0 / 60.3).
+pub const STAND_SIGMA_M: f64 = 0.005;
+/// Spread (m) of the shoulders' centre's depth offset from the hips' centre about the offset
+/// the spine's lean gave it (`solve::shoulder_centre_depth`): the spine is not rigid, so its
+/// length says nothing, and without this term the hips moved under shoulders that stayed
+/// (35.1 / 44.2 / 61.4 / 66.9: the occlusion scene's shoulders 48 → 59 mm).
+pub const TORSO_OFFSET_SIGMA_M: f64 = 0.01;
+/// Spread (m) of the hip line's depth difference (left minus right hip) about the
+/// limb-by-limb solve's: free, a leg with a wrong sign turned the pelvis, and everything on the
+/// other side with it (free: 34.7 / 47.6 / 62.7 / 60.8).
+pub const HIP_LINE_SIGMA_M: f64 = 0.01;
+/// Spread (m) of each marker's depth about the limb-by-limb reconstruction: keeps the
+/// refinement local, and the signs as decided (5 cm: 35.8 / 45.9 / 63.5 / 61.1, 20 cm: 33.0 /
+/// 48.7 / 62.1 / 59.2; at 1 m, before the hip line was held, walk2 and the hop were 15 and 8 mm
+/// worse as legs with a wrong sign dragged the rest).
+pub const DEPTH_PRIOR_SIGMA_M: f64 = 0.1;
+/// Weight of a term whose marker was not measured in that frame (its ray is the tracker's
+/// guess): through the real tracker, the occlusion scene's hidden arm otherwise pulled its
+/// neighbours (MPJPE 88 → 83 mm).
+pub const UNSEEN_WEIGHT: f64 = 0.01;
+/// Levenberg–Marquardt iterations at most (ten: 32.9 / 46.6 / 62.4 / 60.6, for twice the
+/// time).
+pub const ITERATIONS: usize = 5;
+/// Frames refined in one piece: a term couples at most three consecutive frames, so the
+/// take is refined in overlapping windows of this many, which keeps the memory bounded.
+pub const WINDOW_FRAMES: usize = 512;
+/// Frames shared by consecutive windows; each keeps only the results at least half of this
+/// from its cut edges.
+pub const WINDOW_OVERLAP: usize = 64;
+
+/// One rigid limb: parent and child marker and its length (m).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Segment {
+    /// Parent marker.
+    pub parent: usize,
+    /// Child marker.
+    pub child: usize,
+    /// Length (m).
+    pub len: f64,
+}
+
+/// A weighted sum of one frame's marker depths held at a target per frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Linear {
+    /// (marker, coefficient) pairs.
+    pub coeffs: Vec<(usize, f64)>,
+    /// Target value per frame (m).
+    pub target: Vec<f64>,
+    /// Spread (m).
+    pub sigma: f64,
+}
+
+/// Everything the refinement holds the depths to.
+pub struct Problem<'a> {
+    /// Rays per frame per marker, scaled to z = −1 (so a depth `d` puts the marker at
+    /// `ray · d`).
+    pub rays: &'a [Vec<DVec3>],
+    /// Per frame per marker: measured by the tracker (else its ray is a guess).
+    pub measured: &'a [Vec<bool>],
+    /// The rigid limbs.
+    pub segments: &'a [Segment],
+    /// Standing feet: marker and, per frame, whether it stands.
+    pub feet: &'a [(usize, &'a [bool])],
+    /// Linear terms (the spine's lean).
+    pub linear: &'a [Linear],
+    /// Frames per second (scales the acceleration spread).
+    pub fps: f64,
+    /// The init frame, its root marker and the root's depth there (where the lengths were
+    /// measured, so the depth is known).
+    pub anchor: Option<(usize, usize, f64)>,
+}
+
+/// A symmetric positive-definite band matrix (the lower band, row by row) and its solver.
+#[derive(Clone)]
+struct Band {
+    n: usize,
+    bw: usize,
+    a: Vec<f64>,
+}
+
+impl Band {
+    fn new(n: usize, bw: usize) -> Band {
+        Band {
+            n,
+            bw,
+            a: vec![0.0; n * (bw + 1)],
+        }
+    }
+
+    fn pos(&self, r: usize, c: usize) -> usize {
+        r * (self.bw + 1) + self.bw - (r - c)
+    }
+
+    /// Adds `v` at (i, j) and, by symmetry, (j, i).
+    fn add(&mut self, i: usize, j: usize, v: f64) {
+        let (r, c) = if i >= j { (i, j) } else { (j, i) };
+        let p = self.pos(r, c);
+        self.a[p] += v;
+    }
+
+    /// Solves `A x = b` in place (banded Cholesky); `false` if A is not positive definite.
+    fn solve(mut self, b: &mut [f64]) -> bool {
+        let (n, bw) = (self.n, self.bw);
+        for i in 0..n {
+            let lo = i.saturating_sub(bw);
+            for j in lo..=i {
+                let mut s = self.a[self.pos(i, j)];
+                for k in lo.max(j.saturating_sub(bw))..j {
+                    s -= self.a[self.pos(i, k)] * self.a[self.pos(j, k)];
+                }
+                if i == j {
+                    if s <= 0.0 || !s.is_finite() {
+                        return false;
+                    }
+                    let p = self.pos(i, i);
+                    self.a[p] = s.sqrt();
+                } else {
+                    let p = self.pos(i, j);
+                    self.a[p] = s / self.a[self.pos(j, j)];
+                }
+            }
+        }
+        for i in 0..n {
+            let mut s = b[i];
+            for k in i.saturating_sub(bw)..i {
+                s -= self.a[self.pos(i, k)] * b[k];
+            }
+            b[i] = s / self.a[self.pos(i, i)];
+        }
+        for i in (0..n).rev() {
+            let mut s = b[i];
+            for k in (i + 1)..(i + 1 + bw).min(n) {
+                s -= self.a[self.pos(k, i)] * b[k];
+            }
+            b[i] = s / self.a[self.pos(i, i)];
+        }
+        true
+    }
+}
+
+/// The cost and, when asked, its Gauss–Newton normal equations (JᵀWJ and JᵀWr).
+struct Normal {
+    cost: f64,
+    h: Option<Band>,
+    g: Vec<f64>,
+}
+
+impl Normal {
+    /// A residual `r` of weight `w` whose gradient is `jac` (variable, derivative).
+    fn term(&mut self, w: f64, r: f64, jac: &[(usize, f64)]) {
+        self.cost += w * r * r;
+        let Some(h) = self.h.as_mut() else {
+            return;
+        };
+        for (a, &(i, ji)) in jac.iter().enumerate() {
+            self.g[i] += w * ji * r;
+            for &(j, jj) in &jac[..=a] {
+                h.add(i, j, w * ji * jj);
+            }
+        }
+    }
+}
+
+/// The cost of the depths `depth` (frames `t0..` of the take) against `start`, the depths
+/// before refinement, and with `want` its normal equations.
+fn linearise(
+    p: &Problem<'_>,
+    t0: usize,
+    depth: &[Vec<f64>],
+    start: &[Vec<f64>],
+    want: bool,
+) -> Normal {
+    let n = depth.len();
+    let nm = depth[0].len();
+    let idx = |t: usize, m: usize| t * nm + m;
+    let mut out = Normal {
+        cost: 0.0,
+        h: want.then(|| Band::new(n * nm, 2 * nm)),
+        g: if want { vec![0.0; n * nm] } else { Vec::new() },
+    };
+    let rays = |t: usize, m: usize| p.rays[t0 + t][m];
+    let seen = |t: usize, m: usize| p.measured[t0 + t][m];
+    let weight = |ok: bool| if ok { 1.0 } else { UNSEEN_WEIGHT };
+    for t in 0..n {
+        for m in 0..nm {
+            let w = 1.0 / DEPTH_PRIOR_SIGMA_M.powi(2);
+            out.term(w, depth[t][m] - start[t][m], &[(idx(t, m), 1.0)]);
+        }
+        for s in p.segments {
+            let (rp, rc) = (rays(t, s.parent), rays(t, s.child));
+            let v = rc * depth[t][s.child] - rp * depth[t][s.parent];
+            let l = v.length();
+            if l < 1e-9 {
+                continue;
+            }
+            let u = v / l;
+            let w = weight(seen(t, s.parent) && seen(t, s.child)) / LENGTH_SIGMA_M.powi(2);
+            let jac = [(idx(t, s.child), u.dot(rc)), (idx(t, s.parent), -u.dot(rp))];
+            out.term(w, l - s.len, &jac);
+        }
+        for lin in p.linear {
+            let r = lin
+                .coeffs
+                .iter()
+                .map(|&(m, c)| c * depth[t][m])
+                .sum::<f64>()
+                - lin.target[t0 + t];
+            let jac: Vec<(usize, f64)> = lin.coeffs.iter().map(|&(m, c)| (idx(t, m), c)).collect();
+            out.term(1.0 / lin.sigma.powi(2), r, &jac);
+        }
+    }
+    // A marker's 3-D acceleration and a standing foot's step are linear in the depths: one
+    // residual per coordinate.
+    let sigma_a = ACCEL_SIGMA_M_S2 / (p.fps * p.fps);
+    for t in 1..n.saturating_sub(1) {
+        for m in 0..nm {
+            let ok = seen(t - 1, m) && seen(t, m) && seen(t + 1, m);
+            let w = weight(ok) / (sigma_a * sigma_a);
+            let (r0, r1, r2) = (rays(t - 1, m), rays(t, m) * -2.0, rays(t + 1, m));
+            let a = r0 * depth[t - 1][m] + r1 * depth[t][m] + r2 * depth[t + 1][m];
+            for c in 0..3 {
+                let jac = [
+                    (idx(t - 1, m), r0[c]),
+                    (idx(t, m), r1[c]),
+                    (idx(t + 1, m), r2[c]),
+                ];
+                out.term(w, a[c], &jac);
+            }
+        }
+    }
+    for &(m, stand) in p.feet {
+        for t in 0..n.saturating_sub(1) {
+            if !(stand[t0 + t] && stand[t0 + t + 1]) {
+                continue;
+            }
+            let w = weight(seen(t, m) && seen(t + 1, m)) / STAND_SIGMA_M.powi(2);
+            let (r0, r1) = (rays(t, m), rays(t + 1, m));
+            let d = r1 * depth[t + 1][m] - r0 * depth[t][m];
+            for c in 0..3 {
+                out.term(w, d[c], &[(idx(t + 1, m), r1[c]), (idx(t, m), -r0[c])]);
+            }
+        }
+    }
+    if let Some((ta, root, z)) = p.anchor
+        && (t0..t0 + n).contains(&ta)
+    {
+        // Far stronger than any other term: the scale of the whole take hangs on it.
+        let w = 1e4 / LENGTH_SIGMA_M.powi(2);
+        out.term(w, depth[ta - t0][root] - z, &[(idx(ta - t0, root), 1.0)]);
+    }
+    out
+}
+
+/// Levenberg–Marquardt on the frames `t0..t0 + depth.len()`, in place; returns the cost.
+fn refine_window(p: &Problem<'_>, t0: usize, depth: &mut [Vec<f64>]) -> f64 {
+    let n = depth.len();
+    let nm = depth[0].len();
+    let start = depth.to_vec();
+    let mut cur = linearise(p, t0, depth, &start, true);
+    let mut mu = 1e-4;
+    for _ in 0..ITERATIONS {
+        let Some(h) = cur.h.take() else {
+            break;
+        };
+        let mut next = None;
+        // Larger damping until a step lowers the cost (or give up: already at the minimum).
+        for _ in 0..8 {
+            let mut damped = h.clone();
+            for i in 0..h.n {
+                let k = h.pos(i, i);
+                damped.a[k] += mu * h.a[k];
+            }
+            let mut step = cur.g.clone();
+            if damped.solve(&mut step) {
+                let trial: Vec<Vec<f64>> = (0..n)
+                    .map(|t| {
+                        (0..nm)
+                            .map(|m| (depth[t][m] - step[t * nm + m]).max(1e-3))
+                            .collect()
+                    })
+                    .collect();
+                let c = linearise(p, t0, &trial, &start, false).cost;
+                if c < cur.cost {
+                    next = Some((trial, c));
+                    break;
+                }
+            }
+            mu *= 10.0;
+        }
+        let Some((trial, c)) = next else {
+            break;
+        };
+        let settled = cur.cost - c < 1e-6 * cur.cost;
+        for (d, tr) in depth.iter_mut().zip(trial) {
+            *d = tr;
+        }
+        mu = (mu * 0.3).max(1e-9);
+        if settled {
+            cur.cost = c;
+            break;
+        }
+        cur = linearise(p, t0, depth, &start, true);
+    }
+    cur.cost
+}
+
+/// Refines `depth[t][m]` (each marker's distance along −z, every frame of the take) in place,
+/// in overlapping windows of [`WINDOW_FRAMES`].
+pub fn refine(p: &Problem<'_>, depth: &mut [Vec<f64>]) {
+    let n = depth.len();
+    if n == 0 || depth[0].is_empty() {
+        return;
+    }
+    let original = depth.to_vec();
+    let mut start = 0;
+    loop {
+        let end = (start + WINDOW_FRAMES).min(n);
+        let mut win = original[start..end].to_vec();
+        refine_window(p, start, &mut win);
+        let keep_from = if start == 0 {
+            0
+        } else {
+            start + WINDOW_OVERLAP / 2
+        };
+        let keep_to = if end == n {
+            n
+        } else {
+            end - WINDOW_OVERLAP / 2
+        };
+        for t in keep_from..keep_to {
+            depth[t].clone_from(&win[t - start]);
+        }
+        if end == n {
+            break;
+        }
+        start = end - WINDOW_OVERLAP;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn band_solve_matches_a_dense_solve() {
+        // A random band matrix made positive definite by its diagonal.
+        let (n, bw) = (40, 5);
+        let mut band = Band::new(n, bw);
+        let mut dense = vec![vec![0.0; n]; n];
+        let mut seed = 7u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 33) as f64 / (1u64 << 31) as f64) - 0.5
+        };
+        for i in 0..n {
+            for j in i.saturating_sub(bw)..i {
+                let v = rnd();
+                band.add(i, j, v);
+                dense[i][j] += v;
+                dense[j][i] += v;
+            }
+            band.add(i, i, 10.0);
+            dense[i][i] += 10.0;
+        }
+        let b: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+        let mut x = b.clone();
+        assert!(band.solve(&mut x));
+        for i in 0..n {
+            let ax: f64 = (0..n).map(|j| dense[i][j] * x[j]).sum();
+            assert!((ax - b[i]).abs() < 1e-9, "row {i}: {ax} vs {}", b[i]);
+        }
+    }
+
+    #[test]
+    fn a_non_positive_band_is_refused() {
+        let mut band = Band::new(3, 1);
+        band.add(0, 0, 1.0);
+        band.add(1, 1, -1.0);
+        band.add(2, 2, 1.0);
+        assert!(!band.solve(&mut [1.0, 1.0, 1.0]));
+    }
+
+    /// Rays, true depths, estimated depths (per frame per marker) and the limbs.
+    type Leg = (Vec<Vec<DVec3>>, Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<Segment>);
+
+    /// A leg (hip, knee, foot) standing still, its knee 20° out of the image plane; the
+    /// estimate has the knee and foot off in depth by a few centimetres, differently in every
+    /// frame.
+    fn leg() -> Leg {
+        let n = 30;
+        let hip = DVec3::new(0.1, 0.0, -4.0);
+        let knee = hip + DVec3::new(0.0, -0.47 * 20f64.to_radians().cos(), 0.47 * 0.342);
+        let foot = knee + DVec3::new(0.0, -0.48, 0.0);
+        let pts = [hip, knee, foot];
+        let rays: Vec<Vec<DVec3>> = (0..n)
+            .map(|_| pts.iter().map(|p| *p / -p.z).collect())
+            .collect();
+        let truth: Vec<Vec<f64>> = (0..n).map(|_| pts.iter().map(|p| -p.z).collect()).collect();
+        let est: Vec<Vec<f64>> = (0..n)
+            .map(|t| {
+                let e = 0.04 * ((t as f64) * 1.7).sin();
+                vec![4.0, truth[t][1] + e, truth[t][2] - e]
+            })
+            .collect();
+        let segs = vec![
+            Segment {
+                parent: 0,
+                child: 1,
+                len: 0.47,
+            },
+            Segment {
+                parent: 1,
+                child: 2,
+                len: 0.48,
+            },
+        ];
+        (rays, truth, est, segs)
+    }
+
+    fn max_err(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
+        a.iter()
+            .zip(b)
+            .flat_map(|(x, y)| x.iter().zip(y).map(|(p, q)| (p - q).abs()))
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn lengths_smoothness_and_a_standing_foot_pull_noisy_depths_back() {
+        let (rays, truth, est, segs) = leg();
+        let n = rays.len();
+        let measured = vec![vec![true; 3]; n];
+        let stand = vec![true; n];
+        let feet = [(2usize, stand.as_slice())];
+        let p = Problem {
+            rays: &rays,
+            measured: &measured,
+            segments: &segs,
+            feet: &feet,
+            linear: &[],
+            fps: 25.0,
+            anchor: Some((0, 0, 4.0)),
+        };
+        let mut d = est.clone();
+        refine(&p, &mut d);
+        let before = max_err(&est, &truth);
+        let after = max_err(&d, &truth);
+        assert!(before > 0.035, "{before}");
+        assert!(after < 0.005, "depth error {before:.3} m → {after:.3} m");
+    }
+
+    #[test]
+    fn windows_agree_with_one_piece() {
+        // Longer than a window: the seams must not show.
+        let (rays, truth, _, segs) = leg();
+        let n = WINDOW_FRAMES + 300;
+        let rays: Vec<Vec<DVec3>> = (0..n).map(|t| rays[t % rays.len()].clone()).collect();
+        let est: Vec<Vec<f64>> = (0..n)
+            .map(|t| {
+                let e = 0.03 * ((t as f64) * 0.9).sin();
+                vec![4.0, truth[0][1] + e, truth[0][2] + e]
+            })
+            .collect();
+        let measured = vec![vec![true; 3]; n];
+        let p = Problem {
+            rays: &rays,
+            measured: &measured,
+            segments: &segs,
+            feet: &[],
+            linear: &[],
+            fps: 25.0,
+            anchor: Some((0, 0, 4.0)),
+        };
+        let mut d = est.clone();
+        refine(&p, &mut d);
+        let truth: Vec<Vec<f64>> = (0..n).map(|_| truth[0].clone()).collect();
+        assert!(max_err(&d, &truth) < 0.01, "{}", max_err(&d, &truth));
+    }
+}
