@@ -132,38 +132,45 @@ impl Band {
     /// Solves `A x = b` in place (banded Cholesky); `false` if A is not positive definite.
     fn solve(mut self, b: &mut [f64]) -> bool {
         let (n, bw) = (self.n, self.bw);
+        let w = bw + 1;
+        // Row r holds columns r − bw ..= r at offsets 0 ..= bw, so the dot products of the
+        // factorisation are over contiguous slices of two rows.
         for i in 0..n {
             let lo = i.saturating_sub(bw);
             for j in lo..=i {
-                let mut s = self.a[self.pos(i, j)];
-                for k in lo.max(j.saturating_sub(bw))..j {
-                    s -= self.a[self.pos(i, k)] * self.a[self.pos(j, k)];
-                }
+                let (ri, rj) = (i * w, j * w);
+                let dot: f64 = self.a[ri + bw - (i - lo)..ri + bw - (i - j)]
+                    .iter()
+                    .zip(&self.a[rj + bw - (j - lo)..rj + bw])
+                    .map(|(x, y)| x * y)
+                    .sum();
+                let s = self.a[ri + bw - (i - j)] - dot;
                 if i == j {
                     if s <= 0.0 || !s.is_finite() {
                         return false;
                     }
-                    let p = self.pos(i, i);
-                    self.a[p] = s.sqrt();
+                    self.a[ri + bw] = s.sqrt();
                 } else {
-                    let p = self.pos(i, j);
-                    self.a[p] = s / self.a[self.pos(j, j)];
+                    self.a[ri + bw - (i - j)] = s / self.a[rj + bw];
                 }
             }
         }
         for i in 0..n {
-            let mut s = b[i];
-            for k in i.saturating_sub(bw)..i {
-                s -= self.a[self.pos(i, k)] * b[k];
-            }
-            b[i] = s / self.a[self.pos(i, i)];
+            let lo = i.saturating_sub(bw);
+            let ri = i * w;
+            let dot: f64 = self.a[ri + bw - (i - lo)..ri + bw]
+                .iter()
+                .zip(&b[lo..i])
+                .map(|(x, y)| x * y)
+                .sum();
+            b[i] = (b[i] - dot) / self.a[ri + bw];
         }
         for i in (0..n).rev() {
             let mut s = b[i];
             for k in (i + 1)..(i + 1 + bw).min(n) {
-                s -= self.a[self.pos(k, i)] * b[k];
+                s -= self.a[k * w + bw - (k - i)] * b[k];
             }
-            b[i] = s / self.a[self.pos(i, i)];
+            b[i] = s / self.a[i * w + bw];
         }
         true
     }
