@@ -1,6 +1,7 @@
 //! Marker detection: a brightness threshold (at least one channel above it), run-based
 //! 8-connected component labelling, and per-blob statistics (area, bounding box, intensity-weighted
-//! sub-pixel centroid, brightness-robust chroma, second moments for merged-blob detection).
+//! sub-pixel centroid, brightness-robust chroma, second moments for merged-blob detection), and
+//! the split of a blob of touching markers of different colours ([`split_by_colour`]).
 //!
 //! ```
 //! use monocap_core::RgbImage;
@@ -402,65 +403,140 @@ impl Detector {
             a.y0 = a.y0.min(r.y);
             a.y1 = a.y1.max(r.y + 1);
             let row = image.row(r.y);
-            let yf = f64::from(r.y);
             for x in r.x0..r.x1 {
-                let p = &row[x as usize * 3..x as usize * 3 + 3];
-                let (pr, pg, pb) = (f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
-                // Weight: how far the brightest channel rises above the threshold; +0.5 so a
-                // pixel just above the cut still counts a little (it is inside the marker).
-                let w = pr.max(pg).max(pb) - t + 0.5;
-                let xf = f64::from(x);
-                a.w += w;
-                a.wx += w * xf;
-                a.wy += w * yf;
-                a.wr += w * pr;
-                a.wg += w * pg;
-                a.wb += w * pb;
-                a.sx += xf;
-                a.sy += yf;
-                a.sxx += xf * xf;
-                a.syy += yf * yf;
-                a.sxy += xf * yf;
+                a.add(x, r.y, &row[x as usize * 3..x as usize * 3 + 3], t);
             }
         }
         for a in &self.acc {
-            if a.n < min_area.max(1) {
-                continue;
+            if a.n >= min_area.max(1) {
+                out.push(a.blob(rect, image));
             }
-            let nf = f64::from(a.n);
-            let mx = a.sx / nf;
-            let my = a.sy / nf;
-            let rgb = [
-                (a.wr / a.w) as f32,
-                (a.wg / a.w) as f32,
-                (a.wb / a.w) as f32,
-            ];
-            let cut = (a.x0 == rect.x0 && rect.x0 > 0)
-                || (a.y0 == rect.y0 && rect.y0 > 0)
-                || (a.x1 == rect.x1 && rect.x1 < image.width())
-                || (a.y1 == rect.y1 && rect.y1 < image.height());
-            out.push(Blob {
-                x: a.wx / a.w,
-                y: a.wy / a.w,
-                area: a.n,
-                bbox: Rect {
-                    x0: a.x0,
-                    y0: a.y0,
-                    x1: a.x1,
-                    y1: a.y1,
-                },
-                mass: a.w,
-                rgb,
-                chroma: chroma_of(rgb),
-                moments: [
-                    a.sxx / nf - mx * mx,
-                    a.syy / nf - my * my,
-                    a.sxy / nf - mx * my,
-                ],
-                cut,
-            });
         }
     }
+}
+
+impl Acc {
+    /// Adds one pixel at (x, y) of colour `p`, weighted by how far its brightest channel rises
+    /// above the threshold `t` (+0.5, so a pixel just above the cut still counts a little: it
+    /// is inside the marker).
+    #[inline]
+    fn add(&mut self, x: u32, y: u32, p: &[u8], t: f64) {
+        let (pr, pg, pb) = (f64::from(p[0]), f64::from(p[1]), f64::from(p[2]));
+        let w = pr.max(pg).max(pb) - t + 0.5;
+        let (xf, yf) = (f64::from(x), f64::from(y));
+        self.w += w;
+        self.wx += w * xf;
+        self.wy += w * yf;
+        self.wr += w * pr;
+        self.wg += w * pg;
+        self.wb += w * pb;
+        self.sx += xf;
+        self.sy += yf;
+        self.sxx += xf * xf;
+        self.syy += yf * yf;
+        self.sxy += xf * yf;
+    }
+
+    /// The blob these sums describe, found in `rect` of `image`.
+    fn blob(&self, rect: Rect, image: &RgbImage) -> Blob {
+        let nf = f64::from(self.n);
+        let mx = self.sx / nf;
+        let my = self.sy / nf;
+        let rgb = [
+            (self.wr / self.w) as f32,
+            (self.wg / self.w) as f32,
+            (self.wb / self.w) as f32,
+        ];
+        let cut = (self.x0 == rect.x0 && rect.x0 > 0)
+            || (self.y0 == rect.y0 && rect.y0 > 0)
+            || (self.x1 == rect.x1 && rect.x1 < image.width())
+            || (self.y1 == rect.y1 && rect.y1 < image.height());
+        Blob {
+            x: self.wx / self.w,
+            y: self.wy / self.w,
+            area: self.n,
+            bbox: Rect {
+                x0: self.x0,
+                y0: self.y0,
+                x1: self.x1,
+                y1: self.y1,
+            },
+            mass: self.w,
+            rgb,
+            chroma: chroma_of(rgb),
+            moments: [
+                self.sxx / nf - mx * mx,
+                self.syy / nf - my * my,
+                self.sxy / nf - mx * my,
+            ],
+            cut,
+        }
+    }
+}
+
+/// Splits a blob of touching markers of different colours into one blob per colour: every
+/// pixel of `blob`'s bounding box above `threshold` goes to the class `classify` gives its
+/// colour (pixels of no class, such as the mixed edge where two markers touch, to none), and
+/// each class with at least `min_area` pixels becomes a blob of its own. `None` when fewer
+/// than two classes are found. Detection labels by brightness alone, so a hand resting
+/// against the hip's marker made one blob of two markers, whose mixed colour matched neither,
+/// and the hip was lost for as long as the hand stayed there.
+pub fn split_by_colour(
+    image: &RgbImage,
+    blob: &Blob,
+    threshold: u8,
+    min_area: u32,
+    classify: impl Fn([f32; 2]) -> Option<usize>,
+) -> Option<Vec<Blob>> {
+    let t = f64::from(threshold);
+    let mut acc: Vec<(usize, Acc)> = Vec::new();
+    let b = blob.bbox;
+    for y in b.y0..b.y1.min(image.height()) {
+        let row = image.row(y);
+        for x in b.x0..b.x1.min(image.width()) {
+            let p = &row[x as usize * 3..x as usize * 3 + 3];
+            if p[0].max(p[1]).max(p[2]) <= threshold {
+                continue;
+            }
+            let Some(class) = classify(chroma_of([
+                f32::from(p[0]),
+                f32::from(p[1]),
+                f32::from(p[2]),
+            ])) else {
+                continue;
+            };
+            let k = match acc.iter().position(|(c, _)| *c == class) {
+                Some(k) => k,
+                None => {
+                    acc.push((
+                        class,
+                        Acc {
+                            x0: u32::MAX,
+                            y0: u32::MAX,
+                            ..Acc::default()
+                        },
+                    ));
+                    acc.len() - 1
+                }
+            };
+            let a = &mut acc[k].1;
+            a.n += 1;
+            a.x0 = a.x0.min(x);
+            a.x1 = a.x1.max(x + 1);
+            a.y0 = a.y0.min(y);
+            a.y1 = a.y1.max(y + 1);
+            a.add(x, y, p, t);
+        }
+    }
+    let parts: Vec<Blob> = acc
+        .iter()
+        .filter(|(_, a)| a.n >= min_area.max(1))
+        .map(|(_, a)| Blob {
+            cut: blob.cut,
+            ..a.blob(Rect::full(image), image)
+        })
+        .collect();
+    (parts.len() >= 2).then_some(parts)
 }
 
 /// Appends the runs of pixels whose maximum channel is above `t` in one row segment.
@@ -570,6 +646,40 @@ mod tests {
         }
         let rmse = (se / n as f64).sqrt();
         assert!(rmse < 0.1, "rmse {rmse}");
+    }
+
+    #[test]
+    fn touching_markers_of_two_colours_split_into_one_blob_each() {
+        // A red disc partly over a green one (drawn second, so it hides a third of the
+        // green): one blob by brightness, whose mixed colour is neither's.
+        let mut im = RgbImage::new(64, 64).unwrap();
+        im.fill([20, 20, 20]);
+        let (green, red) = ([38u8, 243, 67], [243u8, 38, 28]);
+        draw_disc(&mut im, 28.0, 30.0, 5.0, green);
+        draw_disc(&mut im, 36.0, 31.0, 5.0, red);
+        let d = detect(&im, &DetectConfig::default());
+        assert_eq!(d.blobs.len(), 1);
+        let chroma = |c: [u8; 3]| chroma_of(c.map(f32::from));
+        let classes = [chroma(green), chroma(red)];
+        let classify = |c: [f32; 2]| {
+            classes
+                .iter()
+                .position(|k| (k[0] - c[0]).hypot(k[1] - c[1]) < 0.33)
+        };
+        assert!(classify(d.blobs[0].chroma).is_none(), "{:?}", d.blobs[0]);
+        let parts = split_by_colour(&im, &d.blobs[0], d.threshold, 4, classify).expect("split");
+        assert_eq!(parts.len(), 2);
+        let near = |x: f64, y: f64| parts.iter().any(|b| (b.x - x).hypot(b.y - y) < 1.5);
+        // The red disc is whole; the green one's visible part has its centroid pulled away
+        // from the red by about a pixel.
+        assert!(near(36.0, 31.0), "{parts:?}");
+        assert!(near(27.0, 29.9), "{parts:?}");
+        // One colour only: nothing to split.
+        let mut one = RgbImage::new(64, 64).unwrap();
+        one.fill([20, 20, 20]);
+        draw_disc(&mut one, 30.0, 30.0, 5.0, green);
+        let d = detect(&one, &DetectConfig::default());
+        assert!(split_by_colour(&one, &d.blobs[0], d.threshold, 4, classify).is_none());
     }
 
     #[test]

@@ -2,12 +2,13 @@
 //! searched in windows around the predictions (full frame when a marker is missing, so a marker
 //! that reappears far from where it vanished is re-acquired); one global min-cost assignment on
 //! distance, colour and limb-length consistency gives every marker at most one blob and every
-//! blob at most as many markers as it holds (merged markers share one blob until they separate).
+//! blob at most as many markers as it holds (merged markers share one blob until they separate;
+//! touching markers of different colours are first split into one blob per colour).
 
 use crate::TrackError;
 use crate::assign::{INFEASIBLE, hungarian};
 use crate::colour::CLASS_MAX_DISTANCE;
-use crate::detect::{Blob, Detector, Rect};
+use crate::detect::{Blob, Detector, Rect, split_by_colour};
 use crate::label::Calibration;
 use monocap_core::RgbImage;
 use std::borrow::Borrow;
@@ -559,6 +560,7 @@ impl Tracker {
             // Windows overlap: keep one copy of each blob, drop cut pieces of blobs that some
             // other window saw whole; a blob no window saw whole needs the full frame.
             dedupe_blobs(&mut self.blobs);
+            self.split_mixed(image);
             if self.blobs.iter().any(|b| b.cut) {
                 full = true;
             }
@@ -843,7 +845,34 @@ impl Tracker {
             self.min_area,
             &mut self.blobs,
         );
+        self.split_mixed(image);
         sort_blobs(&mut self.blobs);
+    }
+
+    /// Splits each blob that looks like several markers, or whose colour is no class's, into
+    /// one blob per colour class where its pixels hold two or more ([`split_by_colour`]).
+    fn split_mixed(&mut self, image: &RgbImage) {
+        let classes = &self.calib.classes;
+        let mut k = 0;
+        while k < self.blobs.len() {
+            let b = &self.blobs[k];
+            let mixed = b.marker_count(self.area) > 1 || classes.classify(b.chroma).is_none();
+            let parts = mixed
+                .then(|| {
+                    split_by_colour(image, b, self.threshold, self.min_area, |c| {
+                        classes.classify(c).map(|(class, _)| class)
+                    })
+                })
+                .flatten();
+            match parts {
+                Some(parts) => {
+                    let m = parts.len();
+                    self.blobs.splice(k..=k, parts);
+                    k += m;
+                }
+                None => k += 1,
+            }
+        }
     }
 
     /// Records the pins and removes the blob under each from this frame's candidates.

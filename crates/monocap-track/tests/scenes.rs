@@ -38,6 +38,8 @@ struct Report {
     max_tracked_error: f64,
     states: [usize; 5],
     help: usize,
+    /// Help requests that need a correction (lost, identity doubtful), not just a look.
+    corrections: usize,
     /// Measured points more than IDENTITY_TOLERANCE_PX from their own marker's truth, hidden
     /// markers included (a hidden marker measured on another's blob is wrong too).
     measured_off: usize,
@@ -172,12 +174,17 @@ fn run_video(
     let rep = score(&out, &truths, r.marker_set(), r.camera().height);
     let rep = Report {
         help: tracker.help_requests().len(),
+        corrections: tracker
+            .help_requests()
+            .iter()
+            .filter(|h| h.kind.needs_correction())
+            .count(),
         ..rep
     };
     println!(
         "{name}/{set}: {} frames, clean RMSE {:.3} px over {} samples, max tracked error {:.2} px, \
          identity errors {}, lost {}, visible-but-untracked {}, states {:?} (tracked, predicted, \
-         occluded, lost, manual), help requests {}, search {:?}",
+         occluded, lost, manual), help requests {} ({} to correct), search {:?}",
         rep.frames,
         rep.clean_rmse,
         rep.clean_samples,
@@ -187,6 +194,7 @@ fn run_video(
         rep.visible_untracked,
         rep.states,
         rep.help,
+        rep.corrections,
         tracker.stats()
     );
     // MONOCAP_TRACK_DEBUG=dir writes overlays (tracks + green truth crosses) of error frames.
@@ -392,6 +400,25 @@ fn occlusion() {
             rep.unseen_mean()
         );
     });
+}
+
+#[test]
+fn a_hand_resting_against_the_hip_leaves_the_hip_tracked() {
+    // The walk run on to its end (the capture bench's 12 s timing clip): the actor stops with
+    // the left hand hanging against the left hip, and their markers (red, green) make one blob
+    // by brightness whose mixed colour is neither's. The hip went unmeasured from frame 83
+    // (71 % of it visible) and was lost at frame 183, a help request; split by colour, it stays
+    // tracked, its visible part's centroid ~1.6 px from its centre.
+    let Some(rep) = run("walk", "full12", |c| c.duration_s = Some(12.0)) else {
+        return;
+    };
+    assert_clean(&rep, "walk to its end");
+    assert_eq!(rep.corrections, 0, "walk to its end: corrections asked for");
+    assert!(
+        rep.visible_untracked <= 5,
+        "walk to its end: {} visible marker-frames not tracked",
+        rep.visible_untracked
+    );
 }
 
 #[test]
