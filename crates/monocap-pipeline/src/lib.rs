@@ -266,6 +266,7 @@ pub fn capture(
             first_frame = None;
         }
         let decoder = monocap_video::spawn_decoder(source, DECODE_QUEUE_FRAMES);
+        let recycler = decoder.recycler();
         let mut decode_error: Option<monocap_video::VideoError> = None;
         let limit = window.len().map(|l| l - start_index);
         let frames = first_frame
@@ -284,7 +285,10 @@ pub fn capture(
                 let i = f.index.saturating_sub(window.first) as usize;
                 preview.offer(i, &f.image);
                 progress.advance(i as u64 + 1);
-                f.image
+                Recycled {
+                    image: Some(f.image),
+                    to: recycler.clone(),
+                }
             });
         let run = match (&previous, restart) {
             (Some(prev), Some(_)) => {
@@ -449,4 +453,25 @@ const BRIGHT_LEVEL: u8 = 160;
 /// Reads a corrections file.
 pub fn read_corrections(path: &Path) -> Result<Vec<Correction>, CaptureError> {
     monocap_track::read_corrections(path).map_err(input)
+}
+
+/// A decoded frame's image that goes back to the decoder when the tracker is done with it, so
+/// the decoder converts a later frame into it instead of allocating (`monocap_video::Recycler`).
+struct Recycled {
+    image: Option<monocap_core::RgbImage>,
+    to: monocap_video::Recycler,
+}
+
+impl std::borrow::Borrow<monocap_core::RgbImage> for Recycled {
+    fn borrow(&self) -> &monocap_core::RgbImage {
+        self.image.as_ref().expect("taken only on drop")
+    }
+}
+
+impl Drop for Recycled {
+    fn drop(&mut self) {
+        if let Some(image) = self.image.take() {
+            self.to.give(image);
+        }
+    }
 }

@@ -46,7 +46,7 @@ pub use inspect::{InspectReport, inspect, inspect_with};
 pub use mp4::Mp4Reader;
 pub use sniff::{Detected, detect};
 pub use source::{DecodeSummary, Frame, FrameSource, Rational, VideoInfo, decode_all};
-pub use threaded::{DecoderThread, spawn_decoder};
+pub use threaded::{DecoderThread, Recycler, spawn_decoder};
 pub use y4m::{Y4mReader, Y4mWriter};
 pub use yuv::Chroma;
 

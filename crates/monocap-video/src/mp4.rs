@@ -9,7 +9,7 @@ use crate::quiet::catch_quietly;
 use crate::source::{Frame, FrameSource, PlanarFrame, Rational, VideoInfo};
 use crate::yuv::{Chroma, Matrix, Planes};
 use monocap_core::image::MAX_DIMENSION;
-use monocap_core::{Image, LumaImage};
+use monocap_core::{Image, LumaImage, RgbImage};
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{BufReader, Read, Seek, SeekFrom};
@@ -989,13 +989,20 @@ impl FrameSource for Mp4Reader {
     }
 
     fn next_frame(&mut self) -> Result<Option<Frame>, VideoError> {
+        self.next_frame_reusing(None)
+    }
+
+    fn next_frame_reusing(&mut self, reuse: Option<RgbImage>) -> Result<Option<Frame>, VideoError> {
         let Some((index, pic)) = self.next_picture()? else {
             return Ok(None);
         };
         let rot = self.info.rotation;
+        // A rotated picture is converted before it is turned, so the reused image's shape
+        // would not fit it.
+        let reuse = reuse.filter(|_| rot == 0);
         let image = pic
             .planes(self.colour)
-            .to_rgb()
+            .to_rgb_reusing(reuse)
             .map(|img| rotate(img, rot))
             .map_err(|m| self.corrupt(index, m))?;
         // The luma plane moves into the frame as it is: no copy.

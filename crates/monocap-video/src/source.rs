@@ -162,6 +162,13 @@ pub trait FrameSource: Send {
     /// The next frame, `Ok(None)` at the end. After an error the source may be unusable.
     fn next_frame(&mut self) -> Result<Option<Frame>, VideoError>;
 
+    /// [`FrameSource::next_frame`], converted into `reuse` where the source can: an image the
+    /// consumer has finished with, of any size (a source that cannot use it drops it).
+    fn next_frame_reusing(&mut self, reuse: Option<RgbImage>) -> Result<Option<Frame>, VideoError> {
+        drop(reuse);
+        self.next_frame()
+    }
+
     /// Positions the source so the next call to [`FrameSource::next_frame`] returns frame `index`.
     fn seek(&mut self, index: u64) -> Result<(), VideoError>;
 }

@@ -324,6 +324,10 @@ impl FrameSource for Y4mReader {
     }
 
     fn next_frame(&mut self) -> Result<Option<Frame>, VideoError> {
+        self.next_frame_reusing(None)
+    }
+
+    fn next_frame_reusing(&mut self, reuse: Option<RgbImage>) -> Result<Option<Frame>, VideoError> {
         if !self.read_raw()? {
             return Ok(None);
         }
@@ -334,7 +338,7 @@ impl FrameSource for Y4mReader {
             index,
             message,
         };
-        let image = planes.to_rgb().map_err(corrupt)?;
+        let image = planes.to_rgb_reusing(reuse).map_err(corrupt)?;
         let luma = planes.luma().map_err(corrupt)?;
         self.next_index += 1;
         Ok(Some(Frame {

@@ -215,6 +215,53 @@ fn seek_returns_the_same_frame_as_streaming() {
 }
 
 #[test]
+fn frames_decoded_into_given_back_images_are_the_same_frames() {
+    // The decoder thread converts into images the consumer gave back (no allocation, no
+    // band copy); the frames must not change, whatever was in the image before, and an image
+    // of the wrong size is simply not used.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("recycle.y4m");
+    let mut wr = Y4mWriter::new(&path, 32, 16, Rational::new(25, 1)).unwrap();
+    for i in 0..10 {
+        wr.write_frame(&synthetic_frame(32, 16, i)).unwrap();
+    }
+    wr.finish().unwrap();
+    let mut plain = Y4mReader::open(&path).unwrap();
+    let mut all = Vec::new();
+    while let Some(f) = plain.next_frame().unwrap() {
+        all.push(f.image);
+    }
+    // Directly: a given-back image is filled in place.
+    let mut src = Y4mReader::open(&path).unwrap();
+    let mut old = monocap_core::RgbImage::new(32, 16).unwrap();
+    old.fill([1, 2, 3]);
+    let ptr = old.as_bytes().as_ptr();
+    let f = src.next_frame_reusing(Some(old)).unwrap().unwrap();
+    assert_eq!(f.image, all[0]);
+    assert_eq!(
+        f.image.as_bytes().as_ptr(),
+        ptr,
+        "the given image was not reused"
+    );
+    let wrong = monocap_core::RgbImage::new(8, 8).unwrap();
+    assert_eq!(
+        src.next_frame_reusing(Some(wrong)).unwrap().unwrap().image,
+        all[1]
+    );
+    // Through the decoder thread, every image handed back as soon as it is seen.
+    let th = monocap_video::spawn_decoder(Box::new(Y4mReader::open(&path).unwrap()), 2);
+    let back = th.recycler();
+    let mut n = 0;
+    for f in th {
+        let f = f.unwrap();
+        assert_eq!(f.image, all[f.index as usize], "frame {}", f.index);
+        n += 1;
+        back.give(f.image);
+    }
+    assert_eq!(n, all.len());
+}
+
+#[test]
 fn unfinished_writer_leaves_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("gone.y4m");
