@@ -474,13 +474,16 @@ impl Acc {
     }
 }
 
-/// Splits a blob of touching markers of different colours into one blob per colour: every
-/// pixel of `blob`'s bounding box above `threshold` goes to the class `classify` gives its
-/// colour (pixels of no class, such as the mixed edge where two markers touch, to none), and
-/// each class with at least `min_area` pixels becomes a blob of its own. `None` when fewer
-/// than two classes are found. Detection labels by brightness alone, so a hand resting
-/// against the hip's marker made one blob of two markers, whose mixed colour matched neither,
-/// and the hip was lost for as long as the hand stayed there.
+/// Splits a blob of touching markers of different colours into one blob per marker: the
+/// blob's own pixels (the 8-connected piece of its bounding box that is the blob, not pieces of
+/// others reaching into the box) go to the class `classify` gives their colour (pixels of no
+/// class, such as the mixed edge where two markers touch, to none), and each 8-connected piece
+/// of one class with at least `min_area` pixels becomes a blob (two red markers either side of
+/// a green one stay two). `None` unless that gives two or more pieces covering at least half
+/// the blob. Detection labels by brightness alone, so a hand resting against the hip's marker
+/// made one blob of two markers whose mixed colour matched neither, and the hip was lost for
+/// as long as the hand stayed there. The pieces come in the order of [`Blob`]s' bounding boxes
+/// (top row, then left column), whichever search found the blob.
 pub fn split_by_colour(
     image: &RgbImage,
     blob: &Blob,
@@ -488,55 +491,106 @@ pub fn split_by_colour(
     min_area: u32,
     classify: impl Fn([f32; 2]) -> Option<usize>,
 ) -> Option<Vec<Blob>> {
-    let t = f64::from(threshold);
-    let mut acc: Vec<(usize, Acc)> = Vec::new();
     let b = blob.bbox;
-    for y in b.y0..b.y1.min(image.height()) {
-        let row = image.row(y);
-        for x in b.x0..b.x1.min(image.width()) {
-            let p = &row[x as usize * 3..x as usize * 3 + 3];
-            if p[0].max(p[1]).max(p[2]) <= threshold {
-                continue;
-            }
-            let Some(class) = classify(chroma_of([
-                f32::from(p[0]),
-                f32::from(p[1]),
-                f32::from(p[2]),
-            ])) else {
-                continue;
-            };
-            let k = match acc.iter().position(|(c, _)| *c == class) {
-                Some(k) => k,
-                None => {
-                    acc.push((
-                        class,
-                        Acc {
-                            x0: u32::MAX,
-                            y0: u32::MAX,
-                            ..Acc::default()
-                        },
-                    ));
-                    acc.len() - 1
-                }
-            };
-            let a = &mut acc[k].1;
-            a.n += 1;
-            a.x0 = a.x0.min(x);
-            a.x1 = a.x1.max(x + 1);
-            a.y0 = a.y0.min(y);
-            a.y1 = a.y1.max(y + 1);
-            a.add(x, y, p, t);
-        }
+    let (x1, y1) = (b.x1.min(image.width()), b.y1.min(image.height()));
+    if x1 <= b.x0 || y1 <= b.y0 {
+        return None;
     }
-    let parts: Vec<Blob> = acc
-        .iter()
-        .filter(|(_, a)| a.n >= min_area.max(1))
-        .map(|(_, a)| Blob {
-            cut: blob.cut,
-            ..a.blob(Rect::full(image), image)
+    let (w, h) = ((x1 - b.x0) as usize, (y1 - b.y0) as usize);
+    let pixel = |i: usize| {
+        let (x, y) = (b.x0 + (i % w) as u32, b.y0 + (i / w) as u32);
+        let row = image.row(y);
+        (x, y, &row[x as usize * 3..x as usize * 3 + 3])
+    };
+    let lit: Vec<bool> = (0..w * h)
+        .map(|i| {
+            let p = pixel(i).2;
+            p[0].max(p[1]).max(p[2]) > threshold
         })
         .collect();
-    (parts.len() >= 2).then_some(parts)
+    // The blob is the piece of lit pixels with its own area that spans its whole box.
+    let own = pieces(w, h, |i| lit[i].then_some(0))
+        .into_iter()
+        .find(|piece| {
+            let (mut lo_x, mut lo_y, mut hi_x, mut hi_y) = (w, h, 0, 0);
+            for &i in piece {
+                (lo_x, lo_y) = (lo_x.min(i % w), lo_y.min(i / w));
+                (hi_x, hi_y) = (hi_x.max(i % w), hi_y.max(i / w));
+            }
+            piece.len() == blob.area as usize && (lo_x, lo_y, hi_x, hi_y) == (0, 0, w - 1, h - 1)
+        })?;
+    let mut class = vec![None; w * h];
+    for &i in &own {
+        let p = pixel(i).2;
+        class[i] = classify(chroma_of([
+            f32::from(p[0]),
+            f32::from(p[1]),
+            f32::from(p[2]),
+        ]));
+    }
+    let t = f64::from(threshold);
+    let mut parts: Vec<Blob> = pieces(w, h, |i| class[i])
+        .into_iter()
+        .filter(|piece| piece.len() >= min_area.max(1) as usize)
+        .map(|piece| {
+            let mut a = Acc {
+                x0: u32::MAX,
+                y0: u32::MAX,
+                ..Acc::default()
+            };
+            for i in piece {
+                let (x, y, p) = pixel(i);
+                a.n += 1;
+                (a.x0, a.x1) = (a.x0.min(x), a.x1.max(x + 1));
+                (a.y0, a.y1) = (a.y0.min(y), a.y1.max(y + 1));
+                a.add(x, y, p, t);
+            }
+            Blob {
+                cut: blob.cut,
+                ..a.blob(Rect::full(image), image)
+            }
+        })
+        .collect();
+    let covered: u32 = parts.iter().map(|p| p.area).sum();
+    if parts.len() < 2 || 2 * covered < blob.area {
+        return None;
+    }
+    parts.sort_by_key(|p| (p.bbox.y0, p.bbox.x0, p.bbox.y1, p.bbox.x1, p.area));
+    Some(parts)
+}
+
+/// The 8-connected pieces of a `w` x `h` grid where `label(i)` is the same `Some` value
+/// (pixels `i` in row-major order; `None` belongs to no piece).
+fn pieces<L: PartialEq + Copy>(
+    w: usize,
+    h: usize,
+    label: impl Fn(usize) -> Option<L>,
+) -> Vec<Vec<usize>> {
+    let mut seen = vec![false; w * h];
+    let mut out = Vec::new();
+    for start in 0..w * h {
+        let Some(l) = label(start).filter(|_| !seen[start]) else {
+            continue;
+        };
+        seen[start] = true;
+        let mut piece = vec![start];
+        let mut k = 0;
+        while k < piece.len() {
+            let (x, y) = (piece[k] % w, piece[k] / w);
+            k += 1;
+            for ny in y.saturating_sub(1)..(y + 2).min(h) {
+                for nx in x.saturating_sub(1)..(x + 2).min(w) {
+                    let j = ny * w + nx;
+                    if !seen[j] && label(j) == Some(l) {
+                        seen[j] = true;
+                        piece.push(j);
+                    }
+                }
+            }
+        }
+        out.push(piece);
+    }
+    out
 }
 
 /// Appends the runs of pixels whose maximum channel is above `t` in one row segment.
@@ -650,33 +704,80 @@ mod tests {
 
     #[test]
     fn touching_markers_of_two_colours_split_into_one_blob_each() {
-        // A red disc partly over a green one (drawn second, so it hides a third of the
-        // green): one blob by brightness, whose mixed colour is neither's.
-        let mut im = RgbImage::new(64, 64).unwrap();
-        im.fill([20, 20, 20]);
-        let (green, red) = ([38u8, 243, 67], [243u8, 38, 28]);
-        draw_disc(&mut im, 28.0, 30.0, 5.0, green);
-        draw_disc(&mut im, 36.0, 31.0, 5.0, red);
-        let d = detect(&im, &DetectConfig::default());
-        assert_eq!(d.blobs.len(), 1);
+        let (green, red, blue) = ([38u8, 243, 67], [243u8, 38, 28], [40u8, 60, 250]);
         let chroma = |c: [u8; 3]| chroma_of(c.map(f32::from));
-        let classes = [chroma(green), chroma(red)];
+        let classes = [chroma(green), chroma(red), chroma(blue)];
         let classify = |c: [f32; 2]| {
             classes
                 .iter()
                 .position(|k| (k[0] - c[0]).hypot(k[1] - c[1]) < 0.33)
         };
+        let dark = || {
+            let mut im = RgbImage::new(80, 64).unwrap();
+            im.fill([20, 20, 20]);
+            im
+        };
+        let biggest = |d: &Detection| d.blobs.iter().max_by_key(|b| b.area).unwrap().clone();
+        // A red disc partly over a green one (drawn second, it hides part of the green): one
+        // blob by brightness, whose mixed colour is neither's.
+        let mut im = dark();
+        draw_disc(&mut im, 28.0, 30.0, 5.0, green);
+        draw_disc(&mut im, 36.0, 31.0, 5.0, red);
+        let d = detect(&im, &DetectConfig::default());
+        assert_eq!(d.blobs.len(), 1);
         assert!(classify(d.blobs[0].chroma).is_none(), "{:?}", d.blobs[0]);
         let parts = split_by_colour(&im, &d.blobs[0], d.threshold, 4, classify).expect("split");
-        assert_eq!(parts.len(), 2);
-        let near = |x: f64, y: f64| parts.iter().any(|b| (b.x - x).hypot(b.y - y) < 1.5);
+        assert_eq!(parts.len(), 2, "{parts:?}");
         // The red disc is whole; the green one's visible part has its centroid pulled away
-        // from the red by about a pixel.
-        assert!(near(36.0, 31.0), "{parts:?}");
-        assert!(near(27.0, 29.9), "{parts:?}");
+        // from the red, left of its centre.
+        let (g, r) = (&parts[0], &parts[1]);
+        assert!((r.x - 36.0).hypot(r.y - 31.0) < 0.5, "{r:?}");
+        assert!(
+            g.x < 27.8 && g.x > 26.0 && (g.y - 30.0).abs() < 0.6,
+            "{g:?}"
+        );
+        // Other markers inside the merged blob's bounding box are not its pixels: a blue one
+        // and a separate green one in the corners of an L-shaped red-and-green blob.
+        let mut im = dark();
+        draw_disc(&mut im, 20.0, 20.0, 5.0, red);
+        draw_disc(&mut im, 27.0, 20.0, 5.0, green);
+        draw_disc(&mut im, 20.0, 27.0, 5.0, red);
+        draw_disc(&mut im, 20.0, 34.0, 5.0, red);
+        draw_disc(&mut im, 28.5, 37.0, 2.0, blue);
+        draw_disc(&mut im, 29.0, 31.0, 2.5, green);
+        let d = detect(&im, &DetectConfig::default());
+        assert_eq!(d.blobs.len(), 3, "{:?}", d.blobs);
+        let l = biggest(&d);
+        assert!(l.bbox.x1 > 30 && l.bbox.y1 > 38, "{l:?}");
+        let parts = split_by_colour(&im, &l, d.threshold, 4, classify).expect("split");
+        assert_eq!(parts.len(), 2, "{parts:?}");
+        assert!(
+            parts.iter().all(|p| classify(p.chroma) != Some(2)),
+            "{parts:?}"
+        );
+        let g = parts
+            .iter()
+            .find(|p| classify(p.chroma) == Some(0))
+            .unwrap();
+        assert!(
+            g.x > 27.0 && g.x < 29.0 && (g.y - 20.0).abs() < 1.0,
+            "{g:?}"
+        );
+        // Two red markers either side of a green one stay two red blobs.
+        let mut im = dark();
+        draw_disc(&mut im, 21.0, 30.0, 5.0, red);
+        draw_disc(&mut im, 30.0, 30.0, 5.0, green);
+        draw_disc(&mut im, 39.0, 30.0, 5.0, red);
+        let d = detect(&im, &DetectConfig::default());
+        assert_eq!(d.blobs.len(), 1);
+        let parts = split_by_colour(&im, &d.blobs[0], d.threshold, 4, classify).expect("split");
+        assert_eq!(parts.len(), 3, "{parts:?}");
+        assert!(
+            (parts[0].x - 21.0).abs() < 1.0 && (parts[2].x - 39.0).abs() < 1.0,
+            "{parts:?}"
+        );
         // One colour only: nothing to split.
-        let mut one = RgbImage::new(64, 64).unwrap();
-        one.fill([20, 20, 20]);
+        let mut one = dark();
         draw_disc(&mut one, 30.0, 30.0, 5.0, green);
         let d = detect(&one, &DetectConfig::default());
         assert!(split_by_colour(&one, &d.blobs[0], d.threshold, 4, classify).is_none());

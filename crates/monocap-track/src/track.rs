@@ -880,10 +880,14 @@ impl Tracker {
         for &(m, x, y) in pins {
             if m < pinned.len() {
                 pinned[m] = Some([x, y]);
-                if let Some(j) = self
+                // The nearest: the parts of a split blob of touching markers are all close.
+                if let Some((j, _)) = self
                     .blobs
                     .iter()
-                    .position(|b| (b.x - x).hypot(b.y - y) < 2.0 * self.radius + 2.0)
+                    .map(|b| (b.x - x).hypot(b.y - y))
+                    .enumerate()
+                    .filter(|&(_, d)| d < 2.0 * self.radius + 2.0)
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
                 {
                     self.blobs.remove(j);
                 }
