@@ -57,9 +57,10 @@
 //! 7. Confidence per limb-frame from the sign margin (min-marginal), clamping and the tracks'
 //!    states; low-confidence runs are listed for [`Solution::flip`].
 //! 8. Joint refinement ([`refine`], [`SolveConfig::refine`]): every marker's depth along its
-//!    ray, over the whole take at once, by Levenberg–Marquardt on limb lengths, smooth 3-D
-//!    paths, standing feet that stay put and the init frame's root depth, each marker within a
-//!    few centimetres of step 6 (so the signs stay as decided).
+//!    ray, over the whole take (in overlapping windows), by Levenberg–Marquardt on limb
+//!    lengths, smooth 3-D paths, standing feet that stay put and the init frame's root depth,
+//!    each marker held within about 10 cm of step 6 (so the signs stay as decided; the signs,
+//!    confidences and runs reported are step 7's).
 //! 9. Skeleton (CMU joint names, [`rig`]) and local rotations: minimal swing from the rest
 //!    direction in the parent's frame, so roll about each limb stays at its rest value.
 //!
@@ -181,7 +182,9 @@ pub struct SolveConfig {
     pub floor_contact: bool,
     /// Refine the reconstruction jointly over the take after the signs are decided
     /// ([`refine`]: limb lengths, smooth 3-D paths, standing feet that stay put). On by
-    /// default; off gives the limb-by-limb reconstruction alone.
+    /// default; off gives the limb-by-limb reconstruction alone. The reported signs,
+    /// confidences and runs are those decided before it (a limb within a few degrees of the
+    /// image plane may end up just across it).
     pub refine: bool,
 }
 

@@ -1,6 +1,8 @@
 //! Joint refinement of the reconstruction: every marker's depth along its pixel's ray, over
-//! the whole take at once, by Levenberg–Marquardt on limb lengths, 3-D smoothness, standing
-//! feet that stay put, and the spine's lean.
+//! the whole take (in overlapping windows of [`WINDOW_FRAMES`]), by Levenberg–Marquardt on limb
+//! lengths, 3-D smoothness, standing feet that stay put, depth offsets held where the
+//! limb-by-limb solve put them (the spine's lean, the hip line), each marker's depth near that
+//! solve's, and the init frame's root depth.
 //!
 //! The reconstruction before it places each child from its parent, limb by limb down the tree,
 //! and the root from the thighs' depth bounds alone: each limb's error lands on everything
@@ -8,8 +10,9 @@
 //! smooth guess. Solved together, the limbs share their errors, a foot on the floor carries the
 //! depth it had when it landed into the frames it stands through, and every marker's path is
 //! smooth in 3-D, not only each limb's depth fraction in time. The signs stay as decided: each
-//! marker may move only a few centimetres in depth ([`DEPTH_PRIOR_SIGMA_M`]), far less than
-//! the distance between a limb's two solutions wherever the sign matters.
+//! marker is held within about 10 cm in depth ([`DEPTH_PRIOR_SIGMA_M`]) of where it was, less
+//! than the distance between a limb's two solutions wherever the sign matters (within a few
+//! degrees of the image plane a limb may cross it).
 //!
 //! Written by hand: the problem is a least-squares one with a band structure in time (each
 //! term couples at most three consecutive frames), which a banded Cholesky solves in time and
@@ -20,8 +23,8 @@ use monocap_core::glam::DVec3;
 
 /// Spread (m) of a limb's marker-to-marker length about its init value: the solve's own
 /// lengths are exact, the markers' 0.2–0.5 px noise and the skin move them by millimetres.
-/// The figures in this module are sixteen-seed means of MPJPE, walk / walk2 / hop / occlusion
-/// (mm): as set, 33.3 / 46.6 / 62.4 / 60.7; with 3 mm here 34.0 / 47.4 / 62.3 / 59.3, with
+/// Unless stated, the figures in this module are sixteen-seed means of MPJPE on synthetic
+/// tracks, walk / walk2 / hop / occlusion (mm): as set, 33.3 / 46.6 / 62.4 / 60.7; with 3 mm here 34.0 / 47.4 / 62.3 / 59.3, with
 /// 10 mm 35.2 / 46.9 / 62.7 / 62.5.
 pub const LENGTH_SIGMA_M: f64 = 0.005;
 /// Spread (m/s²) of a marker's 3-D acceleration: a walk's hands and feet reach 10–20 m/s² at
@@ -46,8 +49,9 @@ pub const HIP_LINE_SIGMA_M: f64 = 0.01;
 /// worse as legs with a wrong sign dragged the rest).
 pub const DEPTH_PRIOR_SIGMA_M: f64 = 0.1;
 /// Weight of a term whose marker was not measured in that frame (its ray is the tracker's
-/// guess): through the real tracker, the occlusion scene's hidden arm otherwise pulled its
-/// neighbours (MPJPE 88 → 83 mm).
+/// guess): through the real tracker (one render, before the tracker split touching markers by
+/// colour) the occlusion scene's hidden arm otherwise pulled its neighbours: MPJPE 87.7 mm at
+/// full weight, 83.2 mm at this one.
 pub const UNSEEN_WEIGHT: f64 = 0.01;
 /// Levenberg–Marquardt iterations at most (ten: 32.9 / 46.6 / 62.4 / 60.6, for twice the
 /// time).
@@ -92,12 +96,14 @@ pub struct Problem<'a> {
     pub segments: &'a [Segment],
     /// Standing feet: marker and, per frame, whether it stands.
     pub feet: &'a [(usize, &'a [bool])],
-    /// Linear terms (the spine's lean).
+    /// Depth offsets held per frame (the solver's: the spine's lean, the hip line).
     pub linear: &'a [Linear],
     /// Frames per second (scales the acceleration spread).
     pub fps: f64,
-    /// The init frame, its root marker and the root's depth there (where the lengths were
-    /// measured, so the depth is known).
+    /// A depth to hold fast: the init frame, its root marker and the root's depth there (with
+    /// the thighs' bound in perspective, the depth at which the measured lengths hold; else the
+    /// limb-by-limb solve's, which sets the scale). It weighs only in the window that holds
+    /// that frame; the others keep their scale through the depth prior.
     pub anchor: Option<(usize, usize, f64)>,
 }
 
@@ -119,6 +125,11 @@ impl Band {
     }
 
     fn pos(&self, r: usize, c: usize) -> usize {
+        debug_assert!(
+            c <= r && r - c <= self.bw,
+            "({r}, {c}) outside the band {}",
+            self.bw
+        );
         r * (self.bw + 1) + self.bw - (r - c)
     }
 
@@ -184,8 +195,15 @@ struct Normal {
 }
 
 impl Normal {
-    /// A residual `r` of weight `w` whose gradient is `jac` (variable, derivative).
+    /// A residual `r` of weight `w` whose gradient is `jac` (variable, derivative; each
+    /// variable once).
     fn term(&mut self, w: f64, r: f64, jac: &[(usize, f64)]) {
+        debug_assert!(
+            jac.iter()
+                .enumerate()
+                .all(|(a, x)| jac[..a].iter().all(|y| y.0 != x.0)),
+            "a variable twice in one term: {jac:?}"
+        );
         self.cost += w * r * r;
         let Some(h) = self.h.as_mut() else {
             return;
@@ -282,7 +300,7 @@ fn linearise(
     if let Some((ta, root, z)) = p.anchor
         && (t0..t0 + n).contains(&ta)
     {
-        // Far stronger than any other term: the scale of the whole take hangs on it.
+        // Far stronger than any other term: the window's scale hangs on it.
         let w = 1e4 / LENGTH_SIGMA_M.powi(2);
         out.term(w, depth[ta - t0][root] - z, &[(idx(ta - t0, root), 1.0)]);
     }
@@ -296,7 +314,7 @@ fn refine_window(p: &Problem<'_>, t0: usize, depth: &mut [Vec<f64>]) -> f64 {
     let start = depth.to_vec();
     let mut cur = linearise(p, t0, depth, &start, true);
     let mut mu = 1e-4;
-    for _ in 0..ITERATIONS {
+    for it in 0..ITERATIONS {
         let Some(h) = cur.h.take() else {
             break;
         };
@@ -333,7 +351,7 @@ fn refine_window(p: &Problem<'_>, t0: usize, depth: &mut [Vec<f64>]) -> f64 {
             *d = tr;
         }
         mu = (mu * 0.3).max(1e-9);
-        if settled {
+        if settled || it + 1 == ITERATIONS {
             cur.cost = c;
             break;
         }
@@ -490,29 +508,37 @@ mod tests {
 
     #[test]
     fn windows_agree_with_one_piece() {
-        // Longer than a window: the seams must not show.
+        // Longer than a window: refined in windows and in one piece, the depths must agree,
+        // at the seams too (frames 480 and 928 are where one window's kept part meets the next).
         let (rays, truth, _, segs) = leg();
-        let n = WINDOW_FRAMES + 300;
-        let rays: Vec<Vec<DVec3>> = (0..n).map(|t| rays[t % rays.len()].clone()).collect();
+        let n = WINDOW_FRAMES + 500;
+        let rays: Vec<Vec<DVec3>> = (0..n).map(|_| rays[0].clone()).collect();
         let est: Vec<Vec<f64>> = (0..n)
             .map(|t| {
-                let e = 0.03 * ((t as f64) * 0.9).sin();
-                vec![4.0, truth[0][1] + e, truth[0][2] + e]
+                // A slow error with a step in it, so the windows have something to disagree on.
+                let e = 0.03 * ((t as f64) * 0.05).sin() + if t > 700 { 0.02 } else { 0.0 };
+                vec![4.0 + 0.5 * e, truth[0][1] + e, truth[0][2] + e]
             })
             .collect();
         let measured = vec![vec![true; 3]; n];
+        let stand = vec![true; n];
+        let feet = [(2usize, stand.as_slice())];
         let p = Problem {
             rays: &rays,
             measured: &measured,
             segments: &segs,
-            feet: &[],
+            feet: &feet,
             linear: &[],
             fps: 25.0,
             anchor: Some((0, 0, 4.0)),
         };
-        let mut d = est.clone();
-        refine(&p, &mut d);
-        let truth: Vec<Vec<f64>> = (0..n).map(|_| truth[0].clone()).collect();
-        assert!(max_err(&d, &truth) < 0.01, "{}", max_err(&d, &truth));
+        let mut windowed = est.clone();
+        refine(&p, &mut windowed);
+        let mut whole = est.clone();
+        refine_window(&p, 0, &mut whole);
+        let gap = max_err(&windowed, &whole);
+        assert!(gap < 1e-3, "windows against one piece: {gap} m");
+        // And it did something: the estimate was off by up to 5 cm.
+        assert!(max_err(&est, &whole) > 0.02);
     }
 }

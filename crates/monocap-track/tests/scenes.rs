@@ -408,7 +408,7 @@ fn a_hand_resting_against_the_hip_leaves_the_hip_tracked() {
     // the left hand hanging against the left hip, and their markers (red, green) make one blob
     // by brightness whose mixed colour is neither's. The hip went unmeasured from frame 83
     // (71 % of it visible) and was lost at frame 183, a help request; split by colour, it stays
-    // tracked, its visible part's centroid ~1.6 px from its centre.
+    // tracked, its visible part's centroid 1.3 px from its centre on average.
     let Some(rep) = run("walk", "full12", |c| c.duration_s = Some(12.0)) else {
         return;
     };

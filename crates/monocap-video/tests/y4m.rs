@@ -221,9 +221,12 @@ fn frames_decoded_into_given_back_images_are_the_same_frames() {
     // of the wrong size is simply not used.
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("recycle.y4m");
-    let mut wr = Y4mWriter::new(&path, 32, 16, Rational::new(25, 1)).unwrap();
+    // Odd and taller than a conversion band (32 rows), so the band path and the in-place one
+    // differ in how they walk the picture.
+    let (w, h) = (35, 67);
+    let mut wr = Y4mWriter::new(&path, w, h, Rational::new(25, 1)).unwrap();
     for i in 0..10 {
-        wr.write_frame(&synthetic_frame(32, 16, i)).unwrap();
+        wr.write_frame(&synthetic_frame(w, h, i)).unwrap();
     }
     wr.finish().unwrap();
     let mut plain = Y4mReader::open(&path).unwrap();
@@ -233,7 +236,7 @@ fn frames_decoded_into_given_back_images_are_the_same_frames() {
     }
     // Directly: a given-back image is filled in place.
     let mut src = Y4mReader::open(&path).unwrap();
-    let mut old = monocap_core::RgbImage::new(32, 16).unwrap();
+    let mut old = monocap_core::RgbImage::new(w, h).unwrap();
     old.fill([1, 2, 3]);
     let ptr = old.as_bytes().as_ptr();
     let f = src.next_frame_reusing(Some(old)).unwrap().unwrap();
@@ -248,17 +251,26 @@ fn frames_decoded_into_given_back_images_are_the_same_frames() {
         src.next_frame_reusing(Some(wrong)).unwrap().unwrap().image,
         all[1]
     );
-    // Through the decoder thread, every image handed back as soon as it is seen.
-    let th = monocap_video::spawn_decoder(Box::new(Y4mReader::open(&path).unwrap()), 2);
+    // Through the decoder thread, every image handed back as soon as it is seen: later frames
+    // arrive in images given back. A given-back image is never freed (it waits in the channel
+    // or is reused), so an address seen again is a reuse, not freed memory handed out anew.
+    let th = monocap_video::spawn_decoder(Box::new(Y4mReader::open(&path).unwrap()), 1);
     let back = th.recycler();
-    let mut n = 0;
+    let (mut n, mut reused) = (0, 0);
+    let mut given: Vec<*const u8> = Vec::new();
     for f in th {
         let f = f.unwrap();
         assert_eq!(f.image, all[f.index as usize], "frame {}", f.index);
         n += 1;
+        let p = f.image.as_bytes().as_ptr();
+        if given.contains(&p) {
+            reused += 1;
+        }
+        given.push(p);
         back.give(f.image);
     }
     assert_eq!(n, all.len());
+    assert!(reused > 0, "no frame arrived in a given-back image");
 }
 
 #[test]
