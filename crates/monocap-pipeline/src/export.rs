@@ -39,6 +39,7 @@ pub fn solve_and_export(
         image_size,
         init_frame: 0,
         floor_contact: config.floor_contact,
+        refine: config.refine,
         ..SolveConfig::default()
     };
     let solution = monocap_solve::solve(tracks, &config.markers, limb_lengths_px, &solve_cfg)

@@ -54,6 +54,8 @@ pub struct CaptureConfig {
     /// Let a still, lowest foot stand on the floor when choosing depth signs
     /// (`SolveConfig::floor_contact`); off for takes without a floor under the feet.
     pub floor_contact: bool,
+    /// Refine the reconstruction jointly after the signs (`SolveConfig::refine`).
+    pub refine: bool,
     /// Vertical field of view of the camera in degrees; `None` = scaled orthographic.
     pub fov_deg: Option<f64>,
     /// Key-frame reduction tolerance in degrees.
@@ -112,6 +114,7 @@ impl CaptureConfig {
             smooth_hz: None,
             smooth_off: false,
             floor_contact: true,
+            refine: true,
             fov_deg: Some(monocap_solve::DEFAULT_FOV_DEG),
             key_tolerance_deg: 0.5,
             glb_keys: GlbKeys::Linear,

@@ -54,6 +54,11 @@ pub struct CaptureArgs {
     /// actor sits, jumps on a trampoline, or the feet are out of shot.
     #[arg(long)]
     pub no_floor: bool,
+    /// Keep the limb-by-limb reconstruction: by default every marker's depth is refined
+    /// jointly over the take after the signs are decided (limb lengths, smooth paths, standing
+    /// feet that stay put).
+    #[arg(long)]
+    pub no_refine: bool,
     /// Key-frame tolerance in degrees.
     #[arg(long, default_value_t = 0.5)]
     pub key_tolerance: f64,
@@ -230,6 +235,7 @@ pub fn config(a: &CaptureArgs) -> Result<CaptureConfig, Failure> {
     c.smooth_hz = parse_smooth(a.smooth.as_deref())?;
     c.smooth_off = a.smooth.as_deref() == Some("off");
     c.floor_contact = !a.no_floor;
+    c.refine = !a.no_refine;
     c.fov_deg = parse_fov(a.fov.as_deref())?;
     c.key_tolerance_deg = a.key_tolerance;
     c.glb_keys = match a.glb_keys {
