@@ -482,24 +482,33 @@ mod tests {
             .fold(0.0, f64::max)
     }
 
-    #[test]
-    fn lengths_smoothness_and_a_standing_foot_pull_noisy_depths_back() {
-        let (rays, truth, est, segs) = leg();
+    /// Runs `f` on the leg's problem with rays `rays`: every marker measured, the foot standing
+    /// throughout, the hip anchored at 4 m in frame 0.
+    fn on_standing_leg<R>(
+        rays: &[Vec<DVec3>],
+        segs: &[Segment],
+        f: impl FnOnce(&Problem<'_>) -> R,
+    ) -> R {
         let n = rays.len();
         let measured = vec![vec![true; 3]; n];
         let stand = vec![true; n];
         let feet = [(2usize, stand.as_slice())];
-        let p = Problem {
-            rays: &rays,
+        f(&Problem {
+            rays,
             measured: &measured,
-            segments: &segs,
+            segments: segs,
             feet: &feet,
             linear: &[],
             fps: 25.0,
             anchor: Some((0, 0, 4.0)),
-        };
+        })
+    }
+
+    #[test]
+    fn lengths_smoothness_and_a_standing_foot_pull_noisy_depths_back() {
+        let (rays, truth, est, segs) = leg();
         let mut d = est.clone();
-        refine(&p, &mut d);
+        on_standing_leg(&rays, &segs, |p| refine(p, &mut d));
         let before = max_err(&est, &truth);
         let after = max_err(&d, &truth);
         assert!(before > 0.035, "{before}");
@@ -520,22 +529,12 @@ mod tests {
                 vec![4.0 + 0.5 * e, truth[0][1] + e, truth[0][2] + e]
             })
             .collect();
-        let measured = vec![vec![true; 3]; n];
-        let stand = vec![true; n];
-        let feet = [(2usize, stand.as_slice())];
-        let p = Problem {
-            rays: &rays,
-            measured: &measured,
-            segments: &segs,
-            feet: &feet,
-            linear: &[],
-            fps: 25.0,
-            anchor: Some((0, 0, 4.0)),
-        };
         let mut windowed = est.clone();
-        refine(&p, &mut windowed);
         let mut whole = est.clone();
-        refine_window(&p, 0, &mut whole);
+        on_standing_leg(&rays, &segs, |p| {
+            refine(p, &mut windowed);
+            refine_window(p, 0, &mut whole);
+        });
         let gap = max_err(&windowed, &whole);
         assert!(gap < 1e-3, "windows against one piece: {gap} m");
         // And it did something: the estimate was off by up to 5 cm.

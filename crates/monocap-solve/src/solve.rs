@@ -287,10 +287,7 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         // orthographic mode: its rays are parallel, so a sign moves a foot in depth only, never
         // up or down, and the floor's cost would only break ties at random.
         let floor_fit = if outer > 0 && config.floor_contact && !intr.ortho {
-            let depth: Vec<Vec<f64>> = joints
-                .iter()
-                .map(|f| f.iter().map(|p| -p.z).collect())
-                .collect();
+            let depth = depths(&joints);
             floor::mark_contacts(&mut feet, &rays, &depth, &measured_m, tracks.fps);
             floor::fit_floor(&feet, &joints)
         } else {
@@ -1167,10 +1164,7 @@ fn refine_joints(
         fps,
         anchor: Some((init, root, z0[init])),
     };
-    let mut depth: Vec<Vec<f64>> = joints
-        .iter()
-        .map(|f| f.iter().map(|p| -p.z).collect())
-        .collect();
+    let mut depth = depths(joints);
     refine::refine(&problem, &mut depth);
     for (t, d) in depth.iter().enumerate() {
         for (m, &dm) in d.iter().enumerate() {
@@ -1387,6 +1381,14 @@ fn limb_solutions(
                 (r * z, r * z, (1.0 - q[t]).sqrt() - 1.0)
             }
         })
+        .collect()
+}
+
+/// Each marker's depth (distance along −z) per frame of a reconstruction.
+fn depths(joints: &[Vec<DVec3>]) -> Vec<Vec<f64>> {
+    joints
+        .iter()
+        .map(|f| f.iter().map(|p| -p.z).collect())
         .collect()
 }
 
