@@ -29,6 +29,12 @@ pub const FLOOR_CAP_SIGMAS: f64 = 3.0;
 /// Weight of one standing foot-frame at one sigma, in the sign solve's cost units (a
 /// wrong-sign kink costs ~0.01–0.03).
 pub const FLOOR_WEIGHT: f64 = 0.02;
+/// Every foot higher than this (m) above the floor: the actor is in the air (a standing ankle
+/// marker is within 2–4 cm of it, a swinging foot's partner stands).
+pub const FLIGHT_HEIGHT_M: f64 = 0.06;
+/// A flight lasts at least this many frames (a jump's flight is 0.2 s or more; one or two
+/// frames are a foot fitted a few centimetres high).
+pub const FLIGHT_MIN_FRAMES: usize = 3;
 /// Fewest standing foot-frames for a floor fit.
 const MIN_CONTACTS: usize = 8;
 /// A stance shorter than this many frames is not used for the fit (at 25 fps a walking stance
@@ -123,6 +129,32 @@ pub fn stepping(feet: &[Foot], window: usize, n: usize) -> Vec<bool> {
             (lo..=hi).any(|k| a[k] && !b[k]) && (lo..=hi).any(|k| b[k] && !a[k])
         })
         .collect()
+}
+
+/// Per frame: the actor is in the air, every foot of `feet` more than [`FLIGHT_HEIGHT_M`] above
+/// `floor` in the reconstruction `joints`, for [`FLIGHT_MIN_FRAMES`] frames or more. All false
+/// without feet.
+pub fn flights(feet: &[Foot], floor: &Floor, joints: &[Vec<DVec3>]) -> Vec<bool> {
+    let n = joints.len();
+    let up: Vec<bool> = joints
+        .iter()
+        .map(|f| {
+            !feet.is_empty()
+                && feet
+                    .iter()
+                    .all(|ft| floor.height(f[ft.marker]) > FLIGHT_HEIGHT_M)
+        })
+        .collect();
+    let mut out = vec![false; n];
+    let mut t = 0;
+    while t < n {
+        let end = (t..n).find(|&k| !up[k]).unwrap_or(n);
+        if end - t >= FLIGHT_MIN_FRAMES {
+            out[t..end].fill(true);
+        }
+        t = end.max(t + 1);
+    }
+    out
 }
 
 /// Fits the floor to the standing feet of a reconstruction (`joints[t][m]`): least squares with
@@ -286,6 +318,39 @@ mod tests {
             })
             .collect();
         assert!(fit_floor(&few, &joints).is_none());
+    }
+
+    #[test]
+    fn flights_need_both_feet_up_for_three_frames() {
+        let floor = Floor {
+            a: -1.0,
+            b: 0.0,
+            c: 0.0,
+        };
+        let feet: Vec<Foot> = (0..2)
+            .map(|m| Foot {
+                marker: m,
+                chain: Vec::new(),
+                contact: vec![false; 12],
+            })
+            .collect();
+        // Foot 0 up in frames 2..=7; foot 1 up in 3..=6 and alone in frame 9; both up in 10
+        // only (too short).
+        let up0 = |t: usize| (2..=7).contains(&t) || t == 10;
+        let up1 = |t: usize| (3..=6).contains(&t) || t == 9 || t == 10;
+        let joints: Vec<Vec<DVec3>> = (0..12)
+            .map(|t| {
+                let y = |up: bool| if up { -0.85 } else { -0.98 };
+                vec![
+                    DVec3::new(0.0, y(up0(t)), -4.0),
+                    DVec3::new(0.2, y(up1(t)), -4.0),
+                ]
+            })
+            .collect();
+        let air = flights(&feet, &floor, &joints);
+        let expect: Vec<bool> = (0..12).map(|t| (3..=6).contains(&t)).collect();
+        assert_eq!(air, expect);
+        assert!(flights(&[], &floor, &joints).iter().all(|a| !a));
     }
 
     #[test]

@@ -52,6 +52,13 @@ pub fn butterworth_filtfilt(x: &[f64], fps: f64, cutoff_hz: f64) -> Vec<f64> {
 
 /// Whittaker smoother: minimises `Σ w (y − z)² + λ Σ (Δ²z)²` (a pentadiagonal system).
 pub fn whittaker(y: &[f64], w: &[f64], lambda: f64) -> Vec<f64> {
+    whittaker_rows(y, w, &vec![lambda; y.len().saturating_sub(2)])
+}
+
+/// [`whittaker`] with a weight per second difference: `Σ w (y − z)² + Σ λ_k (Δ²z_k)²`, where
+/// `lambdas[k]` weighs `z[k] − 2 z[k+1] + z[k+2]` (`y.len() − 2` of them).
+pub fn whittaker_rows(y: &[f64], w: &[f64], lambdas: &[f64]) -> Vec<f64> {
+    let lambda = lambdas.iter().copied().fold(0.0, f64::max);
     let n = y.len();
     if n == 0 {
         return Vec::new();
@@ -74,7 +81,7 @@ pub fn whittaker(y: &[f64], w: &[f64], lambda: f64) -> Vec<f64> {
         let c = [1.0, -2.0, 1.0];
         for i in 0..3 {
             for j in i..3 {
-                let v = lambda * c[i] * c[j];
+                let v = lambdas[k] * c[i] * c[j];
                 match j - i {
                     0 => d0[k + i] += v,
                     1 => d1[k + i] += v,
@@ -139,6 +146,23 @@ pub fn whittaker(y: &[f64], w: &[f64], lambda: f64) -> Vec<f64> {
 /// least squares (Eilers), points under the curve pulling `1 / (1 - p)` times harder than
 /// points above it. Used for the root depth, whose per-frame values are upper bounds.
 pub fn lower_envelope(y: &[f64], w: &[f64], lambda: f64, p: f64, iterations: usize) -> Vec<f64> {
+    lower_envelope_kinks(y, w, lambda, p, iterations, &[], 0.0)
+}
+
+/// [`lower_envelope`] that may bend sharply at the samples `kinks` marks: there the curvature
+/// costs its absolute value rather than its square (iteratively reweighted: each second
+/// difference of size `d` weighs `λ · kink / max(|d|, kink)`), so the curve can turn a corner
+/// in a frame or two instead of rounding it over the smoothing period. `kinks` empty = none.
+pub fn lower_envelope_kinks(
+    y: &[f64],
+    w: &[f64],
+    lambda: f64,
+    p: f64,
+    iterations: usize,
+    kinks: &[bool],
+    kink: f64,
+) -> Vec<f64> {
+    let mut rows = vec![lambda; y.len().saturating_sub(2)];
     let mut z = whittaker(y, w, lambda);
     for _ in 0..iterations {
         let ww: Vec<f64> = y
@@ -147,7 +171,13 @@ pub fn lower_envelope(y: &[f64], w: &[f64], lambda: f64, p: f64, iterations: usi
             .zip(&z)
             .map(|((y, w), z)| if y < z { w * p } else { w * (1.0 - p) })
             .collect();
-        z = whittaker(y, &ww, lambda);
+        for (k, row) in rows.iter_mut().enumerate() {
+            if kinks.get(k + 1).copied().unwrap_or(false) && kink > 0.0 {
+                let d = (z[k] - 2.0 * z[k + 1] + z[k + 2]).abs();
+                *row = lambda * kink / d.max(kink);
+            }
+        }
+        z = whittaker_rows(y, &ww, &rows);
     }
     z
 }
@@ -233,6 +263,37 @@ mod tests {
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
         assert!(worst < 0.05, "{worst}");
+    }
+
+    #[test]
+    fn the_envelope_turns_a_corner_where_kinks_are_allowed() {
+        // A depth that stands, then moves at a constant pace (a jump's flight), then stands:
+        // tight bounds except for eight frames around each corner (+5 % there). Rounded, the
+        // curve is 0.19 m off at worst; with kinks allowed around the flight, 0.12 m.
+        let n = 100;
+        let truth: Vec<f64> = (0..n)
+            .map(|t| 4.5 - 0.05 * (t.clamp(40, 55) - 40) as f64)
+            .collect();
+        let w = vec![1.0; n];
+        let loose = |t: usize| (36..44).contains(&t) || (51..59).contains(&t);
+        let bounds: Vec<f64> = (0..n)
+            .map(|t| truth[t] * if loose(t) { 1.05 } else { 1.0 })
+            .collect();
+        let lambda = (0.8f64 * 25.0 / std::f64::consts::TAU).powi(4);
+        let worst = |z: &[f64]| {
+            z.iter()
+                .zip(&truth)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
+        };
+        let smooth = lower_envelope(&bounds, &w, lambda, 0.99, 25);
+        let kinks: Vec<bool> = (0..n).map(|t| (30..66).contains(&t)).collect();
+        let cornered = lower_envelope_kinks(&bounds, &w, lambda, 0.99, 25, &kinks, 0.0005);
+        let (a, b) = (worst(&smooth), worst(&cornered));
+        assert!(b < 0.7 * a, "rounded {a:.3} m, with kinks {b:.3} m");
+        // No kinks allowed: the same curve as without.
+        let none = lower_envelope_kinks(&bounds, &w, lambda, 0.99, 25, &vec![false; n], 0.0005);
+        assert_eq!(none, smooth);
     }
 
     #[test]

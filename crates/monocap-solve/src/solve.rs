@@ -27,6 +27,14 @@ pub const DEPTH_SMOOTHING_PERIOD_S: f64 = 0.8;
 /// Asymmetry of the depth envelope: bounds that the curve exceeds pull this much harder
 /// (relative) than bounds it stays under, because every limb only gives an upper bound.
 pub const ENVELOPE_ASYMMETRY: f64 = 0.99;
+/// Seconds either side of a flight (both feet off the floor) where the root-depth curve may
+/// turn corners ([`smooth::lower_envelope_kinks`]): the crouch before a take-off and the
+/// landing. Sixteen seeds, hop MPJPE: 0.24 s 40.3 mm, 0.32 s 40.7, 0.4 s 38.8, 0.48 s 37.5,
+/// 0.6 s 37.2 (without: 62.4); no other scene has a flight.
+pub const KINK_WINDOW_S: f64 = 0.5;
+/// The curvature (m/s², per frame² times fps²) below which a kink still costs its square:
+/// larger, the corners stay rounded (0.6 m/s²: hop 46.1 mm against 37.5 at 0.3).
+pub const KINK_ACCEL_M_S2: f64 = 0.3;
 /// Iterations of the asymmetric reweighting (it settles in well under this).
 const ENVELOPE_ITERATIONS: usize = 25;
 /// Outer iterations: depth scale → signs → reconstruction → perspective offsets → again.
@@ -264,7 +272,43 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         }
         // Frames without a bound take the nearest frame's value (the smoother ignores them).
         fill_missing(&mut y, &w);
-        z0 = smooth::lower_envelope(&y, &w, lambda, ENVELOPE_ASYMMETRY, ENVELOPE_ITERATIONS);
+        // The floor, from the standing feet of the previous pass's reconstruction. Not in the
+        // orthographic mode: its rays are parallel, so a sign moves a foot in depth only, never
+        // up or down, and the floor's cost would only break ties at random.
+        let floor_fit = if outer > 0 && config.floor_contact && !intr.ortho {
+            let depth = depths(&joints);
+            floor::mark_contacts(&mut feet, &rays, &depth, &measured_m, tracks.fps);
+            floor::fit_floor(&feet, &joints)
+        } else {
+            None
+        };
+        // Around a jump the root's pace changes within a frame or two (take-off, landing), and
+        // a smooth curve rounds those corners: the hop's root read 5–6 % near in the crouch
+        // before each take-off, where both thighs are out of the image plane and no bound is
+        // tight, and the sign solve mirrored a thigh there. So within KINK_WINDOW_S of a
+        // flight (both feet off the floor in the previous pass) the curve may turn corners.
+        // The flights are read from a reconstruction that had the floor's help (from the third
+        // pass on): the first pass's feet are too rough (hop 53.3 mm with them, 37.3 without).
+        let kinks = match floor_fit.as_ref().filter(|_| outer >= 2) {
+            Some(fl) => {
+                let air = floor::flights(&feet, fl, &joints);
+                let k = (KINK_WINDOW_S * tracks.fps).round() as usize;
+                (0..n)
+                    .map(|t| air[t.saturating_sub(k)..(t + k + 1).min(n)].contains(&true))
+                    .collect()
+            }
+            None => Vec::new(),
+        };
+        let kink = KINK_ACCEL_M_S2 / (tracks.fps * tracks.fps);
+        z0 = smooth::lower_envelope_kinks(
+            &y,
+            &w,
+            lambda,
+            ENVELOPE_ASYMMETRY,
+            ENVELOPE_ITERATIONS,
+            &kinks,
+            kink,
+        );
         // The init frame is where the lengths were measured (the caller's `lengths` come from
         // `config.init_frame`), so there the root stands at the depth that makes them hold
         // exactly; the envelope of noisy per-frame bounds sits 0.5–2.2 % nearer (it rests on
@@ -283,16 +327,6 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
             }
         }
 
-        // The floor, from the standing feet of the previous pass's reconstruction. Not in the
-        // orthographic mode: its rays are parallel, so a sign moves a foot in depth only, never
-        // up or down, and the floor's cost would only break ties at random.
-        let floor_fit = if outer > 0 && config.floor_contact && !intr.ortho {
-            let depth = depths(&joints);
-            floor::mark_contacts(&mut feet, &rays, &depth, &measured_m, tracks.fps);
-            floor::fit_floor(&feet, &joints)
-        } else {
-            None
-        };
         let root_est: Vec<DVec3> = (0..n).map(|t| rays[t][root] * z0[t]).collect();
         let stepping = floor::stepping(&feet, (STEP_WINDOW_S * tracks.fps).round() as usize, n);
         let ground = floor_fit.as_ref().map(|f| Ground {

@@ -192,6 +192,28 @@ fn hop_root_depth_follows_the_thighs() {
 
 #[test]
 #[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn the_hops_root_turns_its_corners_at_take_off_and_landing() {
+    // A two-footed jump stands, flies at ~1.4 m/s and stands again: the smooth root curve
+    // rounded those corners, 5–6 % near in the crouch before each take-off, where the sign
+    // solve then mirrored a thigh (MPJPE over seeds 1, 2, 3: 60.9 mm). Around the flights the
+    // curve may now turn corners: 32.9 mm.
+    let Some((scene, sols)) = solve_seeds("hop", &[1, 2, 3]) else {
+        return;
+    };
+    let from = common::init_frames(&scene);
+    let m: Vec<common::Metrics> = sols
+        .iter()
+        .map(|s| common::evaluate(&scene, s, from))
+        .collect();
+    let mean = |f: fn(&common::Metrics) -> f64| m.iter().map(f).sum::<f64>() / m.len() as f64;
+    let (mpjpe, sign) = (mean(|x| x.mpjpe_mm), mean(|x| x.sign_ok));
+    eprintln!("hop: MPJPE {mpjpe:.1} mm, sign {:.1} %", 100.0 * sign);
+    assert!(mpjpe < 45.0, "hop MPJPE {mpjpe:.1} mm");
+    assert!(sign > 0.93, "hop sign {:.1} %", 100.0 * sign);
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
 fn all_signs_near_fails_the_sign_test() {
     let (Some(good), Some(bad)) = (run("walk", "full12", false), run("walk", "full12", true))
     else {
