@@ -29,12 +29,15 @@ pub const FLOOR_CAP_SIGMAS: f64 = 3.0;
 /// Weight of one standing foot-frame at one sigma, in the sign solve's cost units (a
 /// wrong-sign kink costs ~0.01–0.03).
 pub const FLOOR_WEIGHT: f64 = 0.02;
-/// Every foot higher than this (m) above the floor: the actor is in the air (a standing ankle
-/// marker is within 2–4 cm of it, a swinging foot's partner stands).
-pub const FLIGHT_HEIGHT_M: f64 = 0.06;
-/// A flight lasts at least this many frames (a jump's flight is 0.2 s or more; one or two
-/// frames are a foot fitted a few centimetres high).
-pub const FLIGHT_MIN_FRAMES: usize = 3;
+/// Every foot higher than this (m) above the floor: the actor is in the air. Standing ankle
+/// markers spread ~3 cm about the floor, and a wrong thigh sign lifts a foot 6–10 cm, so a
+/// mis-signed stance foot under a swinging one must not pass (the hop's flights rise 15–30 cm;
+/// 6 cm measured the same there: 37.3 mm against 37.8).
+pub const FLIGHT_HEIGHT_M: f64 = 0.10;
+/// A flight lasts at least this long (s; at least 3 frames): a jump's flight is 0.2 s or more,
+/// while a foot fitted a few centimetres high for a frame or two is not one (walk2 had such
+/// blips).
+pub const FLIGHT_MIN_S: f64 = 0.12;
 /// Fewest standing foot-frames for a floor fit.
 const MIN_CONTACTS: usize = 8;
 /// A stance shorter than this many frames is not used for the fit (at 25 fps a walking stance
@@ -132,24 +135,26 @@ pub fn stepping(feet: &[Foot], window: usize, n: usize) -> Vec<bool> {
 }
 
 /// Per frame: the actor is in the air, every foot of `feet` more than [`FLIGHT_HEIGHT_M`] above
-/// `floor` in the reconstruction `joints`, for [`FLIGHT_MIN_FRAMES`] frames or more. All false
-/// without feet.
-pub fn flights(feet: &[Foot], floor: &Floor, joints: &[Vec<DVec3>]) -> Vec<bool> {
+/// `floor` in the reconstruction `joints` (markers by index), for [`FLIGHT_MIN_S`] or longer at
+/// `fps`. All false unless there are two feet or more (one foot swinging is not a flight).
+pub fn flights(feet: &[Foot], floor: &Floor, joints: &[Vec<DVec3>], fps: f64) -> Vec<bool> {
     let n = joints.len();
+    let min_frames = ((FLIGHT_MIN_S * fps).round() as usize).max(3);
     let up: Vec<bool> = joints
         .iter()
         .map(|f| {
-            !feet.is_empty()
-                && feet
-                    .iter()
-                    .all(|ft| floor.height(f[ft.marker]) > FLIGHT_HEIGHT_M)
+            feet.len() >= 2
+                && feet.iter().all(|ft| {
+                    f.get(ft.marker)
+                        .is_some_and(|p| floor.height(*p) > FLIGHT_HEIGHT_M)
+                })
         })
         .collect();
     let mut out = vec![false; n];
     let mut t = 0;
     while t < n {
         let end = (t..n).find(|&k| !up[k]).unwrap_or(n);
-        if end - t >= FLIGHT_MIN_FRAMES {
+        if end - t >= min_frames {
             out[t..end].fill(true);
         }
         t = end.max(t + 1);
@@ -335,10 +340,10 @@ mod tests {
             })
             .collect();
         // Foot 0 up in frames 2..=7; foot 1 up in 3..=6 and alone in frame 9; both up in 10
-        // only (too short).
-        let up0 = |t: usize| (2..=7).contains(&t) || t == 10;
-        let up1 = |t: usize| (3..=6).contains(&t) || t == 9 || t == 10;
-        let joints: Vec<Vec<DVec3>> = (0..12)
+        // only (too short) and from 12 to the end (a flight running off the take).
+        let up0 = |t: usize| (2..=7).contains(&t) || t == 10 || t >= 12;
+        let up1 = |t: usize| (3..=6).contains(&t) || t == 9 || t == 10 || t >= 12;
+        let joints: Vec<Vec<DVec3>> = (0..16)
             .map(|t| {
                 let y = |up: bool| if up { -0.85 } else { -0.98 };
                 vec![
@@ -347,10 +352,18 @@ mod tests {
                 ]
             })
             .collect();
-        let air = flights(&feet, &floor, &joints);
-        let expect: Vec<bool> = (0..12).map(|t| (3..=6).contains(&t)).collect();
+        let air = flights(&feet, &floor, &joints, 25.0);
+        let expect: Vec<bool> = (0..16).map(|t| (3..=6).contains(&t) || t >= 12).collect();
         assert_eq!(air, expect);
-        assert!(flights(&[], &floor, &joints).iter().all(|a| !a));
+        // One foot is never a flight (it swings), and no feet neither.
+        assert!(
+            flights(&feet[..1], &floor, &joints, 25.0)
+                .iter()
+                .all(|a| !a)
+        );
+        assert!(flights(&[], &floor, &joints, 25.0).iter().all(|a| !a));
+        // At 100 fps four frames are too short (0.12 s is 12 there).
+        assert!(flights(&feet, &floor, &joints, 100.0).iter().all(|a| !a));
     }
 
     #[test]

@@ -37,8 +37,8 @@
 //!    torso segments, whose midpoint can be no farther than `F·L/l`); the root depth is the
 //!    smooth lower envelope of those bounds (asymmetric Whittaker smoothing,
 //!    [`smooth::lower_envelope`]), corrected for each limb's depth offset on later passes; on
-//!    the last pass it may turn corners around a jump's flight (both feet off the floor,
-//!    [`floor::flights`], [`smooth::lower_envelope_kinks`]). With
+//!    the last pass, with ground contact on, it may turn corners around a jump's flight (both
+//!    feet off the floor, [`floor::flights`], [`smooth::lower_envelope_kinks`]). With
 //!    `fov_deg = None` the camera is orthographic (F → ∞) and this is Taylor's per-frame scale.
 //! 4. Candidates: for each limb-frame the near (+) and far (−) child position (ray–sphere);
 //!    when noise makes the limb look longer than it is, the closest point is used (clamped)

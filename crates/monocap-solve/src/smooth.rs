@@ -56,10 +56,18 @@ pub fn whittaker(y: &[f64], w: &[f64], lambda: f64) -> Vec<f64> {
 }
 
 /// [`whittaker`] with a weight per second difference: `Σ w (y − z)² + Σ λ_k (Δ²z_k)²`, where
-/// `lambdas[k]` weighs `z[k] − 2 z[k+1] + z[k+2]` (`y.len() − 2` of them).
+/// `lambdas[k]` weighs `z[k] − 2 z[k+1] + z[k+2]` (`y.len() − 2` of them, none under three
+/// samples; `w` as long as `y`). Panics on a `lambdas` of another length (a programming
+/// error).
 pub fn whittaker_rows(y: &[f64], w: &[f64], lambdas: &[f64]) -> Vec<f64> {
-    let lambda = lambdas.iter().copied().fold(0.0, f64::max);
     let n = y.len();
+    assert_eq!(
+        lambdas.len(),
+        n.saturating_sub(2),
+        "one weight per second difference"
+    );
+    // The ridge below scales with the largest weight.
+    let lambda = lambdas.iter().copied().fold(0.0, f64::max);
     if n == 0 {
         return Vec::new();
     }
@@ -152,7 +160,10 @@ pub fn lower_envelope(y: &[f64], w: &[f64], lambda: f64, p: f64, iterations: usi
 /// [`lower_envelope`] that may bend sharply at the samples `kinks` marks: there the curvature
 /// costs its absolute value rather than its square (iteratively reweighted: each second
 /// difference of size `d` weighs `λ · kink / max(|d|, kink)`), so the curve can turn a corner
-/// in a frame or two instead of rounding it over the smoothing period. `kinks` empty = none.
+/// in a frame or two instead of rounding it over the smoothing period. `kinks` is per sample
+/// (a row counts where its centre sample is marked, so the first and last samples do not
+/// matter); empty, all false, or a `kink` that is not a positive finite number: no kinks,
+/// exactly [`lower_envelope`].
 pub fn lower_envelope_kinks(
     y: &[f64],
     w: &[f64],
@@ -172,7 +183,7 @@ pub fn lower_envelope_kinks(
             .map(|((y, w), z)| if y < z { w * p } else { w * (1.0 - p) })
             .collect();
         for (k, row) in rows.iter_mut().enumerate() {
-            if kinks.get(k + 1).copied().unwrap_or(false) && kink > 0.0 {
+            if kinks.get(k + 1).copied().unwrap_or(false) && kink > 0.0 && kink.is_finite() {
                 let d = (z[k] - 2.0 * z[k + 1] + z[k + 2]).abs();
                 *row = lambda * kink / d.max(kink);
             }
@@ -263,6 +274,61 @@ mod tests {
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
         assert!(worst < 0.05, "{worst}");
+    }
+
+    #[test]
+    fn per_row_weights_match_a_dense_solve() {
+        // Σ w (y − z)² + Σ λ_k (Δ²z_k)² solved densely, against the band solver; one row much
+        // lighter than the others, so a row applied one frame off shows.
+        let n = 12;
+        let y: Vec<f64> = (0..n)
+            .map(|i| (i as f64 * 0.7).sin() + 0.1 * i as f64)
+            .collect();
+        let w: Vec<f64> = (0..n)
+            .map(|i| {
+                if i % 4 == 3 {
+                    0.0
+                } else {
+                    1.0 + 0.1 * i as f64
+                }
+            })
+            .collect();
+        let lambdas: Vec<f64> = (0..n - 2)
+            .map(|k| if k == 5 { 0.05 } else { 3.0 + k as f64 })
+            .collect();
+        let z = whittaker_rows(&y, &w, &lambdas);
+        let ridge = 1e-9 * (1.0 + lambdas.iter().copied().fold(0.0, f64::max));
+        let mut a = vec![vec![0.0; n]; n];
+        let mut b: Vec<f64> = (0..n).map(|i| w[i] * y[i]).collect();
+        for i in 0..n {
+            a[i][i] += w[i] + ridge;
+        }
+        let c = [1.0, -2.0, 1.0];
+        for (k, l) in lambdas.iter().enumerate() {
+            for i in 0..3 {
+                for j in 0..3 {
+                    a[k + i][k + j] += l * c[i] * c[j];
+                }
+            }
+        }
+        // Gaussian elimination (the matrix is positive definite).
+        for col in 0..n {
+            for row in col + 1..n {
+                let f = a[row][col] / a[col][col];
+                for k in col..n {
+                    a[row][k] -= f * a[col][k];
+                }
+                b[row] -= f * b[col];
+            }
+        }
+        let mut x = vec![0.0; n];
+        for i in (0..n).rev() {
+            let s: f64 = (i + 1..n).map(|k| a[i][k] * x[k]).sum();
+            x[i] = (b[i] - s) / a[i][i];
+        }
+        for (p, q) in z.iter().zip(&x) {
+            assert!((p - q).abs() < 1e-9, "{z:?} vs {x:?}");
+        }
     }
 
     #[test]

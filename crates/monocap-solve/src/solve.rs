@@ -29,11 +29,13 @@ pub const DEPTH_SMOOTHING_PERIOD_S: f64 = 0.8;
 pub const ENVELOPE_ASYMMETRY: f64 = 0.99;
 /// Seconds either side of a flight (both feet off the floor) where the root-depth curve may
 /// turn corners ([`smooth::lower_envelope_kinks`]): the crouch before a take-off and the
-/// landing. Sixteen seeds, hop MPJPE: 0.24 s 40.3 mm, 0.32 s 40.7, 0.4 s 38.8, 0.48 s 37.5,
-/// 0.6 s 37.2 (without: 62.4); no other scene has a flight.
+/// landing (rounded to frames: 13 at 25 fps). Sixteen seeds, hop MPJPE: 0.24 s 40.3 mm, 0.32
+/// s 40.7, 0.4 s 38.8, 0.48 s 37.5, 0.5 s 37.3, 0.6 s 37.2 (without: 62.4); no other scene has
+/// a flight.
 pub const KINK_WINDOW_S: f64 = 0.5;
 /// The curvature (m/s², per frame² times fps²) below which a kink still costs its square:
-/// larger, the corners stay rounded (0.6 m/s²: hop 46.1 mm against 37.5 at 0.3).
+/// larger, the corners stay rounded (0.6 m/s², with a 0.32 s window: hop 46.1 mm against 40.7
+/// at 0.3).
 pub const KINK_ACCEL_M_S2: f64 = 0.3;
 /// Iterations of the asymmetric reweighting (it settles in well under this).
 const ENVELOPE_ITERATIONS: usize = 25;
@@ -287,11 +289,13 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         // before each take-off, where both thighs are out of the image plane and no bound is
         // tight, and the sign solve mirrored a thigh there. So within KINK_WINDOW_S of a
         // flight (both feet off the floor in the previous pass) the curve may turn corners.
-        // The flights are read from a reconstruction that had the floor's help (from the third
-        // pass on): the first pass's feet are too rough (hop 53.3 mm with them, 37.3 without).
+        // The flights are read from a reconstruction that had the floor's help (the second
+        // pass's, on the third): the first pass's feet are too rough (hop 53.3 mm with them,
+        // 37.3 with the second pass's). No floor (ground contact off, orthographic, too few
+        // standing frames to fit one): no flights, and the curve stays smooth.
         let kinks = match floor_fit.as_ref().filter(|_| outer >= 2) {
             Some(fl) => {
-                let air = floor::flights(&feet, fl, &joints);
+                let air = floor::flights(&feet, fl, &joints, tracks.fps);
                 let k = (KINK_WINDOW_S * tracks.fps).round() as usize;
                 (0..n)
                     .map(|t| air[t.saturating_sub(k)..(t + k + 1).min(n)].contains(&true))

@@ -196,7 +196,7 @@ fn the_hops_root_turns_its_corners_at_take_off_and_landing() {
     // A two-footed jump stands, flies at ~1.4 m/s and stands again: the smooth root curve
     // rounded those corners, 5–6 % near in the crouch before each take-off, where the sign
     // solve then mirrored a thigh (MPJPE over seeds 1, 2, 3: 60.9 mm). Around the flights the
-    // curve may now turn corners: 32.9 mm.
+    // curve may now turn corners: 33.0 mm.
     let Some((scene, sols)) = solve_seeds("hop", &[1, 2, 3]) else {
         return;
     };
