@@ -200,13 +200,8 @@ fn the_hops_root_turns_its_corners_at_take_off_and_landing() {
     let Some((scene, sols)) = solve_seeds("hop", &[1, 2, 3]) else {
         return;
     };
-    let from = common::init_frames(&scene);
-    let m: Vec<common::Metrics> = sols
-        .iter()
-        .map(|s| common::evaluate(&scene, s, from))
-        .collect();
-    let mean = |f: fn(&common::Metrics) -> f64| m.iter().map(f).sum::<f64>() / m.len() as f64;
-    let (mpjpe, sign) = (mean(|x| x.mpjpe_mm), mean(|x| x.sign_ok));
+    let m = metrics_of(&scene, &sols);
+    let (mpjpe, sign) = (mean_of(&m, |x| x.mpjpe_mm), mean_of(&m, |x| x.sign_ok));
     eprintln!("hop: MPJPE {mpjpe:.1} mm, sign {:.1} %", 100.0 * sign);
     assert!(mpjpe < 45.0, "hop MPJPE {mpjpe:.1} mm");
     assert!(sign > 0.93, "hop sign {:.1} %", 100.0 * sign);
@@ -403,6 +398,19 @@ fn solve_seeds(name: &str, seeds: &[u64]) -> Option<(common::Scene, Vec<monocap_
     solve_seeds_with(name, seeds, |_| {})
 }
 
+/// Each solution's metrics against the scene's truth, after its init frames.
+fn metrics_of(scene: &common::Scene, sols: &[monocap_solve::Solution]) -> Vec<common::Metrics> {
+    let from = common::init_frames(scene);
+    sols.iter()
+        .map(|s| common::evaluate(scene, s, from))
+        .collect()
+}
+
+/// The mean of one metric over `m`.
+fn mean_of(m: &[common::Metrics], f: impl Fn(&common::Metrics) -> f64) -> f64 {
+    m.iter().map(f).sum::<f64>() / m.len() as f64
+}
+
 /// [`solve_seeds`] with the scene's config changed by `tweak`.
 fn solve_seeds_with(
     name: &str,
@@ -528,12 +536,9 @@ fn the_far_arm_of_a_three_quarter_walk_stays_out_of_the_chest() {
     let Some((scene, sols)) = solve_seeds("occlusion", &[1, 2, 3]) else {
         return;
     };
-    let from = common::init_frames(&scene);
-    let mpjpe: Vec<f64> = sols
-        .iter()
-        .map(|s| common::evaluate(&scene, s, from).mpjpe_mm)
-        .collect();
-    let mean = mpjpe.iter().sum::<f64>() / mpjpe.len() as f64;
+    let m = metrics_of(&scene, &sols);
+    let mpjpe: Vec<f64> = m.iter().map(|x| x.mpjpe_mm).collect();
+    let mean = mean_of(&m, |x| x.mpjpe_mm);
     eprintln!("occlusion MPJPE {mpjpe:?}");
     assert!(mean < 70.0, "occlusion MPJPE {mean:.1} mm ({mpjpe:?})");
 }
@@ -554,12 +559,8 @@ fn the_joint_refinement_lowers_the_walks_and_hops_errors() {
             return;
         };
         let from = common::init_frames(&scene);
-        let mean = |sols: &[monocap_solve::Solution]| {
-            sols.iter()
-                .map(|s| common::evaluate(&scene, s, from).mpjpe_mm)
-                .sum::<f64>()
-                / sols.len() as f64
-        };
+        let mean =
+            |sols: &[monocap_solve::Solution]| mean_of(&metrics_of(&scene, sols), |x| x.mpjpe_mm);
         let (a, b) = (mean(&on), mean(&off));
         eprintln!("{name}: MPJPE refined {a:.1} mm, limb by limb {b:.1} mm");
         assert!(

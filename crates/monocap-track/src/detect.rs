@@ -389,11 +389,7 @@ impl Detector {
             let root = self.find(i as u32) as usize;
             if self.slot[root] == u32::MAX {
                 self.slot[root] = self.acc.len() as u32;
-                self.acc.push(Acc {
-                    x0: u32::MAX,
-                    y0: u32::MAX,
-                    ..Acc::default()
-                });
+                self.acc.push(Acc::empty());
             }
             let r = self.runs[i];
             let a = &mut self.acc[self.slot[root] as usize];
@@ -416,6 +412,15 @@ impl Detector {
 }
 
 impl Acc {
+    /// No pixels yet: the bounding box starts inverted so the first pixel sets it.
+    fn empty() -> Acc {
+        Acc {
+            x0: u32::MAX,
+            y0: u32::MAX,
+            ..Acc::default()
+        }
+    }
+
     /// Adds one pixel at (x, y) of colour `p`, weighted by how far its brightest channel rises
     /// above the threshold `t` (+0.5, so a pixel just above the cut still counts a little: it
     /// is inside the marker).
@@ -533,11 +538,7 @@ pub fn split_by_colour(
         .into_iter()
         .filter(|piece| piece.len() >= min_area.max(1) as usize)
         .map(|piece| {
-            let mut a = Acc {
-                x0: u32::MAX,
-                y0: u32::MAX,
-                ..Acc::default()
-            };
+            let mut a = Acc::empty();
             for i in piece {
                 let (x, y, p) = pixel(i);
                 a.n += 1;
