@@ -40,6 +40,7 @@ pub fn solve_and_export(
         init_frame: 0,
         floor_contact: config.floor_contact,
         refine: config.refine,
+        size_cue: config.size_cue,
         ..SolveConfig::default()
     };
     let solution = monocap_solve::solve(tracks, &config.markers, limb_lengths_px, &solve_cfg)

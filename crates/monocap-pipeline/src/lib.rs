@@ -56,6 +56,9 @@ pub struct CaptureConfig {
     pub floor_contact: bool,
     /// Refine the reconstruction jointly after the signs (`SolveConfig::refine`).
     pub refine: bool,
+    /// Read the markers' apparent sizes as a depth cue (`SolveConfig::size_cue`): right for
+    /// spheres; off for markers whose image size does not follow their distance.
+    pub size_cue: bool,
     /// Vertical field of view of the camera in degrees; `None` = scaled orthographic.
     pub fov_deg: Option<f64>,
     /// Key-frame reduction tolerance in degrees.
@@ -115,6 +118,7 @@ impl CaptureConfig {
             smooth_off: false,
             floor_contact: true,
             refine: true,
+            size_cue: true,
             fov_deg: Some(monocap_solve::DEFAULT_FOV_DEG),
             key_tolerance_deg: 0.5,
             glb_keys: GlbKeys::Linear,

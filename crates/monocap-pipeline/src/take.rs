@@ -207,6 +207,7 @@ impl TakeDir {
                 "smooth_off": c.smooth_off,
                 "floor_contact": c.floor_contact,
                 "refine": c.refine,
+                "size_cue": c.size_cue,
                 "fov_deg": c.fov_deg,
                 "key_tolerance_deg": c.key_tolerance_deg,
                 "glb_keys": c.glb_keys.name(),

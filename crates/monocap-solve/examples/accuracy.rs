@@ -1,6 +1,6 @@
 //! Prints the solver's accuracy per scene against the renderer's ground truth:
 //! `cargo run --release -p monocap-solve --example accuracy [-- --noise 0.2] [--seed 7]
-//! [--repeat 1] [--no-floor] [--no-refine]` (the seed of the pixel noise: the solve is sensitive to it, so compare variants
+//! [--repeat 1] [--no-floor] [--no-refine] [--no-size-cue]` (the seed of the pixel noise: the solve is sensitive to it, so compare variants
 //! over several; the solve time printed is the fastest of `--repeat` runs).
 
 #[path = "../tests/common/mod.rs"]
@@ -28,10 +28,12 @@ fn main() {
     let no_smooth = args.iter().any(|a| a == "--no-smooth");
     let no_floor = args.iter().any(|a| a == "--no-floor");
     let no_refine = args.iter().any(|a| a == "--no-refine");
+    let no_size = args.iter().any(|a| a == "--no-size-cue");
     println!(
-        "noise {noise} px (seed {seed}), floor contact {}, refinement {}, fov {}, smoothing {}",
+        "noise {noise} px (seed {seed}), floor contact {}, refinement {}, size cue {}, fov {}, smoothing {}",
         if no_floor { "off" } else { "on" },
         if no_refine { "off" } else { "on" },
+        if no_size { "off" } else { "on" },
         match fov {
             Some(None) => "orthographic".to_string(),
             Some(Some(f)) => format!("{f}°"),
@@ -67,6 +69,7 @@ fn main() {
         }
         cfg.floor_contact = !no_floor;
         cfg.refine = !no_refine;
+        cfg.size_cue = !no_size;
         if no_smooth {
             cfg.smoothing = Smoothing::Off;
         } else if let Some(c) = smooth {

@@ -1,10 +1,11 @@
 //! The solver through the real tracker on the rendered scenes (a development aid):
-//! `cargo run --release -p monocap-solve --example tracked [-- --no-floor] [--no-refine]`.
+//! `cargo run --release -p monocap-solve --example tracked [-- --no-floor] [--no-refine] [--no-size-cue]`.
 #[path = "../tests/common/mod.rs"]
 mod common;
 fn main() {
     let no_floor = std::env::args().any(|a| a == "--no-floor");
     let no_refine = std::env::args().any(|a| a == "--no-refine");
+    let no_size = std::env::args().any(|a| a == "--no-size-cue");
     println!(
         "| scene | frames | in-plane MAE ° | depth MAE ° | sign ok | dir median ° | dir p90 ° | MPJPE mm |"
     );
@@ -17,6 +18,7 @@ fn main() {
         let mut cfg = common::config(&scene);
         cfg.floor_contact = !no_floor;
         cfg.refine = !no_refine;
+        cfg.size_cue = !no_size;
         let sol = monocap_solve::solve(&tracks, &scene.set, &lengths, &cfg).expect("solve");
         let m = common::evaluate(&scene, &sol, common::init_frames(&scene));
         println!("| {name} | {} | {} |", tracks.frames.len(), m.cells());

@@ -50,7 +50,9 @@
 //!    hip and shoulder lines square to the knees'
 //!    forward direction, every limb in the plane while the actor holds the init T-pose) and
 //!    ground contact ([`floor`]: a still, lowest foot stands on one floor plane; where the feet
-//!    show steps, each arm swings against its own leg), with
+//!    show steps, each arm swings against its own leg) and the markers' apparent sizes
+//!    ([`size`]: a nearer sphere looks bigger; tested on the take and left out where the
+//!    radii do not follow the distances), with
 //!    a sign change only where the two solutions nearly meet; groups are solved in turn
 //!    (coordinate descent, two rounds).
 //! 6. Exact reconstruction with the chosen signs (from the second pass on, the shoulders'
@@ -80,6 +82,7 @@ pub mod keys;
 pub mod refine;
 pub mod rig;
 pub mod signs;
+pub mod size;
 pub mod smooth;
 mod solve;
 
@@ -188,6 +191,10 @@ pub struct SolveConfig {
     /// confidences and runs are those decided before it (a limb within a few degrees of the
     /// image plane may end up just across it).
     pub refine: bool,
+    /// Read the markers' apparent sizes (the tracks' `radius_px`) as a depth cue in the sign
+    /// solve ([`size`]): right for spheres, ignored by the solve's own noise estimate where
+    /// sizes do not follow distance. On by default; perspective only.
+    pub size_cue: bool,
 }
 
 impl Default for SolveConfig {
@@ -203,6 +210,7 @@ impl Default for SolveConfig {
             depth_cutoff_hz: Some(DEFAULT_DEPTH_CUTOFF_HZ),
             floor_contact: true,
             refine: true,
+            size_cue: true,
         }
     }
 }

@@ -6,6 +6,7 @@ use crate::body::{self, BodyIndex, Role, SolverLimb};
 use crate::floor::{self, Floor, Foot};
 use crate::refine;
 use crate::signs::{self, GroupLimb, MAX_GROUP};
+use crate::size::SizeCue;
 use crate::smooth;
 use crate::{LimbAngles, LowConfidenceRun, RunReason, Smoothing, SolveConfig, SolveError};
 use monocap_core::MarkerSet;
@@ -141,6 +142,16 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         .map(|f| f.iter().map(|p| p.state).collect())
         .collect();
     let init = config.init_frame.min(n - 1);
+    // Radii only where the marker was measured (a gap filled by interpolation has none).
+    let radii: Vec<Vec<Option<f64>>> = tracks
+        .frames
+        .iter()
+        .map(|f| {
+            f.iter()
+                .map(|p| p.radius_px.filter(|_| p.state.is_measured()))
+                .collect()
+        })
+        .collect();
 
     // Solver limbs: the set's, then links joining its trees.
     let mut limbs: Vec<SolverLimb> = set
@@ -366,6 +377,33 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                 gap[t][i] = cand[t][i][0].angle_between(cand[t][i][1]);
             }
         }
+        // The markers' apparent sizes, calibrated on this pass's init-pose reconstruction. Not
+        // in the orthographic mode, whose distances are a scale, not metres.
+        let pairs: Vec<(usize, usize)> = limbs.iter().map(|l| (l.parent, l.child)).collect();
+        let cue = (config.size_cue && !intr.ortho)
+            .then(|| {
+                SizeCue::new(&radii, &est, &still, &pairs, |t, i| {
+                    let p = est[t][limbs[i].parent];
+                    cand[t][i].map(|d| p + d * len_m[i])
+                })
+            })
+            .flatten();
+        let mut size_cost = vec![vec![[0.0f64; 2]; limbs.len()]; n];
+        if let Some(cue) = &cue {
+            for t in 0..n {
+                for (i, l) in limbs.iter().enumerate() {
+                    let p = est[t][l.parent];
+                    for b in 0..2 {
+                        size_cost[t][i][b] = cue.limb_cost(
+                            (l.parent, radii[t][l.parent]),
+                            (l.child, radii[t][l.child]),
+                            p,
+                            p + cand[t][i][b] * len_m[i],
+                        );
+                    }
+                }
+            }
+        }
         // 3. Signs, group by group. Margins (the confidences) are only read after the last
         // outer iteration, so earlier solves skip the backward pass that yields them. A group
         // whose inputs — the other limbs' signs and which limbs are active — are what they were
@@ -406,6 +444,7 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                     &still,
                     ground.as_ref(),
                     want_margins,
+                    &size_cost,
                 );
                 for t in 0..n {
                     for (j, &i) in g.iter().enumerate() {
@@ -892,6 +931,7 @@ fn solve_signs(
     still: &[bool],
     ground: Option<&Ground<'_>>,
     margins: bool,
+    size_cost: &[Vec<[f64; 2]>],
 ) -> signs::GroupSolution {
     let n = cand.len();
     let k = group.len();
@@ -951,6 +991,9 @@ fn solve_signs(
                 f64::INFINITY
             } else {
                 let mut c = index.prior_masked(&dirs, limbs, set, &masked);
+                for (j, &i) in group.iter().enumerate() {
+                    c += size_cost[t][i][(st >> j) & 1];
+                }
                 if let Some(g) = ground {
                     c += g.cost(t, &dirs, &masked);
                 }

@@ -72,7 +72,8 @@ fn the_feet_decide_the_last_stride_and_the_arm_swing() {
     // - the steps it sees switch on the counter-swing (an arm swings against its own leg),
     //   which puts the right upper arm on its side (4 / 12 / 12 / 12 wrong frames off, 4 / 0 /
     //   0 / 0 on).
-    // Measured over these seeds: sign 82.8–91.9 % off, 95.1–98.3 % on.
+    // Measured over these seeds: sign 82.8–91.9 % off, 95.1–98.3 % on. Without the markers'
+    // sizes, which decide most of the same signs on their own (with them: 98.5 → 99.3 %).
     let Some(scene) = common::scene("walk", "full12", None) else {
         return;
     };
@@ -91,6 +92,7 @@ fn the_feet_decide_the_last_stride_and_the_arm_swing() {
         let tracks = common::tracks(&scene, 0.2, seed);
         let lengths = common::init_lengths(&tracks, &scene.set);
         let mut cfg = common::config(&scene);
+        cfg.size_cue = false;
         let mut m = [true, false].map(|floor| {
             cfg.floor_contact = floor;
             let sol = solve(&tracks, &scene.set, &lengths, &cfg).expect("solve");
@@ -595,4 +597,53 @@ fn the_joint_refinement_lowers_the_walks_and_hops_errors() {
             "{name}: standing feet {a:.1} vs {b:.1} mm a frame"
         );
     }
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn the_markers_sizes_tell_the_arms_from_their_mirror_images() {
+    // The arms scene swings the forearms through the image plane, and a forearm's motion and
+    // its mirror image across the plane are equally smooth: without the sizes the sign solve
+    // mirrors whole swings (seeds 1–3: MPJPE 27–103 mm, with them 13–18). A marker that is
+    // nearer looks bigger.
+    let Some((scene, on)) = solve_seeds_with("arms", &[1, 2, 3], |_| {}) else {
+        return;
+    };
+    let (_, off) = solve_seeds_with("arms", &[1, 2, 3], |c| c.size_cue = false).expect("scene");
+    let (on, off) = (metrics_of(&scene, &on), metrics_of(&scene, &off));
+    let mpjpe = |m: &[common::Metrics]| mean_of(m, |x| x.mpjpe_mm);
+    eprintln!("sizes on {on:?}\nsizes off {off:?}");
+    assert!(mpjpe(&on) < 25.0, "with sizes {:.1} mm", mpjpe(&on));
+    assert!(mean_of(&on, |x| x.sign_ok) > 0.97, "{on:?}");
+    assert!(mpjpe(&off) > 40.0, "without sizes {:.1} mm", mpjpe(&off));
+
+    // Radii that stay the same whatever the distance (an LED's glow) fail the solve's own test
+    // of the cue and change nothing.
+    let mut tracks = common::tracks(&scene, 0.2, 1);
+    for f in tracks.frames.iter_mut() {
+        for (p, p0) in f
+            .iter_mut()
+            .zip(common::tracks(&scene, 0.0, 1).frames[0].iter())
+        {
+            p.radius_px = p0.radius_px;
+        }
+    }
+    let lengths = common::init_lengths(&tracks, &scene.set);
+    let mut cfg = common::config(&scene);
+    let led = solve(&tracks, &scene.set, &lengths, &cfg).expect("solve");
+    cfg.size_cue = false;
+    let none = solve(&tracks, &scene.set, &lengths, &cfg).expect("solve");
+    assert_eq!(led.joints_cam, none.joints_cam);
+
+    // Through the real tracker, whose radii come from the blobs' widths.
+    let (tracks, lengths) = common::tracked(&scene);
+    let mut cfg = common::config(&scene);
+    let [on, off] = [true, false].map(|cue| {
+        cfg.size_cue = cue;
+        let sol = solve(&tracks, &scene.set, &lengths, &cfg).expect("solve");
+        common::evaluate(&scene, &sol, common::init_frames(&scene))
+    });
+    eprintln!("tracked: on {on:?}\n         off {off:?}");
+    assert!(on.mpjpe_mm < 20.0 && on.sign_ok > 0.97, "{on:?}");
+    assert!(off.mpjpe_mm > 40.0, "{off:?}");
 }

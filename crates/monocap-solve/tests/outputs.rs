@@ -371,6 +371,7 @@ fn bad_inputs_are_typed_errors_with_the_details() {
         x: 1.0,
         y: 2.0,
         state: monocap_track::TrackState::Tracked,
+        radius_px: None,
     };
     let tracks = monocap_track::Tracks {
         markers: set.markers.iter().map(|m| m.name.clone()).collect(),

@@ -150,15 +150,26 @@ pub struct Blob {
 }
 
 impl Blob {
-    /// Major/minor axis ratio from the second moments (1 for a disc).
-    pub fn elongation(&self) -> f64 {
+    /// Variances along the major and minor axes: the eigenvalues of the second moments.
+    fn axis_variances(&self) -> (f64, f64) {
         let [a, b, c] = self.moments;
         let tr = a + b;
         let det = a * b - c * c;
         let disc = (tr * tr / 4.0 - det).max(0.0).sqrt();
-        let l1 = tr / 2.0 + disc;
-        let l2 = (tr / 2.0 - disc).max(1e-6);
-        (l1 / l2).sqrt()
+        (tr / 2.0 + disc, tr / 2.0 - disc)
+    }
+
+    /// Major/minor axis ratio from the second moments (1 for a disc).
+    pub fn elongation(&self) -> f64 {
+        let (l1, l2) = self.axis_variances();
+        (l1 / l2.max(1e-6)).sqrt()
+    }
+
+    /// Radius (px) of the disc whose second moment across the blob's minor axis is the blob's:
+    /// motion blur stretches a marker's image along its path, not across it. A uniform disc of
+    /// radius r has variance r²/4 along any axis; counting whole pixels adds 1/12.
+    pub fn radius_px(&self) -> f64 {
+        2.0 * (self.axis_variances().1 - 1.0 / 12.0).max(0.0).sqrt()
     }
 
     /// How many markers this blob probably holds, given one marker's expected area in pixels:

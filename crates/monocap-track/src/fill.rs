@@ -126,6 +126,7 @@ mod tests {
                     x: s[0],
                     y: s[1],
                     state: TrackState::Tracked,
+                    radius_px: None,
                 },
                 TrackPoint {
                     x: if gap { 0.0 } else { e[0] },
@@ -135,6 +136,7 @@ mod tests {
                     } else {
                         TrackState::Tracked
                     },
+                    radius_px: None,
                 },
             ]);
         }

@@ -1,4 +1,4 @@
-//! tracks.csv (`frame,time_s,marker,x,y,state`) read and write, the JSON summary of per-marker
+//! tracks.csv (`frame,time_s,marker,x,y,state,radius_px`) read and write, the JSON summary of per-marker
 //! state counts, and an overlay drawer (marker names and the stick figure) for a person to check.
 
 use crate::TrackError;
@@ -7,8 +7,10 @@ use monocap_core::{MarkerSet, RgbImage};
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// The header line of tracks.csv.
-pub const TRACKS_HEADER: &str = "frame,time_s,marker,x,y,state";
+/// The header line of tracks.csv (`radius_px` is empty where the marker had no blob of its own).
+pub const TRACKS_HEADER: &str = "frame,time_s,marker,x,y,state,radius_px";
+/// The header of tracks.csv files written before the radius column, still read.
+pub const TRACKS_HEADER_V1: &str = "frame,time_s,marker,x,y,state";
 /// Most frames a tracks.csv may claim: a day at 120 fps, far beyond any take.
 pub const MAX_FRAMES: usize = 10_368_000;
 
@@ -21,13 +23,17 @@ pub fn tracks_to_csv(tracks: &Tracks) -> String {
         let time = f as f64 / tracks.fps;
         for (m, p) in pts.iter().enumerate() {
             let name = tracks.markers.get(m).map_or("?", String::as_str);
-            let _ = writeln!(
+            let _ = write!(
                 s,
-                "{f},{time:.6},{name},{:.4},{:.4},{}",
+                "{f},{time:.6},{name},{:.4},{:.4},{},",
                 p.x,
                 p.y,
                 p.state.as_str()
             );
+            if let Some(r) = p.radius_px {
+                let _ = write!(s, "{r:.4}");
+            }
+            s.push('\n');
         }
     }
     s
@@ -42,8 +48,9 @@ pub fn tracks_from_csv(text: &str, source: &str) -> Result<Tracks, TrackError> {
         message,
     };
     let mut lines = text.lines().enumerate();
-    match lines.next() {
-        Some((_, h)) if h.trim() == TRACKS_HEADER => {}
+    let columns = match lines.next() {
+        Some((_, h)) if h.trim() == TRACKS_HEADER => 7,
+        Some((_, h)) if h.trim() == TRACKS_HEADER_V1 => 6,
         Some((_, h)) => {
             return Err(err(
                 1,
@@ -51,7 +58,7 @@ pub fn tracks_from_csv(text: &str, source: &str) -> Result<Tracks, TrackError> {
             ));
         }
         None => return Err(err(1, "empty file".into())),
-    }
+    };
     let mut markers: Vec<String> = Vec::new();
     let mut frames: Vec<Vec<TrackPoint>> = Vec::new();
     let mut fps_from: Option<(usize, f64)> = None;
@@ -61,8 +68,11 @@ pub fn tracks_from_csv(text: &str, source: &str) -> Result<Tracks, TrackError> {
             continue;
         }
         let cols: Vec<&str> = line.split(',').map(str::trim).collect();
-        if cols.len() != 6 {
-            return Err(err(ln, format!("expected 6 columns, got {}", cols.len())));
+        if cols.len() != columns {
+            return Err(err(
+                ln,
+                format!("expected {columns} columns, got {}", cols.len()),
+            ));
         }
         let frame: usize = cols[0]
             .parse()
@@ -85,6 +95,16 @@ pub fn tracks_from_csv(text: &str, source: &str) -> Result<Tracks, TrackError> {
         let y = num(4, "y")?;
         let state = TrackState::parse(cols[5])
             .ok_or_else(|| err(ln, format!("unknown state {:?}", cols[5])))?;
+        let radius_px = match cols.get(6) {
+            None | Some(&"") => None,
+            Some(c) => {
+                let r = num(6, "radius_px")?;
+                if r <= 0.0 {
+                    return Err(err(ln, format!("radius_px {c:?} is not positive")));
+                }
+                Some(r)
+            }
+        };
         let name = cols[2];
         let m = match markers.iter().position(|n| n == name) {
             Some(m) => m,
@@ -118,7 +138,12 @@ pub fn tracks_from_csv(text: &str, source: &str) -> Result<Tracks, TrackError> {
                 format!("marker {name:?} out of order in frame {frame}"),
             ));
         }
-        row.push(TrackPoint { x, y, state });
+        row.push(TrackPoint {
+            x,
+            y,
+            state,
+            radius_px,
+        });
         if frame > 0 {
             fps_from = Some((frame, time));
         }
@@ -351,6 +376,7 @@ mod tests {
                             x: f as f64 + 0.125,
                             y: 2.5,
                             state: TrackState::Tracked,
+                            radius_px: Some(5.0 + 0.25 * f as f64),
                         },
                         TrackPoint {
                             x: 7.0,
@@ -360,6 +386,7 @@ mod tests {
                             } else {
                                 TrackState::Manual
                             },
+                            radius_px: None,
                         },
                     ]
                 })
@@ -372,7 +399,10 @@ mod tests {
         let t = sample();
         let text = tracks_to_csv(&t);
         assert!(
-            text.starts_with("frame,time_s,marker,x,y,state\n0,0.000000,a,0.1250,2.5000,tracked\n"),
+            text.starts_with(
+                "frame,time_s,marker,x,y,state,radius_px\n0,0.000000,a,0.1250,2.5000,tracked,5.0000\n\
+                 0,0.000000,b,7.0000,0.0000,manual,\n"
+            ),
             "{text}"
         );
         assert!(text.contains("\n1,0.033367,a,"), "{text}");
@@ -393,6 +423,28 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("n.csv:2") && e.contains("finite"), "{e}");
+        let e = tracks_from_csv(&text.replace("tracked,5.0000", "tracked,-1"), "r.csv")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("r.csv:2") && e.contains("radius_px"), "{e}");
+    }
+
+    #[test]
+    fn tracks_written_before_the_radius_column_still_read() {
+        let mut t = sample();
+        let old: String = tracks_to_csv(&t)
+            .lines()
+            .map(|l| format!("{}\n", &l[..l.rfind(',').unwrap()]))
+            .collect();
+        assert!(old.starts_with("frame,time_s,marker,x,y,state\n"), "{old}");
+        for p in t.frames.iter_mut().flatten() {
+            p.radius_px = None;
+        }
+        assert_eq!(tracks_from_csv(&old, "old.csv").unwrap(), t);
+        let e = tracks_from_csv(&old.replace("tracked\n", "tracked,5\n"), "mixed.csv")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("mixed.csv:2") && e.contains("6 columns"), "{e}");
     }
 
     #[test]
@@ -413,6 +465,7 @@ mod tests {
                 x: 10.0 + 10.0 * i as f64,
                 y: 40.0,
                 state: TrackState::Tracked,
+                radius_px: None,
             })
             .collect();
         let o = draw_overlay(&im, &set, &pts);

@@ -70,6 +70,10 @@ pub struct TrackPoint {
     pub y: f64,
     /// What the position rests on.
     pub state: TrackState,
+    /// The marker's apparent radius in pixels ([`crate::Blob::radius_px`]) when it had a blob
+    /// of its own this frame (not shared with another marker, not cut by a search window):
+    /// a sphere's image shrinks with its distance, which the solver reads as a depth cue.
+    pub radius_px: Option<f64>,
 }
 
 /// All markers over all frames of a take.
@@ -130,6 +134,13 @@ pub const JERK_VARIANCE: f64 = 30.0;
 pub const MEASUREMENT_VARIANCE: f64 = 1.0;
 /// Gate half-size in standard deviations of the prediction.
 pub const GATE_SIGMAS: f64 = 3.0;
+/// A marker's blob gives its radius (`TrackPoint::radius_px`) only while it is this round: a
+/// disc partly hidden by the body or by a marker in front loses its width across the cut (the
+/// walk's far hip read 1–4 px small, 16–60 %, behind the swinging hand), and reads that much
+/// farther away. Through the tracker, walk MPJPE with the size cue: no limit 49.8 mm, 1.3 49.9,
+/// 1.2 30.6, 1.1 34.9 (pixel-grid elongation of small discs starts to drop good frames). Motion
+/// blur longer than about a third of the marker's diameter is dropped too.
+pub const ROUND_MAX_ELONGATION: f64 = 1.2;
 /// Extra gate margin in marker radii (a blob's centroid may sit a radius off in blur).
 pub const GATE_RADII: f64 = 2.0;
 /// The wide gate (full-frame search after a miss in the tight one) is this many tight gates...
@@ -344,6 +355,7 @@ impl Tracker {
                 x: p[0],
                 y: p[1],
                 state: TrackState::Tracked,
+                radius_px: None,
             })
             .collect();
         let area = calibration.median_area().max(1.0);
@@ -645,6 +657,7 @@ impl Tracker {
                     x: p[0],
                     y: p[1],
                     state: TrackState::Manual,
+                    radius_px: None,
                 };
                 done[i] = true;
                 continue;
@@ -682,10 +695,13 @@ impl Tracker {
                 t.missed = 0;
                 t.carry = None;
                 self.lost_help[i] = None;
+                let b = &self.blobs[m.blob];
                 self.out[i] = TrackPoint {
                     x: m.pos[0],
                     y: m.pos[1],
                     state: TrackState::Tracked,
+                    radius_px: (!m.shared && !b.cut && b.elongation() <= ROUND_MAX_ELONGATION)
+                        .then(|| b.radius_px()),
                 };
                 done[i] = true;
             }
@@ -790,6 +806,7 @@ impl Tracker {
                     x: pos[0],
                     y: pos[1],
                     state,
+                    radius_px: None,
                 };
                 done[i] = true;
             }

@@ -59,6 +59,11 @@ pub struct CaptureArgs {
     /// feet that stay put).
     #[arg(long)]
     pub no_refine: bool,
+    /// Ignore the markers' apparent sizes: by default a marker's image radius (a sphere looks
+    /// smaller farther away) helps decide whether a limb points toward the camera or away.
+    /// Off for markers whose size does not follow distance (flat stripes, LEDs' glow).
+    #[arg(long)]
+    pub no_size_cue: bool,
     /// Key-frame tolerance in degrees.
     #[arg(long, default_value_t = 0.5)]
     pub key_tolerance: f64,
@@ -236,6 +241,7 @@ pub fn config(a: &CaptureArgs) -> Result<CaptureConfig, Failure> {
     c.smooth_off = a.smooth.as_deref() == Some("off");
     c.floor_contact = !a.no_floor;
     c.refine = !a.no_refine;
+    c.size_cue = !a.no_size_cue;
     c.fov_deg = parse_fov(a.fov.as_deref())?;
     c.key_tolerance_deg = a.key_tolerance;
     c.glb_keys = match a.glb_keys {

@@ -65,10 +65,15 @@ pub fn scene(name: &str, markers: &str, seconds: Option<f64>) -> Option<Scene> {
     })
 }
 
-/// Tracks from the truth with Gaussian pixel noise of `sigma_px` (all points `tracked`).
+/// Tracks from the truth with Gaussian pixel noise of `sigma_px` on the positions and on the
+/// markers' apparent radii (all points `tracked`; the radii's noise has its own stream, so the
+/// positions are what they were before the tracks carried radii).
 pub fn tracks(scene: &Scene, sigma_px: f64, seed: u64) -> Tracks {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut rng_r = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x005e_ed0f_5a11);
     let normal = Normal::new(0.0, sigma_px.max(1e-12)).expect("normal");
+    let focal = scene.renderer.camera().focal_px;
+    let radius_m = scene.renderer.config().marker_radius_m;
     let frames = scene
         .truth
         .iter()
@@ -80,10 +85,12 @@ pub fn tracks(scene: &Scene, sigma_px: f64, seed: u64) -> Tracks {
                     } else {
                         (0.0, 0.0)
                     };
+                    let r = focal * radius_m / t.cam.length();
                     TrackPoint {
                         x: t.x + dx,
                         y: t.y + dy,
                         state: TrackState::Tracked,
+                        radius_px: Some(r + normal.sample(&mut rng_r)),
                     }
                 })
                 .collect()

@@ -1,0 +1,328 @@
+//! Depth from the markers' apparent size: a sphere's image shrinks with its distance, so a
+//! marker's radius in pixels times its distance is the same in every frame (focal length times
+//! the marker's radius). Calibrated per marker on the frames of the init pose, where the
+//! reconstruction is certain, it tells which of a limb's two candidate positions (near or far)
+//! the picture shows. It is a weak cue frame by frame (0.15 px of radius noise on a 5 px
+//! marker is 3 % of the distance, 12 cm at 4 m), but the sign solve sums it over the frames of
+//! a whole run, where smoothness alone cannot tell a limb's motion from its mirror image.
+//!
+//! Markers whose size does not follow their distance (LEDs, whose glow is as large as it is
+//! bright; flat stripes that turn) give residuals as large as the signal: the noise level is
+//! measured on the take itself ([`SizeCue::new`]), so such markers weigh little.
+
+use monocap_core::glam::DVec3;
+
+/// Weight of the size cue against the sign solve's other costs (smoothness, anatomy, floor).
+/// Tried on the synthetic scenes with 0.2 px of radius noise, eight seeds (MPJPE mm, walk / hop
+/// / arms / occlusion): 1 → over-trusts single frames; 0.1 → the figures in BENCHMARKS.md;
+/// 0.01 → half the gain on the arms.
+pub const SIZE_WEIGHT: f64 = 0.1;
+/// Smallest radius noise assumed (px): the renderer's clean spheres measure 0.1–0.2 px, and a
+/// perfect-looking take must not make the cue absolute.
+pub const RADIUS_SIGMA_MIN_PX: f64 = 0.15;
+/// Depth noise (m) added to every measured depth difference: the markers sit on the skin, a few
+/// centimetres off the joint centres the limbs join, and the init pose is not exactly flat.
+pub const DEPTH_FLOOR_M: f64 = 0.02;
+/// Residuals beyond this many standard deviations cost linearly (Huber): a marker partly
+/// hidden or split from a touching one looks smaller than it is.
+pub const HUBER_K: f64 = 2.0;
+/// Fewest init-pose frames with a measured radius for a marker to be calibrated.
+pub const MIN_CALIBRATION_FRAMES: usize = 3;
+/// Smallest init-pose radius (px) whose changes are read: a smaller disc covers so few pixels
+/// that where it falls on the pixel grid moves its measured radius by 0.1–0.3 px for good (the
+/// `occlusion` scene's 2.8 px markers, seen from 8.5 m, read 5 % off each, 40 cm of depth), and
+/// the still init pose calibrates that bias in, not out. Measured through the tracker: with
+/// them, the occlusion scene's MPJPE went 78 → 92 mm; at 3.5 px the walk loses half its gain.
+pub const MIN_RADIUS_PX: f64 = 3.0;
+
+/// The radii must follow the limbs clearly better than they stay constant: the mean square
+/// residual of each limb's depth difference (from its two markers' radii) against the nearer
+/// of its two candidates at most this fraction of that against the limb's mean. Constant radii
+/// (an LED's glow) fail it and the cue is left out.
+pub const EXPLAINED_MAX: f64 = 0.8;
+
+/// Half-width (frames) of the window over which [`SizeCue::new`] averages a limb's measured
+/// depth differences before testing them.
+pub const TEST_WINDOW: usize = 4;
+/// Residuals are clipped at this (m) for the test of [`EXPLAINED_MAX`]: a marker partly hidden
+/// reads far away, and one such frame must not decide it.
+pub const CLIP_M: f64 = 0.5;
+
+/// The median of `v` (reordered), `None` when empty.
+fn median(v: &mut [f64]) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    Some(v[v.len() / 2])
+}
+
+/// One limb-frame as [`SizeCue::new`] tests it.
+#[derive(Clone, Copy)]
+struct Sample {
+    t: usize,
+    /// Depth difference child − parent (m) that the radii say.
+    measured: f64,
+    /// The same for the two candidates.
+    cand: [f64; 2],
+    /// Metres of that difference's noise per pixel of radius noise.
+    per_px: f64,
+}
+
+/// The calibrated size cue of one take.
+#[derive(Clone, Debug)]
+pub struct SizeCue {
+    /// Per marker, radius (px) × distance (m), when calibrated.
+    k: Vec<Option<f64>>,
+    /// Radius noise (px).
+    sigma_px: f64,
+}
+
+impl SizeCue {
+    /// Calibrates from the frames flagged `still` (the init pose), where `positions[t][m]` is
+    /// the reconstruction's marker position (camera frame, m) and `radii[t][m]` the measured
+    /// radius (px); then tests the cue on the take's limbs (`limbs[i]` = (parent, child),
+    /// `children(t, i)` = the limb's two candidate child positions). Sign-free: in each
+    /// limb-frame one of the two candidates should match the depth difference the radii say.
+    /// `None` when no marker can be calibrated, or when the radii do not follow the
+    /// candidates clearly better than they stay constant ([`EXPLAINED_MAX`]). The noise level
+    /// is the larger of [`RADIUS_SIGMA_MIN_PX`] and the robust spread (1.4826 · median) of
+    /// those residuals.
+    pub fn new(
+        radii: &[Vec<Option<f64>>],
+        positions: &[Vec<DVec3>],
+        still: &[bool],
+        limbs: &[(usize, usize)],
+        children: impl Fn(usize, usize) -> [DVec3; 2],
+    ) -> Option<SizeCue> {
+        let nm = radii.first().map_or(0, Vec::len);
+        let k: Vec<Option<f64>> = (0..nm)
+            .map(|m| {
+                let v: Vec<f64> = (0..radii.len())
+                    .filter(|&t| still[t])
+                    .filter_map(|t| radii[t][m].map(|r| r * positions[t][m].length()))
+                    .collect();
+                let r: Vec<f64> = (0..radii.len())
+                    .filter(|&t| still[t])
+                    .filter_map(|t| radii[t][m])
+                    .collect();
+                let mean_r = r.iter().sum::<f64>() / r.len().max(1) as f64;
+                (v.len() >= MIN_CALIBRATION_FRAMES && mean_r >= MIN_RADIUS_PX)
+                    .then(|| v.iter().sum::<f64>() / v.len() as f64)
+            })
+            .collect();
+        if k.iter().all(Option::is_none) {
+            return None;
+        }
+        let mut cue = SizeCue {
+            k,
+            sigma_px: RADIUS_SIGMA_MIN_PX,
+        };
+        // Per limb-frame: the measured depth difference and the two candidates' (depth of the
+        // candidate child minus the parent's).
+        let mut samples: Vec<Vec<Sample>> = vec![Vec::new(); limbs.len()];
+        for t in 0..radii.len() {
+            for (i, &(pm, cm)) in limbs.iter().enumerate() {
+                let (Some((dp, sp)), Some((dc, sc))) = (
+                    cue.distance(pm, radii[t][pm]),
+                    cue.distance(cm, radii[t][cm]),
+                ) else {
+                    continue;
+                };
+                let p = positions[t][pm].length();
+                let cand = children(t, i).map(|c| c.length() - p);
+                samples[i].push(Sample {
+                    t,
+                    measured: dc - dp,
+                    cand,
+                    per_px: (sp * sp + sc * sc).sqrt() / cue.sigma_px,
+                });
+            }
+        }
+        // Frame by frame the noise is as large as the signal (0.2 px of radius is 17 cm at
+        // 4.5 m), so the test reads each limb's measured differences averaged over a short
+        // window, where the noise drops and a limb's swing in depth stays.
+        let (mut near, mut constant, mut per_px) = (Vec::new(), Vec::new(), Vec::new());
+        for v in &samples {
+            let mean = v.iter().map(|s| s.measured).sum::<f64>() / v.len().max(1) as f64;
+            for (j, s) in v.iter().enumerate() {
+                let win: Vec<f64> = v
+                    [j.saturating_sub(TEST_WINDOW)..(j + TEST_WINDOW + 1).min(v.len())]
+                    .iter()
+                    .filter(|w| w.t.abs_diff(s.t) <= TEST_WINDOW)
+                    .map(|w| w.measured)
+                    .collect();
+                let avg = win.iter().sum::<f64>() / win.len() as f64;
+                let e = |x: f64| {
+                    s.cand
+                        .map(|c| (c - x).abs())
+                        .into_iter()
+                        .fold(f64::INFINITY, f64::min)
+                };
+                near.push(e(avg));
+                constant.push((avg - mean).abs());
+                per_px.push(e(s.measured) / s.per_px);
+            }
+        }
+        // Mean squares, not medians: in a take where only the hands move in depth, the limbs
+        // that stay put are most of the residuals, and a median sees only them.
+        let mean_square =
+            |v: &[f64]| v.iter().map(|e| e.min(CLIP_M).powi(2)).sum::<f64>() / v.len() as f64;
+        let (ms, ms_const) = (mean_square(&near), mean_square(&constant));
+        if near.is_empty() || ms > EXPLAINED_MAX * ms_const {
+            return None;
+        }
+        cue.sigma_px = (1.4826 * median(&mut per_px)?).max(RADIUS_SIGMA_MIN_PX);
+        Some(cue)
+    }
+
+    /// The radius noise this take's cue assumes (px).
+    pub fn sigma_px(&self) -> f64 {
+        self.sigma_px
+    }
+
+    /// Distance (m) of marker `m` from the camera that radius `r` (px) says, and its standard
+    /// deviation; `None` for an uncalibrated marker or no radius.
+    pub fn distance(&self, m: usize, r: Option<f64>) -> Option<(f64, f64)> {
+        let (k, r) = (self.k.get(m).copied().flatten()?, r?);
+        (r > 0.0).then(|| (k / r, k / r * self.sigma_px / r))
+    }
+
+    /// The cost of a limb whose child would be at `child` with its parent at `parent`, against
+    /// what the two markers' radii say about their difference in distance: Huber on the
+    /// residual in standard deviations, times [`SIZE_WEIGHT`]. Zero when either marker has no
+    /// radius.
+    pub fn limb_cost(
+        &self,
+        (pm, pr): (usize, Option<f64>),
+        (cm, cr): (usize, Option<f64>),
+        parent: DVec3,
+        child: DVec3,
+    ) -> f64 {
+        let (Some((dp, sp)), Some((dc, sc))) = (self.distance(pm, pr), self.distance(cm, cr))
+        else {
+            return 0.0;
+        };
+        let sigma = (sp * sp + sc * sc + DEPTH_FLOOR_M * DEPTH_FLOOR_M).sqrt();
+        let u = ((child.length() - parent.length()) - (dc - dp)).abs() / sigma;
+        let huber = if u <= HUBER_K {
+            0.5 * u * u
+        } else {
+            HUBER_K * u - 0.5 * HUBER_K * HUBER_K
+        };
+        SIZE_WEIGHT * huber
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A two-marker "limb" 0.3 m long at 4 m, held in the image plane for ten frames, then
+    /// swinging in depth; `radius(t, m, true_radius)` gives what is measured.
+    struct Take {
+        radii: Vec<Vec<Option<f64>>>,
+        pos: Vec<Vec<DVec3>>,
+        still: Vec<bool>,
+    }
+
+    fn take(radius: impl Fn(usize, usize, f64) -> f64) -> Take {
+        let k = 800.0 * 0.03;
+        let (mut radii, mut pos) = (Vec::new(), Vec::new());
+        for t in 0..60 {
+            let a = if t < 10 {
+                0.0
+            } else {
+                0.8 * (0.15 * t as f64).sin()
+            };
+            let p = DVec3::new(0.0, 0.0, -4.0);
+            let c = p + 0.3 * DVec3::new(a.cos(), 0.0, a.sin());
+            radii.push(vec![
+                Some(radius(t, 0, k / p.length())),
+                Some(radius(t, 1, k / c.length())),
+            ]);
+            pos.push(vec![p, c]);
+        }
+        let still = (0..60).map(|t| t < 10).collect();
+        Take { radii, pos, still }
+    }
+
+    /// The near candidate and its mirror across the parent's depth.
+    fn mirrored(p: DVec3, c: DVec3) -> [DVec3; 2] {
+        [c, DVec3::new(c.x, c.y, p.z - (c.z - p.z))]
+    }
+
+    fn cue(tk: &Take) -> Option<SizeCue> {
+        SizeCue::new(&tk.radii, &tk.pos, &tk.still, &[(0, 1)], |t, _| {
+            mirrored(tk.pos[t][0], tk.pos[t][1])
+        })
+    }
+
+    #[test]
+    fn the_true_candidate_costs_less_than_its_mirror() {
+        let tk = take(|_, _, r| r);
+        let cue = cue(&tk).expect("calibrated");
+        assert_eq!(cue.sigma_px(), RADIUS_SIGMA_MIN_PX);
+        // Frame 10: the child 0.22 m nearer than the parent.
+        let [near, far] = mirrored(tk.pos[10][0], tk.pos[10][1]);
+        let cost =
+            |c: DVec3| cue.limb_cost((0, tk.radii[10][0]), (1, tk.radii[10][1]), tk.pos[10][0], c);
+        assert!(cost(near) < 1e-9, "{}", cost(near));
+        // 0.43 m apart, σ ≈ 0.14 m at 6 px radii: a clear preference, Huber-limited.
+        assert!(cost(far) > 0.3 && cost(far) < 1.0, "{}", cost(far));
+        // Without a radius there is no opinion.
+        assert_eq!(
+            cue.limb_cost((0, None), (1, tk.radii[10][1]), tk.pos[10][0], far),
+            0.0
+        );
+    }
+
+    #[test]
+    fn noisier_radii_weigh_less() {
+        // ±0.3 px, independent per marker and frame.
+        let jitter = |t: usize, m: usize, r: f64| {
+            let bit = ((2 * t + m) as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 63;
+            r + if bit == 1 { 0.3 } else { -0.3 }
+        };
+        let noisy = take(jitter);
+        let clean = take(|_, _, r| r);
+        let (cn, cc) = (cue(&noisy).expect("noisy"), cue(&clean).expect("clean"));
+        assert!(
+            cn.sigma_px() > 1.5 * cc.sigma_px(),
+            "{} vs {}",
+            cn.sigma_px(),
+            cc.sigma_px()
+        );
+        let [_, far] = mirrored(clean.pos[10][0], clean.pos[10][1]);
+        let c = |cue: &SizeCue, tk: &Take| {
+            cue.limb_cost(
+                (0, tk.radii[10][0]),
+                (1, tk.radii[10][1]),
+                tk.pos[10][0],
+                far,
+            )
+        };
+        assert!(
+            c(&cn, &noisy) < c(&cc, &clean),
+            "{} vs {}",
+            c(&cn, &noisy),
+            c(&cc, &clean)
+        );
+    }
+
+    #[test]
+    fn radii_that_do_not_follow_the_distance_are_left_out() {
+        // An LED's glow: the same size whatever its distance.
+        assert!(cue(&take(|_, m, _| [6.0, 5.0][m])).is_none());
+    }
+
+    #[test]
+    fn no_calibration_without_radii_in_the_init_pose_or_on_tiny_markers() {
+        let mut tk = take(|_, _, r| r);
+        for row in tk.radii.iter_mut().take(10) {
+            *row = vec![None, None];
+        }
+        assert!(cue(&tk).is_none());
+        assert!(cue(&take(|_, _, r| r / 3.0)).is_none(), "2 px markers");
+    }
+}
