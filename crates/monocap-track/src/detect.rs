@@ -147,6 +147,9 @@ pub struct Blob {
     /// True when the blob touches the border of the searched rectangle that is not the image's
     /// border: it may continue outside, so its statistics are incomplete.
     pub cut: bool,
+    /// True for one colour's part of a blob of touching markers ([`split_by_colour`]): part of
+    /// its outline is another marker's, so its size says little.
+    pub split: bool,
 }
 
 impl Blob {
@@ -166,8 +169,9 @@ impl Blob {
     }
 
     /// Radius (px) of the disc whose second moment across the blob's minor axis is the blob's:
-    /// motion blur stretches a marker's image along its path, not across it. A uniform disc of
-    /// radius r has variance r²/4 along any axis; counting whole pixels adds 1/12.
+    /// motion blur stretches a marker's image along its path and widens it across far less (2 px
+    /// of blur on a 5 px disc: 3 %). A uniform disc of radius r has variance r²/4
+    /// along any axis; counting whole pixels adds 1/12.
     pub fn radius_px(&self) -> f64 {
         2.0 * (self.axis_variances().1 - 1.0 / 12.0).max(0.0).sqrt()
     }
@@ -486,6 +490,7 @@ impl Acc {
                 self.sxy / nf - mx * my,
             ],
             cut,
+            split: false,
         }
     }
 }
@@ -559,6 +564,7 @@ pub fn split_by_colour(
             }
             Blob {
                 cut: blob.cut,
+                split: true,
                 ..a.blob(Rect::full(image), image)
             }
         })
@@ -715,6 +721,50 @@ mod tests {
     }
 
     #[test]
+    fn a_blobs_radius_is_its_width_even_blurred_and_a_hidden_part_narrows_it() {
+        let white = [240u8, 240, 240];
+        let one = |draw: &dyn Fn(&mut RgbImage)| {
+            let mut im = RgbImage::new(80, 64).unwrap();
+            im.fill([20, 20, 20]);
+            draw(&mut im);
+            let d = detect(&im, &DetectConfig::default());
+            assert_eq!(d.blobs.len(), 1, "{:?}", d.blobs);
+            d.blobs[0].clone()
+        };
+        let whole = one(&|im| draw_disc(im, 30.3, 30.6, 5.0, white));
+        assert!((whole.radius_px() - 5.0).abs() < 0.3, "{whole:?}");
+        // The radius follows the disc's size: a 6 px disc reads 1.5 times a 4 px one.
+        let (small, big) = (
+            one(&|im| draw_disc(im, 30.3, 30.6, 4.0, white)),
+            one(&|im| draw_disc(im, 30.3, 30.6, 6.0, white)),
+        );
+        let ratio = big.radius_px() / small.radius_px();
+        assert!((ratio - 1.5).abs() < 0.05, "{ratio}");
+        // Motion blur of 2 px, about the longest the tracker reads radii for (elongation 1.2):
+        // 3 % wider than the disc.
+        let blurred = one(&|im| {
+            for k in 0..=4 {
+                draw_disc(im, 29.3 + 0.5 * k as f64, 30.6, 5.0, white);
+            }
+        });
+        assert!((1.1..1.2).contains(&blurred.elongation()), "{blurred:?}");
+        let wider = blurred.radius_px() / whole.radius_px() - 1.0;
+        assert!((0.0..0.05).contains(&wider), "{wider}");
+        // A disc partly hidden behind a straight edge reads narrower: what the tracker's
+        // roundness limit is for.
+        let cut = one(&|im| {
+            draw_disc(im, 30.3, 30.6, 5.0, white);
+            for y in 20..42 {
+                for x in 33..40 {
+                    im.put(x, y, [20, 20, 20]);
+                }
+            }
+        });
+        assert!(cut.radius_px() < 0.9 * whole.radius_px(), "{cut:?}");
+        assert!(cut.elongation() > 1.2, "{cut:?}");
+    }
+
+    #[test]
     fn touching_markers_of_two_colours_split_into_one_blob_each() {
         let (green, red, blue) = ([38u8, 243, 67], [243u8, 38, 28], [40u8, 60, 250]);
         let chroma = |c: [u8; 3]| chroma_of(c.map(f32::from));
@@ -740,6 +790,7 @@ mod tests {
         assert!(classify(d.blobs[0].chroma).is_none(), "{:?}", d.blobs[0]);
         let parts = split_by_colour(&im, &d.blobs[0], d.threshold, 4, classify).expect("split");
         assert_eq!(parts.len(), 2, "{parts:?}");
+        assert!(parts.iter().all(|p| p.split) && !d.blobs[0].split);
         // The red disc is whole; the green one's visible part has its centroid pulled away
         // from the red, left of its centre.
         let (g, r) = (&parts[0], &parts[1]);

@@ -137,10 +137,18 @@ pub const GATE_SIGMAS: f64 = 3.0;
 /// A marker's blob gives its radius (`TrackPoint::radius_px`) only while it is this round: a
 /// disc partly hidden by the body or by a marker in front loses its width across the cut (the
 /// walk's far hip read 1–4 px small, 16–60 %, behind the swinging hand), and reads that much
-/// farther away. Through the tracker, walk MPJPE with the size cue: no limit 49.8 mm, 1.3 49.9,
-/// 1.2 30.6, 1.1 34.9 (pixel-grid elongation of small discs starts to drop good frames). Motion
-/// blur longer than about a third of the marker's diameter is dropped too.
+/// farther away. Through the tracker, walk MPJPE with the size cue always on (before the
+/// solve's own test of the radii, which now leaves the walk's out): no limit 49.8 mm, 1.3
+/// 49.9, 1.2 30.6, 1.1 34.9 (pixel-grid elongation of small discs starts to drop good frames).
+/// Motion blur longer than about a quarter of the marker's diameter is dropped too (2 px on a
+/// 5 px disc reads 1.18).
 pub const ROUND_MAX_ELONGATION: f64 = 1.2;
+/// Whether a marker's blob tells its size: its own (not `shared` with another marker, not one
+/// colour's part of touching markers, whose outline is partly the other's), whole (not cut by
+/// a search window) and round ([`ROUND_MAX_ELONGATION`]).
+fn sizable(b: &Blob, shared: bool) -> bool {
+    !shared && !b.cut && !b.split && b.elongation() <= ROUND_MAX_ELONGATION
+}
 /// Extra gate margin in marker radii (a blob's centroid may sit a radius off in blur).
 pub const GATE_RADII: f64 = 2.0;
 /// The wide gate (full-frame search after a miss in the tight one) is this many tight gates...
@@ -700,8 +708,7 @@ impl Tracker {
                     x: m.pos[0],
                     y: m.pos[1],
                     state: TrackState::Tracked,
-                    radius_px: (!m.shared && !b.cut && b.elongation() <= ROUND_MAX_ELONGATION)
-                        .then(|| b.radius_px()),
+                    radius_px: sizable(b, m.shared).then(|| b.radius_px()),
                 };
                 done[i] = true;
             }
