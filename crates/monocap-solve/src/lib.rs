@@ -52,7 +52,7 @@
 //!    ground contact ([`floor`]: a still, lowest foot stands on one floor plane; where the feet
 //!    show steps, each arm swings against its own leg) and the markers' apparent sizes
 //!    ([`size`]: a nearer sphere looks bigger; tested on the take and left out where the
-//!    radii do not follow the distances), with
+//!    radii do not follow the depths), with
 //!    a sign change only where the two solutions nearly meet; groups are solved in turn
 //!    (coordinate descent, two rounds).
 //! 6. Exact reconstruction with the chosen signs (from the second pass on, the shoulders'
@@ -193,7 +193,7 @@ pub struct SolveConfig {
     pub refine: bool,
     /// Read the markers' apparent sizes (the tracks' `radius_px`) as a depth cue in the sign
     /// solve ([`size`]): right for spheres, ignored by the solve's own noise estimate where
-    /// sizes do not follow distance. On by default; perspective only.
+    /// sizes do not follow depth. On by default; perspective only.
     pub size_cue: bool,
 }
 

@@ -1,12 +1,15 @@
-//! Depth from the markers' apparent size: a sphere's image shrinks with its distance, so a
-//! marker's radius in pixels times its distance is the same in every frame (focal length times
-//! the marker's radius). Calibrated per marker on the frames of the init pose, where the
+//! Depth from the markers' apparent size: a sphere's image shrinks with its depth, so a
+//! marker's radius in pixels times its depth is the same in every frame (focal length times
+//! the marker's radius). It is the depth along the optical axis, not the distance: off the
+//! axis a sphere's image is an ellipse whose width across the radial direction is f·R/depth
+//! (its length along it grows by another 1/cos of the angle off axis), and the tracker
+//! measures the width. Calibrated per marker on the frames of the init pose, where the
 //! reconstruction is certain, it tells which of a limb's two candidate positions (near or far)
 //! the picture shows. It is a weak cue frame by frame (0.15 px of radius noise on a 5 px
-//! marker is 3 % of the distance, 12 cm at 4 m), but the sign solve sums it over the frames of
+//! marker is 3 % of the depth, 12 cm at 4 m), but the sign solve sums it over the frames of
 //! a whole run, where smoothness alone cannot tell a limb's motion from its mirror image.
 //!
-//! Markers whose size does not follow their distance (LEDs, whose glow is as large as it is
+//! Markers whose size does not follow their depth (LEDs, whose glow is as large as it is
 //! bright; flat stripes that turn) give residuals as large as the signal: the noise level is
 //! measured on the take itself ([`SizeCue::new`]), so such markers weigh little.
 
@@ -28,11 +31,11 @@ pub const DEPTH_FLOOR_M: f64 = 0.02;
 pub const HUBER_K: f64 = 2.0;
 /// Fewest init-pose frames with a measured radius for a marker to be calibrated.
 pub const MIN_CALIBRATION_FRAMES: usize = 3;
-/// Smallest init-pose radius (px) whose changes are read: a smaller disc covers so few pixels
-/// that where it falls on the pixel grid moves its measured radius by 0.1–0.3 px for good (the
-/// `occlusion` scene's 2.8 px markers, seen from 8.5 m, read 5 % off each, 40 cm of depth), and
-/// the still init pose calibrates that bias in, not out. Measured through the tracker: with
-/// them, the occlusion scene's MPJPE went 78 → 92 mm; at 3.5 px the walk loses half its gain.
+/// Smallest init-pose radius (px) whose changes are read. The `occlusion` scene's markers,
+/// 2.8 px from 8.5 m, change by 0.1 px for 30 cm of depth, and their weights' offset drifts by
+/// 3 % as the actor comes nearer: through the tracker, MPJPE with them 81.3 mm, without 78.0
+/// (with pixel-count radii, before the weighted moments: 92). The walks' 3.8–7 px markers are
+/// read.
 pub const MIN_RADIUS_PX: f64 = 3.0;
 
 /// The radii must follow the limbs clearly better than they stay constant: the mean square
@@ -72,7 +75,7 @@ struct Sample {
 /// The calibrated size cue of one take.
 #[derive(Clone, Debug)]
 pub struct SizeCue {
-    /// Per marker, radius (px) × distance (m), when calibrated.
+    /// Per marker, radius (px) × depth (m), when calibrated.
     k: Vec<Option<f64>>,
     /// Radius noise (px).
     sigma_px: f64,
@@ -100,7 +103,7 @@ impl SizeCue {
             .map(|m| {
                 let v: Vec<f64> = (0..radii.len())
                     .filter(|&t| still[t])
-                    .filter_map(|t| radii[t][m].map(|r| r * positions[t][m].length()))
+                    .filter_map(|t| radii[t][m].map(|r| r * -positions[t][m].z))
                     .collect();
                 let r: Vec<f64> = (0..radii.len())
                     .filter(|&t| still[t])
@@ -123,14 +126,13 @@ impl SizeCue {
         let mut samples: Vec<Vec<Sample>> = vec![Vec::new(); limbs.len()];
         for t in 0..radii.len() {
             for (i, &(pm, cm)) in limbs.iter().enumerate() {
-                let (Some((dp, sp)), Some((dc, sc))) = (
-                    cue.distance(pm, radii[t][pm]),
-                    cue.distance(cm, radii[t][cm]),
-                ) else {
+                let (Some((dp, sp)), Some((dc, sc))) =
+                    (cue.depth(pm, radii[t][pm]), cue.depth(cm, radii[t][cm]))
+                else {
                     continue;
                 };
-                let p = positions[t][pm].length();
-                let cand = children(t, i).map(|c| c.length() - p);
+                let p = -positions[t][pm].z;
+                let cand = children(t, i).map(|c| -c.z - p);
                 samples[i].push(Sample {
                     t,
                     measured: dc - dp,
@@ -181,15 +183,15 @@ impl SizeCue {
         self.sigma_px
     }
 
-    /// Distance (m) of marker `m` from the camera that radius `r` (px) says, and its standard
+    /// Depth (m) of marker `m` in front of the camera that radius `r` (px) says, and its standard
     /// deviation; `None` for an uncalibrated marker or no radius.
-    pub fn distance(&self, m: usize, r: Option<f64>) -> Option<(f64, f64)> {
+    pub fn depth(&self, m: usize, r: Option<f64>) -> Option<(f64, f64)> {
         let (k, r) = (self.k.get(m).copied().flatten()?, r?);
         (r > 0.0).then(|| (k / r, k / r * self.sigma_px / r))
     }
 
     /// The cost of a limb whose child would be at `child` with its parent at `parent`, against
-    /// what the two markers' radii say about their difference in distance: Huber on the
+    /// what the two markers' radii say about their difference in depth: Huber on the
     /// residual in standard deviations, times [`SIZE_WEIGHT`]. Zero when either marker has no
     /// radius.
     pub fn limb_cost(
@@ -199,12 +201,11 @@ impl SizeCue {
         parent: DVec3,
         child: DVec3,
     ) -> f64 {
-        let (Some((dp, sp)), Some((dc, sc))) = (self.distance(pm, pr), self.distance(cm, cr))
-        else {
+        let (Some((dp, sp)), Some((dc, sc))) = (self.depth(pm, pr), self.depth(cm, cr)) else {
             return 0.0;
         };
         let sigma = (sp * sp + sc * sc + DEPTH_FLOOR_M * DEPTH_FLOOR_M).sqrt();
-        let u = ((child.length() - parent.length()) - (dc - dp)).abs() / sigma;
+        let u = ((parent.z - child.z) - (dc - dp)).abs() / sigma;
         let huber = if u <= HUBER_K {
             0.5 * u * u
         } else {
@@ -238,8 +239,8 @@ mod tests {
             let p = DVec3::new(0.0, 0.0, -4.0);
             let c = p + 0.3 * DVec3::new(a.cos(), 0.0, a.sin());
             radii.push(vec![
-                Some(radius(t, 0, k / p.length())),
-                Some(radius(t, 1, k / c.length())),
+                Some(radius(t, 0, k / -p.z)),
+                Some(radius(t, 1, k / -c.z)),
             ]);
             pos.push(vec![p, c]);
         }
@@ -293,26 +294,19 @@ mod tests {
             cn.sigma_px(),
             cc.sigma_px()
         );
+        // The same evidence (the clean radii of frame 10 against the mirrored candidate)
+        // costs less under the noisier take's calibration.
         let [_, far] = mirrored(clean.pos[10][0], clean.pos[10][1]);
-        let c = |cue: &SizeCue, tk: &Take| {
-            cue.limb_cost(
-                (0, tk.radii[10][0]),
-                (1, tk.radii[10][1]),
-                tk.pos[10][0],
-                far,
-            )
+        let c = |cue: &SizeCue| {
+            let r = &clean.radii[10];
+            cue.limb_cost((0, r[0]), (1, r[1]), clean.pos[10][0], far)
         };
-        assert!(
-            c(&cn, &noisy) < c(&cc, &clean),
-            "{} vs {}",
-            c(&cn, &noisy),
-            c(&cc, &clean)
-        );
+        assert!(c(&cn) < 0.8 * c(&cc), "{} vs {}", c(&cn), c(&cc));
     }
 
     #[test]
-    fn radii_that_do_not_follow_the_distance_are_left_out() {
-        // An LED's glow: the same size whatever its distance.
+    fn radii_that_do_not_follow_the_depth_are_left_out() {
+        // An LED's glow: the same size whatever its depth.
         assert!(cue(&take(|_, m, _| [6.0, 5.0][m])).is_none());
     }
 

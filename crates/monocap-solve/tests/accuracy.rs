@@ -647,3 +647,30 @@ fn the_markers_sizes_tell_the_arms_from_their_mirror_images() {
     assert!(on.mpjpe_mm < 20.0 && on.sign_ok > 0.97, "{on:?}");
     assert!(off.mpjpe_mm > 40.0, "{off:?}");
 }
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn through_the_tracker_the_sizes_lower_the_walks_and_the_hops_errors() {
+    // The tracker's radii (intensity-weighted widths of round blobs of one marker) pass the
+    // solve's own test of the cue on these scenes too. Measured: walk 38.9 → 29.6 mm, walk2
+    // 34.8 → 24.3, hop 33.7 → 30.6.
+    for name in ["walk", "walk2", "hop"] {
+        let Some(scene) = common::scene(name, "full12", None) else {
+            return;
+        };
+        let (tracks, lengths) = common::tracked(&scene);
+        let mut cfg = common::config(&scene);
+        let [on, off] = [true, false].map(|cue| {
+            cfg.size_cue = cue;
+            let sol = solve(&tracks, &scene.set, &lengths, &cfg).expect("solve");
+            common::evaluate(&scene, &sol, common::init_frames(&scene))
+        });
+        eprintln!("{name}: on {on:?}\n      off {off:?}");
+        assert!(on.mpjpe_mm < 33.0, "{name}: {on:?}");
+        assert!(
+            on.mpjpe_mm < off.mpjpe_mm - 2.0,
+            "{name}: {on:?} vs {off:?}"
+        );
+        assert!(on.sign_ok > 0.98, "{name}: {on:?}");
+    }
+}

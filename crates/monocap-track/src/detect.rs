@@ -144,6 +144,9 @@ pub struct Blob {
     pub chroma: [f32; 2],
     /// Unweighted second central moments (xx, yy, xy) of the pixel positions.
     pub moments: [f64; 3],
+    /// The same weighted like the centroid: a pixel at the threshold weighs nothing, so unlike
+    /// the pixel count's they change smoothly as the blob moves by a fraction of a pixel.
+    pub weighted_moments: [f64; 3],
     /// True when the blob touches the border of the searched rectangle that is not the image's
     /// border: it may continue outside, so its statistics are incomplete.
     pub cut: bool,
@@ -152,14 +155,18 @@ pub struct Blob {
     pub split: bool,
 }
 
+/// Variances along the major and minor axes of second moments (xx, yy, xy): their eigenvalues.
+fn axis_variances([a, b, c]: [f64; 3]) -> (f64, f64) {
+    let tr = a + b;
+    let det = a * b - c * c;
+    let disc = (tr * tr / 4.0 - det).max(0.0).sqrt();
+    (tr / 2.0 + disc, tr / 2.0 - disc)
+}
+
 impl Blob {
     /// Variances along the major and minor axes: the eigenvalues of the second moments.
     fn axis_variances(&self) -> (f64, f64) {
-        let [a, b, c] = self.moments;
-        let tr = a + b;
-        let det = a * b - c * c;
-        let disc = (tr * tr / 4.0 - det).max(0.0).sqrt();
-        (tr / 2.0 + disc, tr / 2.0 - disc)
+        axis_variances(self.moments)
     }
 
     /// Major/minor axis ratio from the second moments (1 for a disc).
@@ -168,12 +175,18 @@ impl Blob {
         (l1 / l2.max(1e-6)).sqrt()
     }
 
-    /// Radius (px) of the disc whose second moment across the blob's minor axis is the blob's:
-    /// motion blur stretches a marker's image along its path and widens it across far less (2 px
-    /// of blur on a 5 px disc: 3 %). A uniform disc of radius r has variance r²/4
-    /// along any axis; counting whole pixels adds 1/12.
+    /// Radius (px) of the disc whose second moment across the blob's minor axis is the blob's,
+    /// from the intensity-weighted moments: the pixel count's jump as the blob moves by a
+    /// fraction of a pixel (a still 4 px marker read 0.91–1.01 of its size depending on where
+    /// it fell on the grid; weighted, 0.905 for every marker). Motion blur stretches a marker's
+    /// image along its path and widens it across far less (2 px of blur on a 5 px disc: 6 %).
+    /// A uniform disc of radius r has variance r²/4 along any axis; pixels add 1/12. The
+    /// weights (brightness above the threshold) make it read 5–10 % small, alike for all
+    /// markers of a take, so the solver's per-marker calibration takes it out.
     pub fn radius_px(&self) -> f64 {
-        2.0 * (self.axis_variances().1 - 1.0 / 12.0).max(0.0).sqrt()
+        2.0 * (axis_variances(self.weighted_moments).1 - 1.0 / 12.0)
+            .max(0.0)
+            .sqrt()
     }
 
     /// How many markers this blob probably holds, given one marker's expected area in pixels:
@@ -319,6 +332,9 @@ struct Acc {
     sxx: f64,
     syy: f64,
     sxy: f64,
+    wxx: f64,
+    wyy: f64,
+    wxy: f64,
 }
 
 /// Pixels per chunk in the fast skip over dark pixels (96 bytes: six SSE registers, one
@@ -455,6 +471,9 @@ impl Acc {
         self.sxx += xf * xf;
         self.syy += yf * yf;
         self.sxy += xf * yf;
+        self.wxx += w * xf * xf;
+        self.wyy += w * yf * yf;
+        self.wxy += w * xf * yf;
     }
 
     /// The blob these sums describe, found in `rect` of `image`.
@@ -489,6 +508,14 @@ impl Acc {
                 self.syy / nf - my * my,
                 self.sxy / nf - mx * my,
             ],
+            weighted_moments: {
+                let (cx, cy) = (self.wx / self.w, self.wy / self.w);
+                [
+                    self.wxx / self.w - cx * cx,
+                    self.wyy / self.w - cy * cy,
+                    self.wxy / self.w - cx * cy,
+                ]
+            },
             cut,
             split: false,
         }
@@ -741,7 +768,7 @@ mod tests {
         let ratio = big.radius_px() / small.radius_px();
         assert!((ratio - 1.5).abs() < 0.05, "{ratio}");
         // Motion blur of 2 px, about the longest the tracker reads radii for (elongation 1.2):
-        // 3 % wider than the disc.
+        // 6 % wider than the disc.
         let blurred = one(&|im| {
             for k in 0..=4 {
                 draw_disc(im, 29.3 + 0.5 * k as f64, 30.6, 5.0, white);
@@ -749,7 +776,7 @@ mod tests {
         });
         assert!((1.1..1.2).contains(&blurred.elongation()), "{blurred:?}");
         let wider = blurred.radius_px() / whole.radius_px() - 1.0;
-        assert!((0.0..0.05).contains(&wider), "{wider}");
+        assert!((0.0..0.07).contains(&wider), "{wider}");
         // A disc partly hidden behind a straight edge reads narrower: what the tracker's
         // roundness limit is for.
         let cut = one(&|im| {

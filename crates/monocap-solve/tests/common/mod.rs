@@ -85,7 +85,9 @@ pub fn tracks(scene: &Scene, sigma_px: f64, seed: u64) -> Tracks {
                     } else {
                         (0.0, 0.0)
                     };
-                    let r = focal * radius_m / t.cam.length();
+                    // The width of a small sphere's image: f·R over its depth (off the
+                    // optical axis its image is an ellipse longer along the radial direction).
+                    let r = focal * radius_m / -t.cam.z;
                     TrackPoint {
                         x: t.x + dx,
                         y: t.y + dy,
