@@ -192,8 +192,8 @@ pub struct SolveConfig {
     /// image plane may end up just across it).
     pub refine: bool,
     /// Read the markers' apparent sizes (the tracks' `radius_px`) as a depth cue in the sign
-    /// solve ([`size`]): right for spheres, ignored by the solve's own noise estimate where
-    /// sizes do not follow depth. On by default; perspective only.
+    /// solve ([`size`]): right for spheres; left out of a take whose radii fail the solve's own
+    /// test (sizes that do not follow depth). On by default; perspective only.
     pub size_cue: bool,
 }
 

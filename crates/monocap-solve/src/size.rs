@@ -10,15 +10,17 @@
 //! a whole run, where smoothness alone cannot tell a limb's motion from its mirror image.
 //!
 //! Markers whose size does not follow their depth (LEDs, whose glow is as large as it is
-//! bright; flat stripes that turn) give residuals as large as the signal: the noise level is
-//! measured on the take itself ([`SizeCue::new`]), so such markers weigh little.
+//! bright; flat stripes that turn) fail a test on the take itself ([`SizeCue::new`]), and the
+//! cue is left out of that take. The test is for the take as a whole: one LED among balls is
+//! read like the balls (with the noise level measured on the whole take).
 
 use monocap_core::glam::DVec3;
 
 /// Weight of the size cue against the sign solve's other costs (smoothness, anatomy, floor).
-/// Tried on the synthetic scenes with 0.2 px of radius noise, eight seeds (MPJPE mm, walk / hop
-/// / arms / occlusion): 1 → over-trusts single frames; 0.1 → the figures in BENCHMARKS.md;
-/// 0.01 → half the gain on the arms.
+/// Eight seeds, MPJPE mm, walk / walk2 / hop / arms: 0.05 → 32.1 / 29.7 / 37.3 / 16.0; 0.1 →
+/// 32.0 / 31.6 / 37.2 / 15.7; 0.2 → 31.6 / 31.2 / 38.0 / 16.3; 0.4 → 33.1 / 32.9 / 40.2 /
+/// 16.8; through the tracker 0.05–0.4 are within 2.4 mm of each other. 1 over-trusted single
+/// frames and 0.01 gave half the arms' gain (both with an earlier noise model).
 pub const SIZE_WEIGHT: f64 = 0.1;
 /// Smallest radius noise assumed (px): the renderer's clean spheres measure 0.1–0.2 px, and a
 /// perfect-looking take must not make the cue absolute.
@@ -89,8 +91,8 @@ impl SizeCue {
     /// limb-frame one of the two candidates should match the depth difference the radii say.
     /// `None` when no marker can be calibrated, or when the radii do not follow the
     /// candidates clearly better than they stay constant ([`EXPLAINED_MAX`]). The noise level
-    /// is the larger of [`RADIUS_SIGMA_MIN_PX`] and the robust spread (1.4826 · median) of
-    /// those residuals.
+    /// is the larger of [`RADIUS_SIGMA_MIN_PX`] and the robust spread (1.4826 · median) of the
+    /// frame-by-frame residuals against the nearer candidate, per pixel of radius.
     pub fn new(
         radii: &[Vec<Option<f64>>],
         positions: &[Vec<DVec3>],
@@ -306,8 +308,12 @@ mod tests {
 
     #[test]
     fn radii_that_do_not_follow_the_depth_are_left_out() {
-        // An LED's glow: the same size whatever its depth.
-        assert!(cue(&take(|_, m, _| [6.0, 5.0][m])).is_none());
+        // An LED's glow: the same size whatever its depth, measured with ±0.15 px of noise.
+        let led = |t: usize, m: usize, _: f64| {
+            let bit = ((2 * t + m) as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 63;
+            [6.0, 5.0][m] + if bit == 1 { 0.15 } else { -0.15 }
+        };
+        assert!(cue(&take(led)).is_none());
     }
 
     #[test]

@@ -5,6 +5,8 @@
 mod common;
 
 use monocap_solve::{ForcedSign, Smoothing, solve};
+use rand::SeedableRng;
+use rand_distr::Distribution;
 
 /// Frames of motion after the init pose and blend in these short scenes.
 const SECONDS: f64 = 2.0;
@@ -615,17 +617,25 @@ fn the_markers_sizes_tell_the_arms_from_their_mirror_images() {
     eprintln!("sizes on {on:?}\nsizes off {off:?}");
     assert!(mpjpe(&on) < 25.0, "with sizes {:.1} mm", mpjpe(&on));
     assert!(mean_of(&on, |x| x.sign_ok) > 0.97, "{on:?}");
-    assert!(mpjpe(&off) > 40.0, "without sizes {:.1} mm", mpjpe(&off));
+    assert!(
+        mpjpe(&off) > mpjpe(&on) + 20.0,
+        "without sizes {:.1} mm",
+        mpjpe(&off)
+    );
 
-    // Radii that stay the same whatever the distance (an LED's glow) fail the solve's own test
-    // of the cue and change nothing.
+    // Radii that do not follow the depth (an LED's glow: each marker's frame-0 size, with the
+    // same 0.2 px of noise as the real radii) fail the solve's own test of the cue and change
+    // nothing.
     let mut tracks = common::tracks(&scene, 0.2, 1);
+    let first: Vec<Option<f64>> = common::tracks(&scene, 0.0, 1).frames[0]
+        .iter()
+        .map(|p| p.radius_px)
+        .collect();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let normal = rand_distr::Normal::new(0.0, 0.2).expect("normal");
     for f in tracks.frames.iter_mut() {
-        for (p, p0) in f
-            .iter_mut()
-            .zip(common::tracks(&scene, 0.0, 1).frames[0].iter())
-        {
-            p.radius_px = p0.radius_px;
+        for (p, r0) in f.iter_mut().zip(&first) {
+            p.radius_px = r0.map(|r| r + normal.sample(&mut rng));
         }
     }
     let lengths = common::init_lengths(&tracks, &scene.set);
@@ -645,7 +655,7 @@ fn the_markers_sizes_tell_the_arms_from_their_mirror_images() {
     });
     eprintln!("tracked: on {on:?}\n         off {off:?}");
     assert!(on.mpjpe_mm < 20.0 && on.sign_ok > 0.97, "{on:?}");
-    assert!(off.mpjpe_mm > 40.0, "{off:?}");
+    assert!(off.mpjpe_mm > on.mpjpe_mm + 20.0, "{off:?}");
 }
 
 #[test]

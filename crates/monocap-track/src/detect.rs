@@ -144,8 +144,9 @@ pub struct Blob {
     pub chroma: [f32; 2],
     /// Unweighted second central moments (xx, yy, xy) of the pixel positions.
     pub moments: [f64; 3],
-    /// The same weighted like the centroid: a pixel at the threshold weighs nothing, so unlike
-    /// the pixel count's they change smoothly as the blob moves by a fraction of a pixel.
+    /// The same weighted like the centroid: a pixel just above the threshold weighs 0.5 and the
+    /// brightest the most, so unlike the pixel count's they change nearly smoothly as the blob
+    /// moves by a fraction of a pixel.
     pub weighted_moments: [f64; 3],
     /// True when the blob touches the border of the searched rectangle that is not the image's
     /// border: it may continue outside, so its statistics are incomplete.

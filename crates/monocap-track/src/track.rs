@@ -70,9 +70,10 @@ pub struct TrackPoint {
     pub y: f64,
     /// What the position rests on.
     pub state: TrackState,
-    /// The marker's apparent radius in pixels ([`crate::Blob::radius_px`]) when it had a blob
-    /// of its own this frame (not shared with another marker, not cut by a search window):
-    /// a sphere's image shrinks with its distance, which the solver reads as a depth cue.
+    /// The marker's apparent radius in pixels ([`crate::Blob::radius_px`]) when it had a whole,
+    /// round blob of its own this frame (not shared with another marker, not one colour's part
+    /// of touching markers, not cut by a search window or the image's edge): a sphere's image
+    /// shrinks with its depth, which the solver reads as a depth cue.
     pub radius_px: Option<f64>,
 }
 
@@ -145,10 +146,24 @@ pub const GATE_SIGMAS: f64 = 3.0;
 pub const ROUND_MAX_ELONGATION: f64 = 1.2;
 /// Whether a marker's blob tells its size: its own (not `shared` with another marker, not one
 /// colour's part of touching markers, whose outline is partly the other's), whole (not cut by
-/// a search window) and round ([`ROUND_MAX_ELONGATION`]).
-fn sizable(b: &Blob, shared: bool) -> bool {
-    !shared && !b.cut && !b.split && b.elongation() <= ROUND_MAX_ELONGATION
+/// a search window nor by the image's edge), round ([`ROUND_MAX_ELONGATION`]) and of at least
+/// [`MIN_RECORDED_RADIUS_PX`].
+fn sizable(b: &Blob, shared: bool, width: u32, height: u32) -> bool {
+    let r = &b.bbox;
+    !shared
+        && !b.cut
+        && !b.split
+        && r.x0 > 0
+        && r.y0 > 0
+        && r.x1 < width
+        && r.y1 < height
+        && b.elongation() <= ROUND_MAX_ELONGATION
+        && b.radius_px() >= MIN_RECORDED_RADIUS_PX
 }
+
+/// Blobs narrower than this (px of radius) give no radius: a pixel or two of a mostly hidden
+/// marker has no size to read.
+pub const MIN_RECORDED_RADIUS_PX: f64 = 1.0;
 /// Extra gate margin in marker radii (a blob's centroid may sit a radius off in blur).
 pub const GATE_RADII: f64 = 2.0;
 /// The wide gate (full-frame search after a miss in the tight one) is this many tight gates...
@@ -708,7 +723,8 @@ impl Tracker {
                     x: m.pos[0],
                     y: m.pos[1],
                     state: TrackState::Tracked,
-                    radius_px: sizable(b, m.shared).then(|| b.radius_px()),
+                    radius_px: sizable(b, m.shared, image.width(), image.height())
+                        .then(|| b.radius_px()),
                 };
                 done[i] = true;
             }
