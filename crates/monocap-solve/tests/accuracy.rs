@@ -646,13 +646,7 @@ fn the_markers_sizes_tell_the_arms_from_their_mirror_images() {
     assert_eq!(led.joints_cam, none.joints_cam);
 
     // Through the real tracker, whose radii come from the blobs' widths.
-    let (tracks, lengths) = common::tracked(&scene);
-    let mut cfg = common::config(&scene);
-    let [on, off] = [true, false].map(|cue| {
-        cfg.size_cue = cue;
-        let sol = solve(&tracks, &scene.set, &lengths, &cfg).expect("solve");
-        common::evaluate(&scene, &sol, common::init_frames(&scene))
-    });
+    let [on, off] = tracked_with_and_without_sizes(&scene);
     eprintln!("tracked: on {on:?}\n         off {off:?}");
     assert!(on.mpjpe_mm < 20.0 && on.sign_ok > 0.97, "{on:?}");
     assert!(off.mpjpe_mm > on.mpjpe_mm + 20.0, "{off:?}");
@@ -668,13 +662,7 @@ fn through_the_tracker_the_sizes_lower_the_walks_and_the_hops_errors() {
         let Some(scene) = common::scene(name, "full12", None) else {
             return;
         };
-        let (tracks, lengths) = common::tracked(&scene);
-        let mut cfg = common::config(&scene);
-        let [on, off] = [true, false].map(|cue| {
-            cfg.size_cue = cue;
-            let sol = solve(&tracks, &scene.set, &lengths, &cfg).expect("solve");
-            common::evaluate(&scene, &sol, common::init_frames(&scene))
-        });
+        let [on, off] = tracked_with_and_without_sizes(&scene);
         eprintln!("{name}: on {on:?}\n      off {off:?}");
         assert!(on.mpjpe_mm < 33.0, "{name}: {on:?}");
         assert!(
@@ -683,4 +671,15 @@ fn through_the_tracker_the_sizes_lower_the_walks_and_the_hops_errors() {
         );
         assert!(on.sign_ok > 0.98, "{name}: {on:?}");
     }
+}
+
+/// The scene through the real tracker, solved with the size cue and without it.
+fn tracked_with_and_without_sizes(scene: &common::Scene) -> [common::Metrics; 2] {
+    let (tracks, lengths) = common::tracked(scene);
+    let mut cfg = common::config(scene);
+    [true, false].map(|cue| {
+        cfg.size_cue = cue;
+        let sol = solve(&tracks, &scene.set, &lengths, &cfg).expect("solve");
+        common::evaluate(scene, &sol, common::init_frames(scene))
+    })
 }
