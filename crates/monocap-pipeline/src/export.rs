@@ -4,6 +4,7 @@ use crate::report::{Report, StageTime};
 use crate::take::TakeDir;
 use crate::{CaptureConfig, CaptureError, GlbKeys, input, internal};
 use monocap_core::MarkerSet;
+use monocap_solve::size::SizeCueOutcome;
 use monocap_solve::{KeyMethod, KeyedMotion, Smoothing, Solution, SolveConfig};
 use monocap_track::Tracks;
 use serde_json::json;
@@ -222,6 +223,13 @@ fn solve_section(s: &Solution) -> serde_json::Value {
         "root_depth_m": {
             "min": s.root_depth_m.iter().copied().fold(f64::INFINITY, f64::min),
             "max": s.root_depth_m.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        },
+        "size_cue": match s.size_cue {
+            SizeCueOutcome::Used { ratio, sigma_px } => {
+                json!({"outcome": "used", "test_ratio": ratio, "radius_noise_px": sigma_px})
+            }
+            SizeCueOutcome::Rejected { ratio } => json!({"outcome": "rejected", "test_ratio": ratio}),
+            o => json!({"outcome": o.name()}),
         },
     })
 }

@@ -298,6 +298,8 @@ pub struct Solution {
     pub root_depth_m: Vec<f64>,
     /// Pixels per metre at the init frame.
     pub px_per_m_init: f64,
+    /// What became of the markers' sizes as a depth cue (the last pass's).
+    pub size_cue: size::SizeCueOutcome,
     /// The settings used.
     pub config: SolveConfig,
     inputs: solve::Inputs,
@@ -355,6 +357,7 @@ fn solve_inputs(inputs: solve::Inputs, config: SolveConfig) -> Result<Solution, 
         confidences: core.confidence,
         low_confidence_runs: core.runs,
         root_depth_m: core.root_depth_m,
+        size_cue: core.size_cue,
         px_per_m_init: core.px_per_m_init,
         config,
         inputs,

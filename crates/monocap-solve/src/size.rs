@@ -81,6 +81,43 @@ pub struct SizeCue {
     k: Vec<Option<f64>>,
     /// Radius noise (px).
     sigma_px: f64,
+    /// The take's test: mean square residual against the candidates over that against a
+    /// constant (at most [`EXPLAINED_MAX`]).
+    ratio: f64,
+}
+
+/// What became of the size cue in a solve, for the take's report.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SizeCueOutcome {
+    /// Turned off (`SolveConfig::size_cue`), or the camera is orthographic.
+    Off,
+    /// No marker could be calibrated: no radii in the init pose (tracks from before radii
+    /// were recorded, a hand-made tracks.csv) or every marker under [`MIN_RADIUS_PX`].
+    Uncalibrated,
+    /// The radii did not follow the depths (the test's ratio, above [`EXPLAINED_MAX`]).
+    Rejected {
+        /// Mean square residual against the candidates over that against a constant.
+        ratio: f64,
+    },
+    /// Read, with this noise level.
+    Used {
+        /// The test's ratio.
+        ratio: f64,
+        /// The radius noise assumed (px).
+        sigma_px: f64,
+    },
+}
+
+impl SizeCueOutcome {
+    /// One word for reports: off, uncalibrated, rejected or used.
+    pub fn name(&self) -> &'static str {
+        match self {
+            SizeCueOutcome::Off => "off",
+            SizeCueOutcome::Uncalibrated => "uncalibrated",
+            SizeCueOutcome::Rejected { .. } => "rejected",
+            SizeCueOutcome::Used { .. } => "used",
+        }
+    }
 }
 
 impl SizeCue {
@@ -99,7 +136,7 @@ impl SizeCue {
         still: &[bool],
         limbs: &[(usize, usize)],
         children: impl Fn(usize, usize) -> [DVec3; 2],
-    ) -> Option<SizeCue> {
+    ) -> Result<SizeCue, SizeCueOutcome> {
         let nm = radii.first().map_or(0, Vec::len);
         let k: Vec<Option<f64>> = (0..nm)
             .map(|m| {
@@ -117,11 +154,12 @@ impl SizeCue {
             })
             .collect();
         if k.iter().all(Option::is_none) {
-            return None;
+            return Err(SizeCueOutcome::Uncalibrated);
         }
         let mut cue = SizeCue {
             k,
             sigma_px: RADIUS_SIGMA_MIN_PX,
+            ratio: 0.0,
         };
         // Per limb-frame: the measured depth difference and the two candidates' (depth of the
         // candidate child minus the parent's).
@@ -173,16 +211,35 @@ impl SizeCue {
         let mean_square =
             |v: &[f64]| v.iter().map(|e| e.min(CLIP_M).powi(2)).sum::<f64>() / v.len() as f64;
         let (ms, ms_const) = (mean_square(&near), mean_square(&constant));
-        if near.is_empty() || ms > EXPLAINED_MAX * ms_const {
-            return None;
+        if near.is_empty() {
+            return Err(SizeCueOutcome::Uncalibrated);
         }
-        cue.sigma_px = (1.4826 * median(&mut per_px)?).max(RADIUS_SIGMA_MIN_PX);
-        Some(cue)
+        let ratio = if ms_const > 0.0 {
+            ms / ms_const
+        } else {
+            f64::INFINITY
+        };
+        if ratio > EXPLAINED_MAX {
+            return Err(SizeCueOutcome::Rejected { ratio });
+        }
+        cue.ratio = ratio;
+        cue.sigma_px = median(&mut per_px).map_or(RADIUS_SIGMA_MIN_PX, |m| {
+            (1.4826 * m).max(RADIUS_SIGMA_MIN_PX)
+        });
+        Ok(cue)
     }
 
     /// The radius noise this take's cue assumes (px).
     pub fn sigma_px(&self) -> f64 {
         self.sigma_px
+    }
+
+    /// The outcome to report for a cue in use.
+    pub fn outcome(&self) -> SizeCueOutcome {
+        SizeCueOutcome::Used {
+            ratio: self.ratio,
+            sigma_px: self.sigma_px,
+        }
     }
 
     /// Depth (m) of marker `m` in front of the camera that radius `r` (px) says, and its standard
@@ -255,7 +312,7 @@ mod tests {
         [c, DVec3::new(c.x, c.y, p.z - (c.z - p.z))]
     }
 
-    fn cue(tk: &Take) -> Option<SizeCue> {
+    fn cue(tk: &Take) -> Result<SizeCue, SizeCueOutcome> {
         SizeCue::new(&tk.radii, &tk.pos, &tk.still, &[(0, 1)], |t, _| {
             mirrored(tk.pos[t][0], tk.pos[t][1])
         })
@@ -266,6 +323,11 @@ mod tests {
         let tk = take(|_, _, r| r);
         let cue = cue(&tk).expect("calibrated");
         assert_eq!(cue.sigma_px(), RADIUS_SIGMA_MIN_PX);
+        assert!(
+            matches!(cue.outcome(), SizeCueOutcome::Used { ratio, .. } if ratio < 0.5),
+            "{:?}",
+            cue.outcome()
+        );
         // Frame 10: the child 0.22 m nearer than the parent.
         let [near, far] = mirrored(tk.pos[10][0], tk.pos[10][1]);
         let cost =
@@ -313,7 +375,11 @@ mod tests {
             let bit = ((2 * t + m) as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 63;
             [6.0, 5.0][m] + if bit == 1 { 0.15 } else { -0.15 }
         };
-        assert!(cue(&take(led)).is_none());
+        assert!(
+            matches!(cue(&take(led)), Err(SizeCueOutcome::Rejected { ratio }) if ratio > 1.0),
+            "{:?}",
+            cue(&take(led)).map(|c| c.outcome())
+        );
     }
 
     #[test]
@@ -322,7 +388,13 @@ mod tests {
         for row in tk.radii.iter_mut().take(10) {
             *row = vec![None, None];
         }
-        assert!(cue(&tk).is_none());
-        assert!(cue(&take(|_, _, r| r / 3.0)).is_none(), "2 px markers");
+        assert!(matches!(cue(&tk), Err(SizeCueOutcome::Uncalibrated)));
+        assert!(
+            matches!(
+                cue(&take(|_, _, r| r / 3.0)),
+                Err(SizeCueOutcome::Uncalibrated)
+            ),
+            "2 px markers"
+        );
     }
 }

@@ -6,7 +6,7 @@ use crate::body::{self, BodyIndex, Role, SolverLimb};
 use crate::floor::{self, Floor, Foot};
 use crate::refine;
 use crate::signs::{self, GroupLimb, MAX_GROUP};
-use crate::size::SizeCue;
+use crate::size::{SizeCue, SizeCueOutcome};
 use crate::smooth;
 use crate::{LimbAngles, LowConfidenceRun, RunReason, Smoothing, SolveConfig, SolveError};
 use monocap_core::MarkerSet;
@@ -95,6 +95,7 @@ pub(crate) struct Core {
     pub px_per_m_init: f64,
     pub root_depth_m: Vec<f64>,
     pub lengths_m: Vec<f64>,
+    pub size_cue: SizeCueOutcome,
 }
 
 fn track_weight(s: TrackState) -> f64 {
@@ -257,6 +258,7 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
     let mut clamp = vec![vec![0.0; limbs.len()]; n];
     let mut z0 = vec![0.0; n];
     let mut gap = vec![vec![0.0; limbs.len()]; n];
+    let mut size_outcome = SizeCueOutcome::Off;
     for outer in 0..OUTER_ITERATIONS {
         // 1. Root depth: a limb of length L reaches the child's ray only if its parent is
         // within L of it, which bounds the parent's depth; the root is at most that plus the
@@ -380,14 +382,19 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         // The markers' apparent sizes, calibrated on this pass's init-pose reconstruction. Not
         // in the orthographic mode, whose distances are a scale, not metres.
         let pairs: Vec<(usize, usize)> = limbs.iter().map(|l| (l.parent, l.child)).collect();
-        let cue = (config.size_cue && !intr.ortho)
-            .then(|| {
-                SizeCue::new(&radii, &est, &still, &pairs, |t, i| {
-                    let p = est[t][limbs[i].parent];
-                    cand[t][i].map(|d| p + d * len_m[i])
-                })
+        let cue = if config.size_cue && !intr.ortho {
+            SizeCue::new(&radii, &est, &still, &pairs, |t, i| {
+                let p = est[t][limbs[i].parent];
+                cand[t][i].map(|d| p + d * len_m[i])
             })
-            .flatten();
+        } else {
+            Err(SizeCueOutcome::Off)
+        };
+        size_outcome = match &cue {
+            Ok(c) => c.outcome(),
+            Err(o) => *o,
+        };
+        let cue = cue.ok();
         let mut size_cost = vec![vec![[0.0f64; 2]; limbs.len()]; n];
         if let Some(cue) = &cue {
             for t in 0..n {
@@ -633,6 +640,7 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         px_per_m_init: px_per_m,
         root_depth_m: z0,
         lengths_m: len_m,
+        size_cue: size_outcome,
     })
 }
 

@@ -128,6 +128,33 @@ fn capture_writes_a_take_and_refuses_to_overwrite_it() {
         serde_json::from_str(&std::fs::read_to_string(take.join("report.json")).unwrap()).unwrap();
     assert_eq!(report["frames"], 63);
     assert_eq!(report["markers"].as_array().unwrap().len(), 12);
+    // The rendered spheres' sizes follow their depth: the solve read them.
+    let cue = &report["stages"]["solve"]["size_cue"];
+    assert_eq!(cue["outcome"], "used", "{cue}");
+    assert!(cue["test_ratio"].as_f64().unwrap() < 0.8, "{cue}");
+    // ... unless told not to, which the manifest records.
+    let o = monocap(&[
+        "capture",
+        video.to_str().unwrap(),
+        "--out",
+        take.to_str().unwrap(),
+        "--force",
+        "--no-size-cue",
+    ]);
+    assert!(matches!(o.status.code(), Some(0) | Some(3)), "{}", text(&o));
+    let json = |f: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(take.join(f)).unwrap()).unwrap()
+    };
+    assert_eq!(
+        json("report.json")["stages"]["solve"]["size_cue"]["outcome"],
+        "off"
+    );
+    assert_eq!(
+        json("manifest.json")["parameters"]["size_cue"],
+        false,
+        "{}",
+        json("manifest.json")
+    );
     assert_eq!(
         std::fs::read(&video).unwrap(),
         before,
