@@ -1,5 +1,6 @@
 //! The solver through the real tracker on the rendered scenes (a development aid):
-//! `cargo run --release -p monocap-solve --example tracked [-- --no-floor] [--no-refine] [--no-size-cue]`.
+//! `cargo run --release -p monocap-solve --example tracked [-- SCENE...] [--no-floor] [--no-refine]
+//! [--no-size-cue]` (default scenes: walk, walk2, hop, arms, occlusion).
 #[path = "../tests/common/mod.rs"]
 mod common;
 fn main() {
@@ -10,7 +11,16 @@ fn main() {
         "| scene | frames | in-plane MAE ° | depth MAE ° | sign ok | dir median ° | dir p90 ° | MPJPE mm |"
     );
     println!("|---|---|---|---|---|---|---|---|");
-    for name in ["walk", "walk2", "hop", "arms", "occlusion"] {
+    let named: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
+    let default = ["walk", "walk2", "hop", "arms", "occlusion"].map(String::from);
+    for name in if named.is_empty() {
+        &default[..]
+    } else {
+        &named[..]
+    } {
         let Some(scene) = common::scene(name, "full12", None) else {
             return;
         };
