@@ -11,6 +11,11 @@ fn monocap(args: &[&str]) -> Output {
         .expect("run monocap")
 }
 
+/// A JSON file of a take (report.json, manifest.json), parsed.
+fn json_file(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
 fn text(o: &Output) -> String {
     format!(
         "{}{}",
@@ -124,8 +129,7 @@ fn capture_writes_a_take_and_refuses_to_overwrite_it() {
         .filter(|e| e.file_name().to_string_lossy().ends_with(".partial"))
         .collect();
     assert!(leftovers.is_empty(), "partial files left: {leftovers:?}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(take.join("report.json")).unwrap()).unwrap();
+    let report = json_file(&take.join("report.json"));
     assert_eq!(report["frames"], 63);
     assert_eq!(report["markers"].as_array().unwrap().len(), 12);
     // The rendered spheres' sizes follow their depth: the solve read them.
@@ -142,9 +146,7 @@ fn capture_writes_a_take_and_refuses_to_overwrite_it() {
         "--no-size-cue",
     ]);
     assert!(matches!(o.status.code(), Some(0) | Some(3)), "{}", text(&o));
-    let json = |f: &str| -> serde_json::Value {
-        serde_json::from_str(&std::fs::read_to_string(take.join(f)).unwrap()).unwrap()
-    };
+    let json = |f: &str| json_file(&take.join(f));
     assert_eq!(
         json("report.json")["stages"]["solve"]["size_cue"]["outcome"],
         "off"
@@ -201,12 +203,7 @@ fn capture_writes_a_take_and_refuses_to_overwrite_it() {
             .any(|e| e["event"] == "done" && e["frames"] == 63),
         "{err}"
     );
-    let keys = |take: &Path| -> serde_json::Value {
-        let r: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(take.join("report.json")).unwrap())
-                .unwrap();
-        r["stages"]["keys"].clone()
-    };
+    let keys = |take: &Path| json_file(&take.join("report.json"))["stages"]["keys"].clone();
     let glb = |take: &Path| std::fs::read(take.join("take.glb")).unwrap();
     let has = |bytes: &[u8], s: &str| bytes.windows(s.len()).any(|w| w == s.as_bytes());
     // take.glb is LINEAR by default (what every importer plays exactly) ...
@@ -372,8 +369,7 @@ fn track_lists_where_it_needs_help() {
     // A re-acquisition is a place to look at, not a correction: exit 0.
     assert_eq!(o.status.code(), Some(0), "{t}");
     assert!(t.contains("where the tracker needs help"), "{t}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(take.join("report.json")).unwrap()).unwrap();
+    let report = json_file(&take.join("report.json"));
     let help = report["corrections_needed"].as_array().unwrap();
     let back = help
         .iter()
