@@ -505,7 +505,11 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                                 tr.hips.iter().map(|&h| f[h]).sum::<DVec3>() / tr.hips.len() as f64
                             })
                             .collect();
-                        lean_from_motion(&hips, &stepping, tracks.fps)
+                        let facing: Vec<f64> = p
+                            .iter()
+                            .map(|f| facing_depth(f[tr.hips[0]] - f[tr.hips[1]]))
+                            .collect();
+                        lean_from_motion(&hips, &facing, &stepping, tracks.fps)
                     }
                 });
                 let [sh, other] = [tr.shoulders[k], tr.shoulders[1 - k]];
@@ -1035,8 +1039,8 @@ pub const SPINE_UPRIGHT_Q: f64 = 0.1;
 /// 0.10 on the CMU scenes, where the spine's lean in depth follows the hips' acceleration with a
 /// correlation of 0.7–0.8 (see BENCHMARKS.md).
 pub const LEAN_PER_ACCEL: f64 = 0.06;
-/// Forward lean of the spine while walking (radians, ~3.4°; 3 cm on a 0.5 m spine), in the
-/// direction of travel. Needs the feet's contacts, so it is off with ground contact off.
+/// Forward lean of the spine while walking (radians, ~3.4°; 3 cm on a 0.5 m spine), toward
+/// where the actor faces. Needs the feet's contacts, so it is off with ground contact off.
 pub const WALK_LEAN: f64 = 0.06;
 /// Speed (m/s) at which the walking lean is three quarters there (a tanh): standing still has
 /// none.
@@ -1045,13 +1049,27 @@ pub const WALK_LEAN_SPEED_M_S: f64 = 0.3;
 /// (steps shake the hips at 2 Hz; a change of pace is slower).
 pub const LEAN_CUTOFF_HZ: f64 = 0.7;
 
+/// The depth component (toward the camera positive) of the horizontal direction an actor
+/// faces, from the hip line `left_hip − right_hip` (camera y taken as up, as the trunk prior
+/// does): 1 facing the camera, 0 side-on, −1 facing away.
+fn facing_depth(hip_line: DVec3) -> f64 {
+    // forward = left × up = (−l.z, 0, l.x) for up = +y.
+    let h = hip_line.x.hypot(hip_line.z);
+    if h > 1e-9 { hip_line.x / h } else { 0.0 }
+}
+
 /// Per frame, the lean of the spine toward the camera that the hips' motion predicts (radians:
 /// times the spine's length it is the shoulders' depth offset): into the horizontal acceleration
-/// always, and forward in the walking direction where the feet take steps (`stepping`, from
-/// [`floor::stepping`]; a jump's flight has no walking lean). Used where the spine's
-/// foreshortening is too small to say anything: near the image plane it gives |lean|, never
-/// its side, and the walks' spines sway ±10° there.
-fn lean_from_motion(hips: &[DVec3], stepping: &[bool], fps: f64) -> Vec<f64> {
+/// always, and forward where the feet take steps (`stepping`, from [`floor::stepping`]; a
+/// jump's flight has no walking lean), toward where the actor faces (`facing`, per frame, from
+/// [`facing_depth`]). Used where the spine's foreshortening is too small to say anything: near
+/// the image plane it gives |lean|, never its side, and the walks' spines sway ±10° there.
+///
+/// The facing, not the hips' direction of travel in depth: the root's depth is the least sure
+/// thing the solve has, and where it drifts (the three-quarter `occlusion` walk's root goes 7 %
+/// far over its last 20 frames) the travel read as walking away and leaned the shoulders back
+/// (their depth offset 43 mm behind the truth on average, four seeds; 28 mm from the facing).
+fn lean_from_motion(hips: &[DVec3], facing: &[f64], stepping: &[bool], fps: f64) -> Vec<f64> {
     let n = hips.len();
     let low = |v: Vec<f64>| smooth::butterworth_filtfilt(&v, fps, LEAN_CUTOFF_HZ);
     let rate = |v: &[f64]| -> Vec<f64> {
@@ -1069,16 +1087,13 @@ fn lean_from_motion(hips: &[DVec3], stepping: &[bool], fps: f64) -> Vec<f64> {
     let x = low(hips.iter().map(|h| h.x).collect());
     let z = low(hips.iter().map(|h| h.z).collect());
     let walking = low(stepping.iter().map(|&w| f64::from(u8::from(w))).collect());
+    let facing = low(facing.to_vec());
     let (vx, vz) = (rate(&x), rate(&z));
     let az = rate(&vz);
     (0..n)
         .map(|t| {
             let speed = vx[t].hypot(vz[t]);
-            let forward = if speed > 1e-9 {
-                vz[t] / speed * (speed / WALK_LEAN_SPEED_M_S).tanh()
-            } else {
-                0.0
-            };
+            let forward = facing[t].clamp(-1.0, 1.0) * (speed / WALK_LEAN_SPEED_M_S).tanh();
             LEAN_PER_ACCEL * az[t] + WALK_LEAN * walking[t].clamp(0.0, 1.0) * forward
         })
         .collect()
@@ -1564,7 +1579,9 @@ mod tests {
         // the lean is LEAN_PER_ACCEL per m/s², toward the camera.
         let speeding = hips(|t| 0.5 * t * t);
         let still = vec![false; 150];
-        let lean = lean_from_motion(&speeding, &still, 25.0);
+        let toward = vec![1.0; 150];
+        let away = vec![-1.0; 150];
+        let lean = lean_from_motion(&speeding, &toward, &still, 25.0);
         assert!(
             (lean[75] - LEAN_PER_ACCEL).abs() < 0.1 * LEAN_PER_ACCEL,
             "{}",
@@ -1574,8 +1591,8 @@ mod tests {
         // lean (away: negative) only where the feet take steps.
         let walking = hips(|t| -1.2 * t);
         let steps = vec![true; 150];
-        let with = lean_from_motion(&walking, &steps, 25.0);
-        let without = lean_from_motion(&walking, &still, 25.0);
+        let with = lean_from_motion(&walking, &away, &steps, 25.0);
+        let without = lean_from_motion(&walking, &away, &still, 25.0);
         let expected = -WALK_LEAN * (1.2 / WALK_LEAN_SPEED_M_S).tanh();
         assert!(
             (with[75] - expected).abs() < 0.05 * WALK_LEAN,
@@ -1583,11 +1600,34 @@ mod tests {
             with[75]
         );
         assert!(without[75].abs() < 0.05 * WALK_LEAN, "{}", without[75]);
-        // Walking across the image (in x) leans in the image plane: nothing in depth.
+        // The same path with the actor facing the camera (walking backward, or a root whose
+        // depth drifts away): the lean goes where the actor faces, not where the hips go.
+        let facing = lean_from_motion(&walking, &toward, &steps, 25.0);
+        assert!(
+            (facing[75] + expected).abs() < 0.05 * WALK_LEAN,
+            "{}",
+            facing[75]
+        );
+        // Walking across the image (in x), side-on: the lean is in the image plane, nothing in
+        // depth.
         let across: Vec<DVec3> = (0..150)
             .map(|i| DVec3::new(1.2 * i as f64 / 25.0, -0.2, -4.0))
             .collect();
-        let lean = lean_from_motion(&across, &steps, 25.0);
+        let lean = lean_from_motion(&across, &vec![0.0; 150], &steps, 25.0);
         assert!(lean[75].abs() < 0.05 * WALK_LEAN, "{}", lean[75]);
+    }
+
+    #[test]
+    fn the_hip_line_says_where_the_actor_faces() {
+        // Facing the camera, the actor's left hip is on the image's right (+x).
+        assert!((facing_depth(DVec3::new(0.17, 0.0, 0.0)) - 1.0).abs() < 1e-12);
+        assert!((facing_depth(DVec3::new(-0.17, 0.01, 0.0)) + 1.0).abs() < 1e-12);
+        // Side-on (the left hip nearer the camera): no depth component.
+        assert!(facing_depth(DVec3::new(0.0, 0.0, 0.17)).abs() < 1e-12);
+        // A three-quarter view, 70° from facing the camera: cos 70°.
+        let a = 70f64.to_radians();
+        let l = DVec3::new(a.cos(), 0.0, a.sin()) * 0.17;
+        assert!((facing_depth(l) - a.cos()).abs() < 1e-12);
+        assert_eq!(facing_depth(DVec3::new(0.0, 0.17, 0.0)), 0.0);
     }
 }
