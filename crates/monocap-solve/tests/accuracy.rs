@@ -683,3 +683,36 @@ fn tracked_with_and_without_sizes(scene: &common::Scene) -> [common::Metrics; 2]
         common::evaluate(scene, &sol, common::init_frames(scene))
     })
 }
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn the_walking_shoulders_lean_where_the_actor_faces() {
+    // The spine leans forward while walking. Sided by the hips' travel in depth, the lean
+    // followed the root's depth, the least sure thing the solve has: the three-quarter
+    // occlusion walk's root drifts far over its last frames, read as walking away, and the
+    // shoulders were put behind the truth (their depth offset from the hips' centre, mean over
+    // the frames and seeds 1, 2, 3: 44 mm behind). Sided by where the hip line faces: 28 mm.
+    let Some((scene, sols)) = solve_seeds("occlusion", &[1, 2, 3]) else {
+        return;
+    };
+    let set = &scene.set;
+    let id = |n: &str| set.find(n).expect("marker");
+    let offset = |p: &dyn Fn(usize) -> monocap_core::glam::DVec3| {
+        let hips = 0.5 * (p(id("l_hip")) + p(id("r_hip")));
+        let shoulders = 0.5 * (p(id("l_shoulder")) + p(id("r_shoulder")));
+        shoulders.z - hips.z
+    };
+    let from = common::init_frames(&scene);
+    let (mut sum, mut n) = (0.0, 0.0);
+    for sol in &sols {
+        for t in from..scene.truth.len() {
+            let truth = offset(&|m| scene.truth[t][m].cam);
+            let solved = offset(&|m| sol.joints_cam[t][m]);
+            sum += solved - truth;
+            n += 1.0;
+        }
+    }
+    let bias_mm = 1000.0 * sum / n;
+    eprintln!("shoulders' depth offset from the hips: {bias_mm:+.1} mm against the truth");
+    assert!(bias_mm.abs() < 35.0, "shoulders {bias_mm:+.1} mm off in depth");
+}
