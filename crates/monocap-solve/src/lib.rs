@@ -59,7 +59,9 @@
 //!    centre at the hips' depth unless the spine clearly leans: the torso is not rigid, so its
 //!    foreshortening near the image plane says nothing); steps 3–6 run three times.
 //! 7. Confidence per limb-frame from the sign margin (min-marginal), clamping and the tracks'
-//!    states; low-confidence runs are listed for [`Solution::flip`].
+//!    states; low-confidence runs are listed for [`Solution::flip`], or for a person's
+//!    sign-fixes file ([`signfix`]: each run's [`signfix::flip_lines`], applied with
+//!    [`Solution::with_forced_signs`]).
 //! 8. Joint refinement ([`refine`], [`SolveConfig::refine`]): every marker's depth along its
 //!    ray, over the whole take (in overlapping windows), by Levenberg–Marquardt on limb
 //!    lengths, smooth 3-D paths, standing feet that stay put and the init frame's root depth,
@@ -70,7 +72,8 @@
 //!
 //! Solver limbs are the marker set's limbs in order, followed by links the solver adds to join
 //! the set's trees (full12: `l_hip → l_shoulder`); limb indices in [`Solution::signs`],
-//! [`Solution::confidences`], runs and [`Solution::flip`] refer to that list.
+//! [`Solution::confidences`], runs and [`Solution::flip`] refer to that list (a sign-fixes
+//! file names limbs `parent-child` instead, which does not depend on it).
 
 #![warn(missing_docs)]
 // Numeric code over parallel per-frame and per-limb arrays reads best with index loops.
@@ -81,6 +84,7 @@ pub mod floor;
 pub mod keys;
 pub mod refine;
 pub mod rig;
+pub mod signfix;
 pub mod signs;
 pub mod size;
 pub mod smooth;
@@ -104,6 +108,16 @@ pub enum SolveError {
     /// Inputs that do not fit together (markers, lengths, settings); the message says which.
     #[error("solve: {0}")]
     Input(String),
+    /// A line of an input file (a sign-fixes file) that cannot be used: where and why.
+    #[error("{path}:{line}: {message}")]
+    Parse {
+        /// The file.
+        path: String,
+        /// Line number (from 1).
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
     /// Writing an output file failed.
     #[error("{path}: {source}")]
     Io {
@@ -385,16 +399,24 @@ impl Solution {
                 self.signs.len()
             )));
         }
-        let mut config = self.config.clone();
         // One forced sign per frame, so a run whose sign changes inside is flipped frame by frame.
-        for t in first..=last {
-            config.forced_signs.push(ForcedSign {
-                limb,
-                first_frame: t,
-                last_frame: t,
-                sign: -self.signs[t][limb],
-            });
-        }
+        self.with_forced_signs(
+            (first..=last)
+                .map(|t| ForcedSign {
+                    limb,
+                    first_frame: t,
+                    last_frame: t,
+                    sign: -self.signs[t][limb],
+                })
+                .collect(),
+        )
+    }
+
+    /// Solves again with `forced` added to the signs already forced (later ones win where they
+    /// cover the same limb-frame), as a sign-fixes file asks ([`signfix`]).
+    pub fn with_forced_signs(&self, forced: Vec<ForcedSign>) -> Result<Solution, SolveError> {
+        let mut config = self.config.clone();
+        config.forced_signs.extend(forced);
         solve_inputs(self.inputs.clone(), config)
     }
 

@@ -4,7 +4,7 @@
 
 mod common;
 
-use monocap_solve::{ForcedSign, Smoothing, solve};
+use monocap_solve::{ForcedSign, Smoothing, signfix, solve};
 use rand::SeedableRng;
 use rand_distr::Distribution;
 
@@ -280,6 +280,53 @@ fn flip_changes_the_run_and_flipping_back_restores_it() {
     for t in a..=b {
         assert_eq!(back.signs[t][limb], sol.signs[t][limb], "frame {t}");
     }
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn a_listed_runs_flip_lines_flip_it_as_solution_flip_does() {
+    // The three-quarter walk lists doubtful sign runs; the lines a person pastes into a
+    // sign-fixes file (`monocap capture --signs`) must do what a flip does.
+    let Some((_, sols)) = solve_seeds("occlusion", &[1]) else {
+        return;
+    };
+    let sol = &sols[0];
+    let run = sol
+        .low_confidence_runs
+        .iter()
+        .find(|r| r.reason == monocap_solve::RunReason::Sign && r.last_frame > r.first_frame)
+        .expect("a sign run of more than one frame");
+    let lines = signfix::flip_lines(sol, run.limb, run.first_frame, run.last_frame);
+    assert!(!lines.is_empty());
+    let file = format!("{}\n{}\n", signfix::SIGNS_HEADER, lines.join("\n"));
+    let fixes = signfix::parse_sign_fixes(&file, "signs.csv").expect("parse");
+    assert!(fixes.iter().all(|f| f.limb == run.name), "{lines:?}");
+    let forced = signfix::forced_signs(&fixes, sol, "signs.csv").expect("resolve");
+    let fixed = sol.with_forced_signs(forced).expect("solve");
+    let flipped = sol
+        .flip(run.limb, run.first_frame, run.last_frame)
+        .expect("flip");
+    for t in run.first_frame..=run.last_frame {
+        assert_eq!(
+            fixed.signs[t][run.limb], -sol.signs[t][run.limb],
+            "frame {t}"
+        );
+    }
+    assert_eq!(fixed.signs, flipped.signs);
+    // A limb the take does not have is named, with the ones it has.
+    let bad = signfix::parse_sign_fixes("l_hand-r_hand,1,2,away", "s.csv").unwrap();
+    let e = signfix::forced_signs(&bad, sol, "s.csv")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("s.csv:1:") && e.contains("r_elbow-r_hand"),
+        "{e}"
+    );
+    let late = signfix::parse_sign_fixes("r_elbow-r_hand,1,999,away", "s.csv").unwrap();
+    let e = signfix::forced_signs(&late, sol, "s.csv")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("last frame"), "{e}");
 }
 
 #[test]
@@ -714,5 +761,8 @@ fn the_walking_shoulders_lean_where_the_actor_faces() {
     }
     let bias_mm = 1000.0 * sum / n;
     eprintln!("shoulders' depth offset from the hips: {bias_mm:+.1} mm against the truth");
-    assert!(bias_mm.abs() < 35.0, "shoulders {bias_mm:+.1} mm off in depth");
+    assert!(
+        bias_mm.abs() < 35.0,
+        "shoulders {bias_mm:+.1} mm off in depth"
+    );
 }
