@@ -4,8 +4,9 @@ use crate::report::{Report, StageTime};
 use crate::take::TakeDir;
 use crate::{CaptureConfig, CaptureError, GlbKeys, input, internal};
 use monocap_core::MarkerSet;
+use monocap_solve::signfix::{self, SignFix};
 use monocap_solve::size::SizeCueOutcome;
-use monocap_solve::{KeyMethod, KeyedMotion, Smoothing, Solution, SolveConfig};
+use monocap_solve::{KeyMethod, KeyedMotion, RunReason, Smoothing, Solution, SolveConfig};
 use monocap_track::Tracks;
 use serde_json::json;
 use std::time::Instant;
@@ -25,6 +26,7 @@ pub fn solve_and_export(
     tracks: &Tracks,
     limb_lengths_px: &[f64],
     image_size: (u32, u32),
+    (sign_fixes, signs_source): (&[SignFix], &str),
     report: &mut Report,
 ) -> Result<(), CaptureError> {
     let t = Instant::now();
@@ -44,8 +46,19 @@ pub fn solve_and_export(
         size_cue: config.size_cue,
         ..SolveConfig::default()
     };
-    let solution = monocap_solve::solve(tracks, &config.markers, limb_lengths_px, &solve_cfg)
+    let mut solution = monocap_solve::solve(tracks, &config.markers, limb_lengths_px, &solve_cfg)
         .map_err(input)?;
+    if !sign_fixes.is_empty() {
+        // The limbs are named by the first solve (the links between the marker set's trees
+        // depend on the init pose); the fixes then force their signs and the take is solved
+        // again, the neighbouring frames and coupled limbs adapting as to a flip.
+        let forced = signfix::forced_signs(sign_fixes, &solution, signs_source).map_err(input)?;
+        solution = solution.with_forced_signs(forced).map_err(input)?;
+    }
+    if let Some(given) = &config.signs {
+        // Used without an error: the take keeps it for later re-runs.
+        take.keep_sign_fixes(given)?;
+    }
     report.stage_times.push(StageTime::new("solve", t));
     report
         .stages
@@ -216,10 +229,19 @@ fn trc_of(solution: &Solution, set: &MarkerSet, tracks: &Tracks) -> monocap_trc:
 fn solve_section(s: &Solution) -> serde_json::Value {
     json!({
         "limbs": s.limbs.iter().map(|l| json!({"limb": l.name, "length_m": l.length_m})).collect::<Vec<_>>(),
-        "low_confidence_runs": s.low_confidence_runs.iter().map(|r| json!({
-            "limb": r.limb, "name": r.name, "first_frame": r.first_frame, "last_frame": r.last_frame,
-            "reason": format!("{:?}", r.reason).to_lowercase(), "min_confidence": r.min_confidence,
-        })).collect::<Vec<_>>(),
+        "low_confidence_runs": s.low_confidence_runs.iter().map(|r| {
+            let mut run = json!({
+                "limb": r.limb, "name": r.name, "first_frame": r.first_frame,
+                "last_frame": r.last_frame, "reason": format!("{:?}", r.reason).to_lowercase(),
+                "min_confidence": r.min_confidence,
+            });
+            if r.reason == RunReason::Sign {
+                // What a person pastes into a sign-fixes file (--signs) to flip the run.
+                run["flip"] = json!(signfix::flip_lines(s, r.limb, r.first_frame, r.last_frame));
+            }
+            run
+        }).collect::<Vec<_>>(),
+        "sign_fixes": s.config.forced_signs.len(),
         "root_depth_m": {
             "min": s.root_depth_m.iter().copied().fold(f64::INFINITY, f64::min),
             "max": s.root_depth_m.iter().copied().fold(f64::NEG_INFINITY, f64::max),

@@ -46,6 +46,9 @@ pub struct CaptureConfig {
     pub character: Option<PathBuf>,
     /// A corrections file (marker, frame, x, y) pinning markers; copied into the take.
     pub corrections: Option<PathBuf>,
+    /// A sign-fixes file (limb, first frame, last frame, toward/away) forcing depth signs, e.g.
+    /// a low-confidence run's `flip` lines from report.json; copied into the take as signs.csv.
+    pub signs: Option<PathBuf>,
     /// Zero-phase low-pass cut-off in Hz for the tracks before solving; `None` = the solver's
     /// default (measured best), unless `smooth_off`.
     pub smooth_hz: Option<f64>,
@@ -114,6 +117,7 @@ impl CaptureConfig {
             end_s: None,
             character: None,
             corrections: None,
+            signs: None,
             smooth_hz: None,
             smooth_off: false,
             floor_contact: true,
@@ -196,7 +200,19 @@ pub fn capture(
     progress: &mut dyn Progress,
 ) -> Result<Report, CaptureError> {
     let t_all = Instant::now();
-    let take = take::TakeDir::prepare(&config.out, config.force, config.corrections.is_some())?;
+    let take = take::TakeDir::prepare(
+        &config.out,
+        config.force,
+        config.corrections.is_some() || config.signs.is_some(),
+    )?;
+    // Sign fixes are read before the long stages, so a bad line stops the run at once.
+    let sign_fixes = take.sign_fixes(config.signs.as_deref())?;
+    let signs_source = config
+        .signs
+        .clone()
+        .unwrap_or_else(|| take.path("signs.csv"))
+        .display()
+        .to_string();
     let mut times: Vec<StageTime> = Vec::new();
 
     // Decode: open and find the window.
@@ -211,6 +227,19 @@ pub fn capture(
         )));
     }
     let window = take::window(&config.video, &info, config.start_s, config.end_s)?;
+    let marker_names: Vec<String> = config
+        .markers
+        .markers
+        .iter()
+        .map(|m| m.name.clone())
+        .collect();
+    monocap_solve::signfix::check(
+        &sign_fixes,
+        &marker_names,
+        window.len().map(|n| n as usize),
+        &signs_source,
+    )
+    .map_err(input)?;
     if window.first > 0 {
         source.seek(window.first).map_err(input)?;
     }
@@ -367,6 +396,7 @@ pub fn capture(
                 &tracks,
                 &calibration.limb_lengths_px,
                 (info.width, info.height),
+                (&sign_fixes, &signs_source),
                 &mut report,
             )
         };

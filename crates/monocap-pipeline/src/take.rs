@@ -101,12 +101,12 @@ pub const TAKE_FILES: [&str; 4] = ["manifest.json", "report.json", "tracks.csv",
 
 impl TakeDir {
     /// Creates the folder, refusing to overwrite an existing take unless `force` or a
-    /// correction re-run (`correcting`) is asked for.
+    /// re-run with corrections or sign fixes (`correcting`) is asked for.
     pub fn prepare(dir: &Path, force: bool, correcting: bool) -> Result<TakeDir, CaptureError> {
         let existing = TAKE_FILES.iter().any(|f| dir.join(f).exists());
         if existing && !force && !correcting {
             return Err(input(format!(
-                "{} already holds a take; pass --force to overwrite it (its corrections.csv is kept), or --corrections FILE to re-run with corrections",
+                "{} already holds a take; pass --force to overwrite it (its corrections.csv and signs.csv are kept), or --corrections FILE or --signs FILE to re-run with them",
                 dir.display()
             )));
         }
@@ -142,19 +142,58 @@ impl TakeDir {
     /// The corrections to apply: a given file is read and kept in the take as corrections.csv;
     /// without one, the take's own corrections.csv (from an earlier run) is used.
     pub fn corrections(&self, given: Option<&Path>) -> Result<Vec<Correction>, CaptureError> {
-        let kept = self.path("corrections.csv");
+        match self.kept_file(given, "corrections.csv", true, |p| {
+            monocap_track::read_corrections(p).map_err(input)
+        })? {
+            Some(c) => Ok(c),
+            None => Ok(Vec::new()),
+        }
+    }
+
+    /// The sign fixes to apply: a given file, else the take's signs.csv from an earlier run.
+    /// A given file is kept only once the solve has used it ([`TakeDir::keep_sign_fixes`]):
+    /// a limb it names may turn out not to exist.
+    pub fn sign_fixes(
+        &self,
+        given: Option<&Path>,
+    ) -> Result<Vec<monocap_solve::signfix::SignFix>, CaptureError> {
+        match self.kept_file(given, "signs.csv", false, |p| {
+            monocap_solve::signfix::read_sign_fixes(p).map_err(input)
+        })? {
+            Some(f) => Ok(f),
+            None => Ok(Vec::new()),
+        }
+    }
+
+    /// Keeps a copy of the sign-fixes file `given` as the take's signs.csv.
+    pub fn keep_sign_fixes(&self, given: &Path) -> Result<(), CaptureError> {
+        self.kept_file(Some(given), "signs.csv", true, |_| Ok(()))
+            .map(|_| ())
+    }
+
+    /// A user's file the take keeps a copy of as `name`: `given` is read (and, with `copy`,
+    /// copied in once it parses), else the kept copy from an earlier run is read; `None` when
+    /// neither exists.
+    fn kept_file<T>(
+        &self,
+        given: Option<&Path>,
+        name: &str,
+        copy: bool,
+        read: impl Fn(&Path) -> Result<T, CaptureError>,
+    ) -> Result<Option<T>, CaptureError> {
+        let kept = self.path(name);
         match given {
             Some(p) => {
-                let c = monocap_track::read_corrections(p).map_err(input)?;
-                if p.canonicalize().ok() != kept.canonicalize().ok() {
+                let value = read(p)?;
+                if copy && p.canonicalize().ok() != kept.canonicalize().ok() {
                     let text =
                         std::fs::read(p).map_err(|e| input(format!("{}: {e}", p.display())))?;
-                    self.write("corrections.csv", &text)?;
+                    self.write(name, &text)?;
                 }
-                Ok(c)
+                Ok(Some(value))
             }
-            None if kept.exists() => monocap_track::read_corrections(&kept).map_err(input),
-            None => Ok(Vec::new()),
+            None if kept.exists() => read(&kept).map(Some),
+            None => Ok(None),
         }
     }
 
@@ -203,6 +242,7 @@ impl TakeDir {
                 "end_s": c.end_s,
                 "character": c.character,
                 "corrections": c.corrections,
+                "signs": c.signs,
                 "smooth_hz": c.smooth_hz,
                 "smooth_off": c.smooth_off,
                 "floor_contact": c.floor_contact,

@@ -42,6 +42,11 @@ pub struct CaptureArgs {
     /// A corrections file (`marker,frame,x,y` lines); the take keeps a copy.
     #[arg(long)]
     pub corrections: Option<PathBuf>,
+    /// A sign-fixes file (`limb,first_frame,last_frame,toward|away` lines) forcing which way
+    /// limbs point in depth: paste a low-confidence run's `flip` lines from report.json to
+    /// flip it; the take keeps a copy (signs.csv) for later re-runs.
+    #[arg(long)]
+    pub signs: Option<PathBuf>,
     /// Smooth the tracks before solving with a zero-phase Butterworth at this cut-off in Hz,
     /// or `off` (the default, measured best: smoothing blurs the in-plane angles).
     #[arg(long, value_name = "HZ|off")]
@@ -71,7 +76,7 @@ pub struct CaptureArgs {
     /// CUBICSPLINE) keeps about half as many keys, but Blender's importer ignores its tangents.
     #[arg(long, value_enum, default_value_t = GlbKeysArg::Linear)]
     pub glb_keys: GlbKeysArg,
-    /// Overwrite an existing take folder (its corrections.csv is kept).
+    /// Overwrite an existing take folder (its corrections.csv and signs.csv are kept).
     #[arg(long)]
     pub force: bool,
     /// Progress and summary format.
@@ -222,6 +227,17 @@ pub fn summary_line(r: &Report, out: &std::path::Path) -> String {
     )
 }
 
+/// What to do about the depth-sign runs the solve was unsure of, if there are any.
+pub fn sign_runs_line(r: &Report) -> Option<String> {
+    let runs = r.stages.get("solve")?["low_confidence_runs"].as_array()?;
+    let n = runs.iter().filter(|run| run["reason"] == "sign").count();
+    (n > 0).then(|| {
+        format!(
+            "{n} depth-sign run(s) to check (report.json, stages.solve.low_confidence_runs): to flip one, put its \"flip\" lines in a file and re-run with --signs FILE"
+        )
+    })
+}
+
 /// Builds the pipeline configuration from the command line.
 pub fn config(a: &CaptureArgs) -> Result<CaptureConfig, Failure> {
     if !(a.height > 0.5 && a.height < 3.0) {
@@ -237,6 +253,7 @@ pub fn config(a: &CaptureArgs) -> Result<CaptureConfig, Failure> {
     c.end_s = a.end;
     c.character = a.character.clone();
     c.corrections = a.corrections.clone();
+    c.signs = a.signs.clone();
     c.smooth_hz = parse_smooth(a.smooth.as_deref())?;
     c.smooth_off = a.smooth.as_deref() == Some("off");
     c.floor_contact = !a.no_floor;
@@ -264,7 +281,12 @@ pub fn run(a: CaptureArgs, quiet: bool) -> Result<(), Failure> {
                     "{}",
                     serde_json::json!({"event": "done", "frames": report.frames, "fps": report.frames_per_second(), "out": a.out})
                 ),
-                LogFormat::Text if !quiet => println!("{}", summary_line(&report, &a.out)),
+                LogFormat::Text if !quiet => {
+                    println!("{}", summary_line(&report, &a.out));
+                    if let Some(line) = sign_runs_line(&report) {
+                        println!("{line}");
+                    }
+                }
                 LogFormat::Text => {}
             }
             Ok(())

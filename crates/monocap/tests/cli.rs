@@ -380,3 +380,98 @@ fn track_lists_where_it_needs_help() {
     // Tracking only: no solve, no exports.
     assert!(take.join("tracks.csv").is_file() && !take.join("take.bvh").exists());
 }
+
+#[test]
+fn a_signs_file_flips_a_limb_and_the_take_keeps_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let r = tmp.path().join("r");
+    render(&r, 1.5, &[]);
+    let video = r.join("video.y4m");
+    let take = tmp.path().join("take");
+    let capture = |extra: &[&str]| {
+        let mut args = vec![
+            "capture",
+            video.to_str().unwrap(),
+            "--out",
+            take.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        monocap(&args)
+    };
+    let o = capture(&[]);
+    assert!(matches!(o.status.code(), Some(0) | Some(3)), "{}", text(&o));
+    // The right forearm's depth angle per frame, from angles.csv.
+    let forearm = |take: &Path| -> Vec<f64> {
+        std::fs::read_to_string(take.join("angles.csv"))
+            .unwrap()
+            .lines()
+            .filter(|l| l.contains(",r_elbow,r_hand,"))
+            .map(|l| l.rsplit(',').next().unwrap().parse().unwrap())
+            .collect()
+    };
+    let before = forearm(&take);
+    // Frames 30-40 turned to whichever way the solve did not choose at frame 35.
+    let way = if before[35] > 0.0 { "away" } else { "toward" };
+    let fixes = tmp.path().join("fix.csv");
+    let file = format!("limb,first_frame,last_frame,sign\nr_elbow-r_hand,30,40,{way}\n");
+    std::fs::write(&fixes, &file).unwrap();
+    // A re-run with sign fixes needs no --force.
+    let o = capture(&["--signs", fixes.to_str().unwrap()]);
+    assert!(matches!(o.status.code(), Some(0) | Some(3)), "{}", text(&o));
+    let after = forearm(&take);
+    assert!(
+        before[35].signum() != after[35].signum(),
+        "frame 35: {} → {}",
+        before[35],
+        after[35]
+    );
+    // The joint refinement couples the whole take, but a frame far from the fix barely moves.
+    assert!(
+        (before[5] - after[5]).abs() < 0.5,
+        "frame 5: {} → {}",
+        before[5],
+        after[5]
+    );
+    assert_eq!(
+        std::fs::read_to_string(take.join("signs.csv")).unwrap(),
+        file
+    );
+    let report = json_file(&take.join("report.json"));
+    assert_eq!(report["stages"]["solve"]["sign_fixes"], 1, "{report}");
+    assert_eq!(
+        json_file(&take.join("manifest.json"))["parameters"]["signs"],
+        fixes.to_str().unwrap()
+    );
+    // --force alone keeps the take's signs.csv in force.
+    let o = capture(&["--force"]);
+    assert!(matches!(o.status.code(), Some(0) | Some(3)), "{}", text(&o));
+    assert_eq!(forearm(&take)[35], after[35]);
+    // Bad files are refused with the place, and the take keeps what it had.
+    for (bad, needle) in [
+        ("r_elbow-r_hand,30,40,up\n", ":1: sign \"up\""),
+        (
+            "r_elbow+r_hand,30,40,away\n",
+            "not two of this take's markers",
+        ),
+        (
+            "r_elbow-r_hand,30,4000,away\n",
+            "past the take's last frame 62",
+        ),
+        ("l_hand-r_hand,30,40,away\n", "no limb \"l_hand-r_hand\""),
+    ] {
+        let path = tmp.path().join("bad.csv");
+        std::fs::write(&path, bad).unwrap();
+        let o = capture(&["--signs", path.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {}", text(&o));
+        assert!(
+            text(&o).contains(path.to_str().unwrap()) && text(&o).contains(needle),
+            "{bad}: {}",
+            text(&o)
+        );
+        assert_eq!(
+            std::fs::read_to_string(take.join("signs.csv")).unwrap(),
+            file
+        );
+        assert_eq!(forearm(&take)[35], after[35]);
+    }
+}

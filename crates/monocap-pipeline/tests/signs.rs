@@ -1,0 +1,124 @@
+//! The depth-sign runs a take lists come with the lines that flip them: pasted into a
+//! sign-fixes file and re-run, each listed run takes the other sign, and the take keeps the
+//! file (the three-quarter `occlusion` walk, whose far arm the solve is unsure of).
+
+use monocap_pipeline::{CaptureConfig, CaptureError, NoProgress, Report, capture};
+use monocap_synth::Renderer;
+use monocap_synth::output::{OutputOptions, write_render};
+
+fn run(cfg: &CaptureConfig) -> Report {
+    match capture(cfg, &mut NoProgress) {
+        Ok(r) => r,
+        Err(CaptureError::NeedsCorrection { report, .. }) => *report,
+        Err(e) => panic!("{e}"),
+    }
+}
+
+/// The depth angle (degrees, + toward the camera) per frame of the limb ending at `child`, from
+/// angles.csv.
+fn depth_angles(take: &std::path::Path, child: &str) -> Vec<f64> {
+    std::fs::read_to_string(take.join("angles.csv"))
+        .unwrap()
+        .lines()
+        .filter(|l| l.split(',').nth(3) == Some(child))
+        .map(|l| l.rsplit(',').next().unwrap().parse::<f64>().unwrap())
+        .collect()
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn the_listed_sign_runs_flip_with_their_own_lines() {
+    let Some(bvh) = monocap_testkit::shared_data("bvh") else {
+        return;
+    };
+    let scene = monocap_synth::scenes::scene("occlusion", "full12", &bvh).unwrap();
+    let r = Renderer::new(&scene.motion, scene.config).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let render = tmp.path().join("render");
+    let opts = OutputOptions {
+        png: false,
+        y4m: true,
+        encoded: Vec::new(),
+    };
+    write_render(&r, &render, &opts, &mut |_, _| {}).unwrap();
+    let take = tmp.path().join("take");
+    let mut cfg = CaptureConfig::new(render.join("video.y4m"), take.clone());
+    let first = run(&cfg);
+    let runs = first.stages["solve"]["low_confidence_runs"]
+        .as_array()
+        .unwrap()
+        .clone();
+    let sign_runs: Vec<&serde_json::Value> =
+        runs.iter().filter(|r| r["reason"] == "sign").collect();
+    assert!(!sign_runs.is_empty(), "no sign run listed: {runs:?}");
+    // Every sign run carries its flip lines, for its own limb and frames; no other run does.
+    for run in &runs {
+        let lines = run["flip"].as_array();
+        if run["reason"] != "sign" {
+            assert!(lines.is_none(), "{run}");
+            continue;
+        }
+        let lines = lines.unwrap();
+        assert!(!lines.is_empty(), "{run}");
+        let text = lines
+            .iter()
+            .map(|l| l.as_str().unwrap().to_string())
+            .collect::<Vec<_>>()
+            .join("\n");
+        let fixes = monocap_solve::signfix::parse_sign_fixes(&text, "flip").unwrap();
+        let (a, b) = (
+            run["first_frame"].as_u64().unwrap() as usize,
+            run["last_frame"].as_u64().unwrap() as usize,
+        );
+        assert_eq!(fixes.first().unwrap().first_frame, a, "{run}");
+        assert_eq!(fixes.last().unwrap().last_frame, b, "{run}");
+        assert!(fixes.iter().all(|f| f.limb == run["name"]), "{run}");
+    }
+    // The longest sign run of a forearm, flipped by pasting its lines.
+    let chosen = sign_runs
+        .iter()
+        .filter(|r| r["name"].as_str().unwrap().ends_with("_hand"))
+        .max_by_key(|r| r["last_frame"].as_u64().unwrap() - r["first_frame"].as_u64().unwrap())
+        .expect("a forearm sign run");
+    let child = chosen["name"]
+        .as_str()
+        .unwrap()
+        .split('-')
+        .nth(1)
+        .unwrap()
+        .to_string();
+    let before = depth_angles(&take, &child);
+    let lines: Vec<String> = chosen["flip"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| l.as_str().unwrap().to_string())
+        .collect();
+    let file = tmp.path().join("flip.csv");
+    std::fs::write(&file, lines.join("\n")).unwrap();
+    cfg.signs = Some(file);
+    let second = run(&cfg);
+    assert_eq!(second.stages["solve"]["sign_fixes"], lines.len());
+    let after = depth_angles(&take, &child);
+    let (a, b) = (
+        chosen["first_frame"].as_u64().unwrap() as usize,
+        chosen["last_frame"].as_u64().unwrap() as usize,
+    );
+    // The run's frames out of the image plane swing to the other side. (Under perspective the
+    // two solutions of an off-centre limb are not mirror images in the depth angle: both can
+    // lean the same way, so the test is a swing of more than 10° toward the other side.)
+    let mut swung = 0;
+    let mut out_of_plane = 0;
+    for t in a..=b {
+        if before[t].abs() > 10.0 {
+            out_of_plane += 1;
+            swung += usize::from((after[t] - before[t]) * before[t].signum() < -10.0);
+        }
+    }
+    assert!(out_of_plane > 0, "the run never leaves the image plane");
+    assert_eq!(
+        swung, out_of_plane,
+        "{child} {a}..={b}: {before:?} → {after:?}"
+    );
+    assert!(take.join("signs.csv").is_file());
+}
