@@ -121,4 +121,16 @@ fn the_listed_sign_runs_flip_with_their_own_lines() {
         "{child} {a}..={b}: {before:?} → {after:?}"
     );
     assert!(take.join("signs.csv").is_file());
+    // A forced sign is no longer in doubt: the flipped run is not listed again.
+    let listed = second.stages["solve"]["low_confidence_runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|r| {
+            r["reason"] == "sign"
+                && r["name"] == chosen["name"]
+                && r["first_frame"].as_u64() <= Some(b as u64)
+                && r["last_frame"].as_u64() >= Some(a as u64)
+        });
+    assert!(!listed, "the flipped run is listed again");
 }
