@@ -227,19 +227,6 @@ pub fn capture(
         )));
     }
     let window = take::window(&config.video, &info, config.start_s, config.end_s)?;
-    let marker_names: Vec<String> = config
-        .markers
-        .markers
-        .iter()
-        .map(|m| m.name.clone())
-        .collect();
-    monocap_solve::signfix::check(
-        &sign_fixes,
-        &marker_names,
-        window.len().map(|n| n as usize),
-        &signs_source,
-    )
-    .map_err(input)?;
     if window.first > 0 {
         source.seek(window.first).map_err(input)?;
     }
@@ -275,6 +262,15 @@ pub fn capture(
         ))
     })?;
     times.push(StageTime::new("label", t));
+    // The limbs the solve will have are known from the init pose: a sign fix naming another, or
+    // frames past the end, stops the run before anything in the take is rewritten.
+    monocap_solve::signfix::check(
+        &sign_fixes,
+        &monocap_solve::limb_names(&config.markers, &calibration.init_positions),
+        window.len().map(|n| n as usize),
+        &signs_source,
+    )
+    .map_err(input)?;
 
     // Corrections: the user's, or the ones the take already keeps.
     let corrections = take.corrections(config.corrections.as_deref())?;

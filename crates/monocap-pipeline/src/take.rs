@@ -222,6 +222,13 @@ impl TakeDir {
             .map_err(input)
     }
 
+    /// The file of `name`'s kind this run used: the one given, else the take's kept copy.
+    fn in_force(&self, given: Option<&Path>, name: &str) -> Option<PathBuf> {
+        given
+            .map(Path::to_path_buf)
+            .or_else(|| Some(self.path(name)).filter(|p| p.exists()))
+    }
+
     /// Writes manifest.json.
     pub fn write_manifest(
         &self,
@@ -241,8 +248,8 @@ impl TakeDir {
                 "start_s": c.start_s,
                 "end_s": c.end_s,
                 "character": c.character,
-                "corrections": c.corrections,
-                "signs": c.signs,
+                "corrections": self.in_force(c.corrections.as_deref(), "corrections.csv"),
+                "signs": self.in_force(c.signs.as_deref(), "signs.csv"),
                 "smooth_hz": c.smooth_hz,
                 "smooth_off": c.smooth_off,
                 "floor_contact": c.floor_contact,

@@ -95,7 +95,8 @@ fn the_listed_sign_runs_flip_with_their_own_lines() {
         .map(|l| l.as_str().unwrap().to_string())
         .collect();
     let file = tmp.path().join("flip.csv");
-    std::fs::write(&file, lines.join("\n")).unwrap();
+    let text = lines.join("\n");
+    std::fs::write(&file, &text).unwrap();
     cfg.signs = Some(file);
     let second = run(&cfg);
     assert_eq!(second.stages["solve"]["sign_fixes"], lines.len());
@@ -120,7 +121,10 @@ fn the_listed_sign_runs_flip_with_their_own_lines() {
         swung, out_of_plane,
         "{child} {a}..={b}: {before:?} → {after:?}"
     );
-    assert!(take.join("signs.csv").is_file());
+    assert_eq!(
+        std::fs::read_to_string(take.join("signs.csv")).unwrap(),
+        text
+    );
     // A forced sign is no longer in doubt: the flipped run is not listed again.
     let listed = second.stages["solve"]["low_confidence_runs"]
         .as_array()

@@ -187,7 +187,8 @@ pub struct SolveConfig {
     pub image_size: (u32, u32),
     /// The frame of the init T-pose (where the limb lengths were measured).
     pub init_frame: usize,
-    /// Signs fixed by a person (see [`Solution::flip`]).
+    /// Signs fixed by a person (see [`Solution::flip`] and [`signfix`]); later entries win
+    /// where two cover the same limb-frame.
     pub forced_signs: Vec<ForcedSign>,
     /// Cut-off (Hz) of the low-pass on each limb's squared depth fraction before the square
     /// root (removes the noise bias near the image plane), blended to
@@ -195,7 +196,7 @@ pub struct SolveConfig {
     pub depth_cutoff_hz: Option<f64>,
     /// Ground contact: a foot standing still as the lowest foot is on the floor, one plane for
     /// the whole take ([`floor`]); where the feet show steps, each upper arm swings against
-    /// its own thigh, and the spine leans forward in the direction of travel. Off for takes
+    /// its own thigh, and the spine leans forward, toward where the hip line faces. Off for takes
     /// without a floor under the feet (sitting on a stool, a trampoline, the feet out of shot).
     /// Perspective only: ignored when `fov_deg` is `None`.
     pub floor_contact: bool,
@@ -352,10 +353,7 @@ fn solve_inputs(inputs: solve::Inputs, config: SolveConfig) -> Result<Solution, 
         .map(|(l, len)| SolvedLimb {
             parent: l.parent,
             child: l.child,
-            name: format!(
-                "{}-{}",
-                inputs.set.markers[l.parent].name, inputs.set.markers[l.child].name
-            ),
+            name: limb_name(&inputs.set, l.parent, l.child),
             length_m: *len,
             set_limb: l.set_limb,
         })
@@ -376,6 +374,32 @@ fn solve_inputs(inputs: solve::Inputs, config: SolveConfig) -> Result<Solution, 
         config,
         inputs,
     })
+}
+
+/// The names (`parent-child`) of the limbs a solve of a take with these init positions (px,
+/// per marker of `set`) will have, in [`Solution::limbs`] order: the set's limbs, then the
+/// links the solver adds between its trees (which depend on the init pose). Lets a sign-fixes
+/// file be checked before the long stages run.
+/// With fewer positions than markers only the set's own limbs are named.
+pub fn limb_names(set: &MarkerSet, init_positions: &[[f64; 2]]) -> Vec<String> {
+    if init_positions.len() < set.markers.len() {
+        return set
+            .limbs
+            .iter()
+            .map(|l| limb_name(set, l.parent, l.child))
+            .collect();
+    }
+    let lengths = vec![1.0; set.limbs.len()];
+    solve::solver_limbs(set, init_positions, &lengths)
+        .0
+        .iter()
+        .map(|l| limb_name(set, l.parent, l.child))
+        .collect()
+}
+
+/// A limb's name: its parent's and child's marker names joined by `-`.
+pub(crate) fn limb_name(set: &MarkerSet, parent: usize, child: usize) -> String {
+    format!("{}-{}", set.markers[parent].name, set.markers[child].name)
 }
 
 /// Flips the depth sign of `limb` over `frames` and re-solves (see [`Solution::flip`]).

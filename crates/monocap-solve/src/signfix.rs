@@ -1,9 +1,12 @@
-//! A person's decisions on depth signs, as a file: `limb,first_frame,last_frame,sign` lines
-//! (`sign` is `toward` or `away`: the limb's child nearer the camera than its parent, or
-//! farther), so that a low-confidence run the solve listed is flipped by one line and a re-run,
-//! without a GUI, the way a corrections file pins markers. The solve lists each sign run with
-//! the line that flips it ([`flip_lines`]); the file names limbs as the solution does
-//! (`parent-child` marker names), so it survives re-tracking and does not depend on indices.
+//! A person's decisions on depth signs, as a file: `limb,first_frame,last_frame,sign` lines,
+//! so that a low-confidence run the solve listed is flipped by one line and a re-run, without a
+//! GUI, the way a corrections file pins markers. `sign` is `toward` or `away`: which of the two
+//! places the child's ray allows at the limb's length from its parent, the nearer to the camera
+//! or the farther ([`Solution::signs`]' +1 / −1; away from the image centre, near the image
+//! plane, both can be nearer than the parent). The solve lists each sign run with the lines that
+//! flip it ([`flip_lines`]); the file names limbs as the solution does (`parent-child` marker
+//! names), so it survives re-tracking and does not depend on indices. Lines pasted from
+//! report.json's `flip` arrays (quoted, with a trailing comma) are read as they are.
 
 use crate::{ForcedSign, Solution, SolveError};
 use std::path::Path;
@@ -20,7 +23,7 @@ pub struct SignFix {
     pub first_frame: usize,
     /// Last frame (inclusive).
     pub last_frame: usize,
-    /// True: the child toward the camera (the nearer solution); false: away.
+    /// True: the nearer of the child's two places (toward the camera); false: the farther.
     pub toward: bool,
     /// Line number in the file (from 1), for errors found when the fix is resolved.
     pub line: usize,
@@ -35,10 +38,21 @@ pub fn sign_word(sign: i8) -> &'static str {
 /// comments and blank lines ignored; later lines win where two cover the same frame.
 pub fn parse_sign_fixes(text: &str, source: &str) -> Result<Vec<SignFix>, SolveError> {
     let mut out = Vec::new();
+    // A spreadsheet may save a byte-order mark before the header.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     for (i, raw) in text.lines().enumerate() {
         let line = i + 1;
         let body = raw.split('#').next().unwrap_or("").trim();
-        if body.is_empty() || (out.is_empty() && body.replace(' ', "") == SIGNS_HEADER) {
+        // As pasted from report.json: `"r_elbow-r_hand,80,99,away",`.
+        let body = body.strip_suffix(',').unwrap_or(body).trim();
+        let body = body
+            .strip_prefix('"')
+            .and_then(|b| b.strip_suffix('"'))
+            .unwrap_or(body)
+            .trim();
+        if body.is_empty()
+            || (out.is_empty() && body.replace(' ', "").eq_ignore_ascii_case(SIGNS_HEADER))
+        {
             continue;
         }
         let err = |message: String| SolveError::Parse {
@@ -69,7 +83,7 @@ pub fn parse_sign_fixes(text: &str, source: &str) -> Result<Vec<SignFix>, SolveE
             "away" | "-1" => false,
             other => {
                 return Err(err(format!(
-                    "sign {other:?}: expected toward (the child nearer the camera) or away"
+                    "sign {other:?}: expected toward (the child's nearer place) or away"
                 )));
             }
         };
@@ -98,11 +112,12 @@ pub fn read_sign_fixes(path: &Path) -> Result<Vec<SignFix>, SolveError> {
     parse_sign_fixes(&text, &path.display().to_string())
 }
 
-/// Checks what can be checked before a solve: every limb names two of `markers` joined by
-/// `-`, and no fix reaches past `frames` (when the take's length is known).
+/// Checks the fixes before the long stages run: every limb is one of `limbs` (the take's,
+/// from [`crate::limb_names`] on the init pose), and no fix reaches past `frames` (when the
+/// take's length is known).
 pub fn check(
     fixes: &[SignFix],
-    markers: &[String],
+    limbs: &[String],
     frames: Option<usize>,
     source: &str,
 ) -> Result<(), SolveError> {
@@ -112,22 +127,22 @@ pub fn check(
             line: f.line,
             message,
         };
-        let pair = f.limb.match_indices('-').any(|(i, _)| {
-            let (a, b) = (&f.limb[..i], &f.limb[i + 1..]);
-            markers.iter().any(|m| m == a) && markers.iter().any(|m| m == b)
-        });
-        if !pair {
-            return Err(err(format!(
-                "{:?} is not two of this take's markers joined by '-' (e.g. r_elbow-r_hand; markers: {})",
-                f.limb,
-                markers.join(", ")
-            )));
+        if !limbs.contains(&f.limb) {
+            return Err(err(unknown_limb(f, limbs.iter().map(String::as_str))));
         }
         if let Some(n) = frames.filter(|&n| f.last_frame >= n) {
             return Err(err(past_the_end(f, n)));
         }
     }
     Ok(())
+}
+
+fn unknown_limb<'a>(f: &SignFix, limbs: impl Iterator<Item = &'a str>) -> String {
+    format!(
+        "no limb {:?} in this take (its limbs: {})",
+        f.limb,
+        limbs.collect::<Vec<_>>().join(", ")
+    )
 }
 
 fn past_the_end(f: &SignFix, frames: usize) -> String {
@@ -160,11 +175,9 @@ pub fn forced_signs(
                 .iter()
                 .position(|l| l.name == f.limb)
                 .ok_or_else(|| {
-                    let names: Vec<&str> = solution.limbs.iter().map(|l| l.name.as_str()).collect();
-                    err(format!(
-                        "no limb {:?} in this take (its limbs: {})",
-                        f.limb,
-                        names.join(", ")
+                    err(unknown_limb(
+                        f,
+                        solution.limbs.iter().map(|l| l.name.as_str()),
                     ))
                 })?;
             if f.last_frame >= frames {
@@ -183,7 +196,10 @@ pub fn forced_signs(
 /// The lines of a sign-fixes file that flip `limb` over `first..=last` of `solution`: one per
 /// stretch of constant sign, each giving the opposite of what the solve chose.
 pub fn flip_lines(solution: &Solution, limb: usize, first: usize, last: usize) -> Vec<String> {
-    let (Some(l), true) = (solution.limbs.get(limb), first <= last) else {
+    let (Some(l), true) = (
+        solution.limbs.get(limb),
+        first <= last && first < solution.signs.len(),
+    ) else {
         return Vec::new();
     };
     let last = last.min(solution.signs.len().saturating_sub(1));
@@ -239,6 +255,29 @@ mod tests {
         assert!(e("a-b,5,2,away\n").contains("before first_frame"));
         assert!(e("a-b,1,2,up\n").contains("toward"));
         assert!(e(",1,2,away\n").contains("limb is empty"));
+        // Pasted from report.json, after a spreadsheet's byte-order mark and a capital header.
+        let pasted =
+            "\u{feff}Limb,First_Frame,Last_Frame,Sign\n  \"a-b,1,2,away\",\n\"a-b,3,4,toward\"\n";
+        let f = parse_sign_fixes(pasted, "p.csv").unwrap();
+        assert_eq!(f.len(), 2);
+        assert_eq!(
+            (f[0].first_frame, f[0].toward, f[1].toward),
+            (1, false, true)
+        );
+    }
+
+    #[test]
+    fn the_early_check_names_the_takes_limbs() {
+        let limbs = ["a-b".to_string(), "b-c".to_string()];
+        let f = parse_sign_fixes("a-c,1,2,away\n", "s.csv").unwrap();
+        let e = check(&f, &limbs, None, "s.csv").unwrap_err().to_string();
+        assert!(e.starts_with("s.csv:1:") && e.contains("a-b, b-c"), "{e}");
+        let f = parse_sign_fixes("b-c,1,20,away\n", "s.csv").unwrap();
+        assert!(check(&f, &limbs, None, "s.csv").is_ok());
+        let e = check(&f, &limbs, Some(20), "s.csv")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("last frame 19"), "{e}");
     }
 
     #[test]

@@ -154,21 +154,7 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         })
         .collect();
 
-    // Solver limbs: the set's, then links joining its trees.
-    let mut limbs: Vec<SolverLimb> = set
-        .limbs
-        .iter()
-        .zip(lengths)
-        .enumerate()
-        .map(|(i, (l, len))| SolverLimb {
-            parent: l.parent,
-            child: l.child,
-            length_px: *len,
-            role: body::role(&set.markers[l.parent].name, &set.markers[l.child].name),
-            set_limb: Some(i),
-        })
-        .collect();
-    let root = link_trees(set, &pts[init], &mut limbs);
+    let (limbs, root) = solver_limbs(set, &pts[init], lengths);
     let order = bfs_order(root, &limbs, nm);
 
     // Pixels → metres at the init frame, from the limbs of known proportion.
@@ -784,6 +770,30 @@ fn depth_bound(
 /// Adds links from the main tree to every other tree's root (nearest marker in the init frame)
 /// and returns the main root: a marker called `hip`-something if one is a root, else the root
 /// of the largest tree.
+/// The solver's limbs, the set's (with their init lengths) then links joining its trees at
+/// the init positions `init`, and the root marker.
+pub(crate) fn solver_limbs(
+    set: &MarkerSet,
+    init: &[[f64; 2]],
+    lengths: &[f64],
+) -> (Vec<SolverLimb>, usize) {
+    let mut limbs: Vec<SolverLimb> = set
+        .limbs
+        .iter()
+        .zip(lengths)
+        .enumerate()
+        .map(|(i, (l, len))| SolverLimb {
+            parent: l.parent,
+            child: l.child,
+            length_px: *len,
+            role: body::role(&set.markers[l.parent].name, &set.markers[l.child].name),
+            set_limb: Some(i),
+        })
+        .collect();
+    let root = link_trees(set, init, &mut limbs);
+    (limbs, root)
+}
+
 fn link_trees(set: &MarkerSet, init: &[[f64; 2]], limbs: &mut Vec<SolverLimb>) -> usize {
     let nm = set.markers.len();
     let mut parent = vec![None; nm];
@@ -1540,10 +1550,7 @@ fn low_confidence_runs(
                         }
                         cur = Some(LowConfidenceRun {
                             limb: i,
-                            name: format!(
-                                "{}-{}",
-                                set.markers[l.parent].name, set.markers[l.child].name
-                            ),
+                            name: crate::limb_name(set, l.parent, l.child),
                             first_frame: t,
                             last_frame: t,
                             reason: reasons[t][i],

@@ -313,6 +313,24 @@ fn a_listed_runs_flip_lines_flip_it_as_solution_flip_does() {
         );
     }
     assert_eq!(fixed.signs, flipped.signs);
+    // Across a change of sign the lines are one per stretch, each turning its own.
+    let (limb, t) = (0..sol.limbs.len())
+        .flat_map(|l| (5..sol.signs.len() - 5).map(move |t| (l, t)))
+        .find(|&(l, t)| sol.signs[t][l] != sol.signs[t + 1][l])
+        .expect("a sign change");
+    let lines = signfix::flip_lines(sol, limb, t - 3, t + 3);
+    let changes = (t - 3..t + 3)
+        .filter(|&f| sol.signs[f][limb] != sol.signs[f + 1][limb])
+        .count();
+    assert!(changes >= 1);
+    assert_eq!(lines.len(), changes + 1, "{lines:?}");
+    let fixes = signfix::parse_sign_fixes(&lines.join("\n"), "x").unwrap();
+    let fixed = sol
+        .with_forced_signs(signfix::forced_signs(&fixes, sol, "x").unwrap())
+        .unwrap();
+    for f in t - 3..=t + 3 {
+        assert_eq!(fixed.signs[f][limb], -sol.signs[f][limb], "frame {f}");
+    }
     // A limb the take does not have is named, with the ones it has.
     let bad = signfix::parse_sign_fixes("l_hand-r_hand,1,2,away", "s.csv").unwrap();
     let e = signfix::forced_signs(&bad, sol, "s.csv")

@@ -42,9 +42,10 @@ pub struct CaptureArgs {
     /// A corrections file (`marker,frame,x,y` lines); the take keeps a copy.
     #[arg(long)]
     pub corrections: Option<PathBuf>,
-    /// A sign-fixes file (`limb,first_frame,last_frame,toward|away` lines) forcing which way
-    /// limbs point in depth: paste a low-confidence run's `flip` lines from report.json to
-    /// flip it; the take keeps a copy (signs.csv) for later re-runs.
+    /// A sign-fixes file (`limb,first_frame,last_frame,toward|away` lines; toward = the nearer
+    /// of the two places the child's ray allows) forcing which way limbs point in depth: add a
+    /// low-confidence run's `flip` lines from report.json to TAKE/signs.csv and pass that to
+    /// flip the run; a file from elsewhere replaces the take's signs.csv.
     #[arg(long)]
     pub signs: Option<PathBuf>,
     /// Smooth the tracks before solving with a zero-phase Butterworth at this cut-off in Hz,
@@ -228,12 +229,14 @@ pub fn summary_line(r: &Report, out: &std::path::Path) -> String {
 }
 
 /// What to do about the depth-sign runs the solve was unsure of, if there are any.
-pub fn sign_runs_line(r: &Report) -> Option<String> {
+pub fn sign_runs_line(r: &Report, out: &std::path::Path) -> Option<String> {
     let runs = r.stages.get("solve")?["low_confidence_runs"].as_array()?;
     let n = runs.iter().filter(|run| run["reason"] == "sign").count();
     (n > 0).then(|| {
         format!(
-            "{n} depth-sign run(s) to check (report.json, stages.solve.low_confidence_runs): to flip one, put its \"flip\" lines in a file and re-run with --signs FILE"
+            "{n} depth-sign run(s) to check (report.json, stages.solve.low_confidence_runs): to flip one, add its \"flip\" lines to {} and re-run with --signs {}",
+            out.join("signs.csv").display(),
+            out.join("signs.csv").display()
         )
     })
 }
@@ -283,7 +286,7 @@ pub fn run(a: CaptureArgs, quiet: bool) -> Result<(), Failure> {
                 ),
                 LogFormat::Text if !quiet => {
                     println!("{}", summary_line(&report, &a.out));
-                    if let Some(line) = sign_runs_line(&report) {
+                    if let Some(line) = sign_runs_line(&report, &a.out) {
                         println!("{line}");
                     }
                 }
@@ -294,6 +297,9 @@ pub fn run(a: CaptureArgs, quiet: bool) -> Result<(), Failure> {
         Err(e) => {
             if let (CaptureError::NeedsCorrection { report, .. }, false) = (&e, quiet) {
                 println!("{}", summary_line(report, &a.out));
+                if let Some(line) = sign_runs_line(report, &a.out) {
+                    println!("{line}");
+                }
             }
             Err(failure(e))
         }

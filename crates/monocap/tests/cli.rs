@@ -442,22 +442,32 @@ fn a_signs_file_flips_a_limb_and_the_take_keeps_it() {
         json_file(&take.join("manifest.json"))["parameters"]["signs"],
         fixes.to_str().unwrap()
     );
-    // --force alone keeps the take's signs.csv in force.
+    // --force alone keeps the take's signs.csv in force, and the manifest says so.
     let o = capture(&["--force"]);
     assert!(matches!(o.status.code(), Some(0) | Some(3)), "{}", text(&o));
     assert_eq!(forearm(&take)[35], after[35]);
-    // Bad files are refused with the place, and the take keeps what it had.
+    assert_eq!(
+        json_file(&take.join("manifest.json"))["parameters"]["signs"],
+        take.join("signs.csv").to_str().unwrap()
+    );
+    // Bad files are refused with the place before anything in the take is rewritten.
+    let tracks = std::fs::read(take.join("tracks.csv")).unwrap();
+    let report = std::fs::read(take.join("report.json")).unwrap();
     for (bad, needle) in [
         ("r_elbow-r_hand,30,40,up\n", ":1: sign \"up\""),
         (
-            "r_elbow+r_hand,30,40,away\n",
-            "not two of this take's markers",
+            "# fine\nr_elbow+r_hand,30,40,away\n",
+            ":2: no limb \"r_elbow+r_hand\"",
         ),
         (
             "r_elbow-r_hand,30,4000,away\n",
             "past the take's last frame 62",
         ),
         ("l_hand-r_hand,30,40,away\n", "no limb \"l_hand-r_hand\""),
+        (
+            "r_hand-r_elbow,30,40,away\n",
+            "its limbs: l_shoulder-l_elbow",
+        ),
     ] {
         let path = tmp.path().join("bad.csv");
         std::fs::write(&path, bad).unwrap();
@@ -473,5 +483,13 @@ fn a_signs_file_flips_a_limb_and_the_take_keeps_it() {
             file
         );
         assert_eq!(forearm(&take)[35], after[35]);
+        assert!(
+            std::fs::read(take.join("tracks.csv")).unwrap() == tracks,
+            "{bad}"
+        );
+        assert!(
+            std::fs::read(take.join("report.json")).unwrap() == report,
+            "{bad}"
+        );
     }
 }
