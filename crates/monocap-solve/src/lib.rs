@@ -64,7 +64,7 @@
 //!    [`Solution::with_forced_signs`]).
 //! 8. Joint refinement ([`refine`], [`SolveConfig::refine`]): every marker's depth along its
 //!    ray, over the whole take (in overlapping windows), by Levenberg–Marquardt on limb
-//!    lengths, smooth 3-D paths, standing feet that stay put and the init frame's root depth,
+//!    lengths, smooth depths, standing feet that stay put and the init frame's root depth,
 //!    each marker held within about 10 cm of step 6 (so the signs stay as decided; the signs,
 //!    confidences and runs reported are step 7's).
 //! 9. Skeleton (CMU joint names, [`rig`]) and local rotations: minimal swing from the rest
@@ -201,7 +201,7 @@ pub struct SolveConfig {
     /// Perspective only: ignored when `fov_deg` is `None`.
     pub floor_contact: bool,
     /// Refine the reconstruction jointly over the take after the signs are decided
-    /// ([`refine`]: limb lengths, smooth 3-D paths, standing feet that stay put). On by
+    /// ([`refine`]: limb lengths, smooth depths, standing feet that stay put). On by
     /// default; off gives the limb-by-limb reconstruction alone. The reported signs,
     /// confidences and runs are those decided before it (a limb within a few degrees of the
     /// image plane may end up just across it).

@@ -1,6 +1,6 @@
 //! Joint refinement of the reconstruction: every marker's depth along its pixel's ray, over
 //! the whole take (in overlapping windows of [`WINDOW_FRAMES`]), by Levenberg–Marquardt on limb
-//! lengths, 3-D smoothness, standing feet that stay put, depth offsets held where the
+//! lengths, smooth depths, standing feet that stay put, depth offsets held where the
 //! limb-by-limb solve put them (the spine's lean, the hip line), each marker's depth near that
 //! solve's, and the init frame's root depth.
 //!
@@ -8,8 +8,8 @@
 //! and the root from the thighs' depth bounds alone: each limb's error lands on everything
 //! below it, and where no thigh crosses the image plane (a crouch, a stride) the root follows a
 //! smooth guess. Solved together, the limbs share their errors, a foot on the floor carries the
-//! depth it had when it landed into the frames it stands through, and every marker's path is
-//! smooth in 3-D, not only each limb's depth fraction in time. The signs stay as decided: each
+//! depth it had when it landed into the frames it stands through, and every marker's depth is
+//! smooth in time, not only each limb's depth fraction. The signs stay as decided: each
 //! marker is held within about 10 cm in depth ([`DEPTH_PRIOR_SIGMA_M`]) of where it was, less
 //! than the distance between a limb's two solutions wherever the sign matters (within a few
 //! degrees of the image plane a limb may cross it).
@@ -24,12 +24,14 @@ use monocap_core::glam::DVec3;
 /// Spread (m) of a limb's marker-to-marker length about its init value: the solve's own
 /// lengths are exact, the markers' 0.2–0.5 px noise and the skin move them by millimetres.
 /// Unless stated, the figures in this module are sixteen-seed means of MPJPE on synthetic
-/// tracks, walk / walk2 / hop / occlusion (mm): as set, 33.3 / 46.6 / 62.4 / 60.7; with 3 mm here 34.0 / 47.4 / 62.3 / 59.3, with
+/// tracks, walk / walk2 / hop / occlusion (mm), measured in the sixth sitting: as set, 33.3 / 46.6 / 62.4 / 60.7; with 3 mm here 34.0 / 47.4 / 62.3 / 59.3, with
 /// 10 mm 35.2 / 46.9 / 62.7 / 62.5.
 pub const LENGTH_SIGMA_M: f64 = 0.005;
-/// Spread (m/s²) of a marker's 3-D acceleration: a walk's hands and feet reach 10–20 m/s² at
-/// the turns of a swing, the hips 2–3 (5: 34.3 / 48.4 / 63.2 / 62.1, 20: 34.0 / 46.5 / 62.4 /
-/// 60.3).
+/// Spread (m/s²) of a marker's acceleration in depth: a walk's hands and feet reach 10–20 m/s²
+/// at the turns of a swing, the hips 2–3 (eighth sitting, walk / walk2 / hop / occlusion: 5:
+/// 32.6 / 34.4 / 36.0 / 58.8, 7: 31.5 / 33.8 / 36.0 / 57.9, 10: 30.8 / 33.4 / 36.3 / 57.3, 14:
+/// 30.6 / 33.3 / 36.6 / 57.1; as the 3-D acceleration, before, 5: 34.3 / 48.4 / 63.2 / 62.1,
+/// 20: 34.0 / 46.5 / 62.4 / 60.3).
 pub const ACCEL_SIGMA_M_S2: f64 = 10.0;
 /// Spread (m) of a standing foot's movement from one frame to the next: an ankle marker rolls
 /// a few millimetres through a stance (without the term: 35.7 / 47.5 / 64.0 / 60.3).
@@ -265,25 +267,26 @@ fn linearise(
             out.term(1.0 / lin.sigma.powi(2), r, &jac);
         }
     }
-    // A marker's 3-D acceleration and a standing foot's step are linear in the depths: one
-    // residual per coordinate.
+    // A marker's acceleration in depth (its rays have z = −1, so it is the second difference
+    // of the depths). Only in depth: the image gives the lateral position at whatever depth,
+    // and a cost on the lateral acceleration, which grows with depth, pulled the actor toward
+    // the camera wherever the image motion accelerates (the `fast` scene's 1–2 m dashes were
+    // solved up to 37 % near: MPJPE 102 mm, 14 mm with the depth's acceleration alone).
     let sigma_a = ACCEL_SIGMA_M_S2 / (p.fps * p.fps);
     for t in 1..n.saturating_sub(1) {
         for m in 0..nm {
             let ok = seen(t - 1, m) && seen(t, m) && seen(t + 1, m);
             let w = weight(ok) / (sigma_a * sigma_a);
-            let (r0, r1, r2) = (rays(t - 1, m), rays(t, m) * -2.0, rays(t + 1, m));
-            let a = r0 * depth[t - 1][m] + r1 * depth[t][m] + r2 * depth[t + 1][m];
-            for c in 0..3 {
-                let jac = [
-                    (idx(t - 1, m), r0[c]),
-                    (idx(t, m), r1[c]),
-                    (idx(t + 1, m), r2[c]),
-                ];
-                out.term(w, a[c], &jac);
-            }
+            let a = depth[t - 1][m] - 2.0 * depth[t][m] + depth[t + 1][m];
+            let jac = [
+                (idx(t - 1, m), 1.0),
+                (idx(t, m), -2.0),
+                (idx(t + 1, m), 1.0),
+            ];
+            out.term(w, a, &jac);
         }
     }
+    // A standing foot's step is linear in the depths: one residual per coordinate.
     for &(m, stand) in p.feet {
         for t in 0..n.saturating_sub(1) {
             if !(stand[t0 + t] && stand[t0 + t + 1]) {

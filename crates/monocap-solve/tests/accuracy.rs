@@ -751,6 +751,42 @@ fn tracked_with_and_without_sizes(scene: &common::Scene) -> [common::Metrics; 2]
 
 #[test]
 #[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn a_dash_across_the_image_is_not_pulled_toward_the_camera() {
+    // The `fast` scene dashes 1 m left, 2 m right and back in 0.12 s each (≈280 px a frame).
+    // The joint refinement held each marker's 3-D acceleration to 10 m/s²; the image fixes the
+    // lateral path at any depth, and the lateral acceleration shrinks with the depth, so the
+    // refinement brought the actor up to 37 % nearer during each dash (MPJPE over seeds 1, 2,
+    // 3: 103.5 mm; 14 mm without the refinement). Held in depth only: 13.6 mm.
+    let Some((scene, sols)) = solve_seeds("fast", &[1, 2, 3]) else {
+        return;
+    };
+    let m = metrics_of(&scene, &sols);
+    let mean = mean_of(&m, |x| x.mpjpe_mm);
+    eprintln!(
+        "fast MPJPE {:?}",
+        m.iter().map(|x| x.mpjpe_mm).collect::<Vec<_>>()
+    );
+    assert!(mean < 30.0, "fast MPJPE {mean:.1} mm");
+    // The root stays at its depth through the dashes.
+    let from = common::init_frames(&scene);
+    let set = &scene.set;
+    let (l, r) = (set.find("l_hip").unwrap(), set.find("r_hip").unwrap());
+    for sol in &sols {
+        for t in from..scene.truth.len() {
+            let solved = 0.5 * (sol.joints_cam[t][l].z + sol.joints_cam[t][r].z);
+            let truth = 0.5 * (scene.truth[t][l].cam.z + scene.truth[t][r].cam.z);
+            assert!(
+                (solved / truth - 1.0).abs() < 0.1,
+                "frame {t}: root depth {:.2} m, truly {:.2}",
+                -solved,
+                -truth
+            );
+        }
+    }
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
 fn the_walking_shoulders_lean_where_the_actor_faces() {
     // The spine leans forward while walking. Sided by the hips' travel in depth, the lean
     // followed the root's depth, the least sure thing the solve has: the three-quarter
