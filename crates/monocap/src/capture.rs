@@ -61,7 +61,7 @@ pub struct CaptureArgs {
     #[arg(long)]
     pub no_floor: bool,
     /// Keep the limb-by-limb reconstruction: by default every marker's depth is refined
-    /// jointly over the take after the signs are decided (limb lengths, smooth paths, standing
+    /// jointly over the take after the signs are decided (limb lengths, depths smooth in time, standing
     /// feet that stay put).
     #[arg(long)]
     pub no_refine: bool,
