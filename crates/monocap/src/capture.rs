@@ -61,8 +61,8 @@ pub struct CaptureArgs {
     #[arg(long)]
     pub no_floor: bool,
     /// Keep the limb-by-limb reconstruction: by default every marker's depth is refined
-    /// jointly over the take after the signs are decided (limb lengths, depths smooth in time, standing
-    /// feet that stay put).
+    /// jointly over the take after the signs are decided (limb lengths, depths smooth in time,
+    /// standing feet that stay put).
     #[arg(long)]
     pub no_refine: bool,
     /// Ignore the markers' apparent sizes: by default a marker's image radius (a sphere looks
