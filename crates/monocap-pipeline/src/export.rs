@@ -30,7 +30,13 @@ pub fn solve_and_export(
     report: &mut Report,
 ) -> Result<(), CaptureError> {
     let t = Instant::now();
-    let solve_cfg = SolveConfig {
+    // The fixes name limbs; the solver takes their indices, named here from the same init
+    // pose the solve links the marker set's trees at.
+    let init: Vec<[f64; 2]> = tracks.frames[0].iter().map(|p| [p.x, p.y]).collect();
+    let names = monocap_solve::limb_names(&config.markers, &init);
+    let forced = signfix::resolve(sign_fixes, &names, Some(tracks.frames.len()), signs_source)
+        .map_err(input)?;
+    let mut solve_cfg = SolveConfig {
         height_m: config.height_m,
         smoothing: match config.smooth_hz {
             Some(cutoff_hz) => Smoothing::Butterworth { cutoff_hz },
@@ -44,16 +50,18 @@ pub fn solve_and_export(
         floor_contact: config.floor_contact,
         refine: config.refine,
         size_cue: config.size_cue,
+        forced_signs: forced,
         ..SolveConfig::default()
     };
     let mut solution = monocap_solve::solve(tracks, &config.markers, limb_lengths_px, &solve_cfg)
         .map_err(input)?;
-    if !sign_fixes.is_empty() {
-        // The limbs are named by the first solve (the links between the marker set's trees
-        // depend on the init pose); the fixes then force their signs and the take is solved
-        // again, the neighbouring frames and coupled limbs adapting as to a flip.
-        let forced = signfix::forced_signs(sign_fixes, &solution, signs_source).map_err(input)?;
-        solution = solution.with_forced_signs(forced).map_err(input)?;
+    if !sign_fixes.is_empty() && solution.limbs.iter().map(|l| &l.name).ne(names.iter()) {
+        // Smoothed tracks can link the trees at another marker (a near tie of distances in the
+        // init pose): the fixes are resolved against the solve's own limbs and solved again.
+        solve_cfg.forced_signs =
+            signfix::forced_signs(sign_fixes, &solution, signs_source).map_err(input)?;
+        solution = monocap_solve::solve(tracks, &config.markers, limb_lengths_px, &solve_cfg)
+            .map_err(input)?;
     }
     if let Some(given) = &config.signs {
         // Used without an error: the take keeps it for later re-runs.

@@ -264,7 +264,7 @@ pub fn capture(
     times.push(StageTime::new("label", t));
     // The limbs the solve will have are known from the init pose: a sign fix naming another, or
     // frames past the end, stops the run before anything in the take is rewritten.
-    monocap_solve::signfix::check(
+    monocap_solve::signfix::resolve(
         &sign_fixes,
         &monocap_solve::limb_names(&config.markers, &calibration.init_positions),
         window.len().map(|n| n as usize),

@@ -112,31 +112,6 @@ pub fn read_sign_fixes(path: &Path) -> Result<Vec<SignFix>, SolveError> {
     parse_sign_fixes(&text, &path.display().to_string())
 }
 
-/// Checks the fixes before the long stages run: every limb is one of `limbs` (the take's,
-/// from [`crate::limb_names`] on the init pose), and no fix reaches past `frames` (when the
-/// take's length is known).
-pub fn check(
-    fixes: &[SignFix],
-    limbs: &[String],
-    frames: Option<usize>,
-    source: &str,
-) -> Result<(), SolveError> {
-    for f in fixes {
-        let err = |message: String| SolveError::Parse {
-            path: source.into(),
-            line: f.line,
-            message,
-        };
-        if !limbs.contains(&f.limb) {
-            return Err(err(unknown_limb(f, limbs.iter().map(String::as_str))));
-        }
-        if let Some(n) = frames.filter(|&n| f.last_frame >= n) {
-            return Err(err(past_the_end(f, n)));
-        }
-    }
-    Ok(())
-}
-
 fn unknown_limb<'a>(f: &SignFix, limbs: impl Iterator<Item = &'a str>) -> String {
     format!(
         "no limb {:?} in this take (its limbs: {})",
@@ -154,14 +129,16 @@ fn past_the_end(f: &SignFix, frames: usize) -> String {
     )
 }
 
-/// The fixes as the solver's forced signs, limbs found by name among `solution`'s (any solve
-/// of the same tracks and markers has the same limbs); `source` names the file in errors.
-pub fn forced_signs(
+/// The fixes as the solver's forced signs, each limb found by name in `limbs` (a take's, in
+/// solver order: [`crate::limb_names`] on its init pose, or a solution's), none reaching past
+/// `frames` when the take's length is known; `source` names the file in errors. Run before
+/// the long stages, it refuses a bad file before anything is rewritten.
+pub fn resolve(
     fixes: &[SignFix],
-    solution: &Solution,
+    limbs: &[String],
+    frames: Option<usize>,
     source: &str,
 ) -> Result<Vec<ForcedSign>, SolveError> {
-    let frames = solution.signs.len();
     fixes
         .iter()
         .map(|f| {
@@ -170,18 +147,12 @@ pub fn forced_signs(
                 line: f.line,
                 message,
             };
-            let limb = solution
-                .limbs
+            let limb = limbs
                 .iter()
-                .position(|l| l.name == f.limb)
-                .ok_or_else(|| {
-                    err(unknown_limb(
-                        f,
-                        solution.limbs.iter().map(|l| l.name.as_str()),
-                    ))
-                })?;
-            if f.last_frame >= frames {
-                return Err(err(past_the_end(f, frames)));
+                .position(|l| *l == f.limb)
+                .ok_or_else(|| err(unknown_limb(f, limbs.iter().map(String::as_str))))?;
+            if let Some(n) = frames.filter(|&n| f.last_frame >= n) {
+                return Err(err(past_the_end(f, n)));
             }
             Ok(ForcedSign {
                 limb,
@@ -191,6 +162,17 @@ pub fn forced_signs(
             })
         })
         .collect()
+}
+
+/// [`resolve`] against `solution`'s limbs and frames (any solve of the same tracks and
+/// markers has the same limbs).
+pub fn forced_signs(
+    fixes: &[SignFix],
+    solution: &Solution,
+    source: &str,
+) -> Result<Vec<ForcedSign>, SolveError> {
+    let names: Vec<String> = solution.limbs.iter().map(|l| l.name.clone()).collect();
+    resolve(fixes, &names, Some(solution.signs.len()), source)
 }
 
 /// The lines of a sign-fixes file that flip `limb` over `first..=last` of `solution`: one per
@@ -270,11 +252,11 @@ mod tests {
     fn the_early_check_names_the_takes_limbs() {
         let limbs = ["a-b".to_string(), "b-c".to_string()];
         let f = parse_sign_fixes("a-c,1,2,away\n", "s.csv").unwrap();
-        let e = check(&f, &limbs, None, "s.csv").unwrap_err().to_string();
+        let e = resolve(&f, &limbs, None, "s.csv").unwrap_err().to_string();
         assert!(e.starts_with("s.csv:1:") && e.contains("a-b, b-c"), "{e}");
         let f = parse_sign_fixes("b-c,1,20,away\n", "s.csv").unwrap();
-        assert!(check(&f, &limbs, None, "s.csv").is_ok());
-        let e = check(&f, &limbs, Some(20), "s.csv")
+        assert!(resolve(&f, &limbs, None, "s.csv").is_ok());
+        let e = resolve(&f, &limbs, Some(20), "s.csv")
             .unwrap_err()
             .to_string();
         assert!(e.contains("last frame 19"), "{e}");

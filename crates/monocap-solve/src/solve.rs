@@ -767,9 +767,6 @@ fn depth_bound(
     }
 }
 
-/// Adds links from the main tree to every other tree's root (nearest marker in the init frame)
-/// and returns the main root: a marker called `hip`-something if one is a root, else the root
-/// of the largest tree.
 /// The solver's limbs, the set's (with their init lengths) then links joining its trees at
 /// the init positions `init`, and the root marker.
 pub(crate) fn solver_limbs(
@@ -794,6 +791,9 @@ pub(crate) fn solver_limbs(
     (limbs, root)
 }
 
+/// Adds links from the main tree to every other tree's root (nearest marker in the init frame)
+/// and returns the main root: a marker called `hip`-something if one is a root, else the root
+/// of the largest tree.
 fn link_trees(set: &MarkerSet, init: &[[f64; 2]], limbs: &mut Vec<SolverLimb>) -> usize {
     let nm = set.markers.len();
     let mut parent = vec![None; nm];
