@@ -1,19 +1,27 @@
 //! The solver through the real tracker on the rendered scenes (a development aid):
 //! `cargo run --release -p monocap-solve --example tracked [-- SCENE...] [--no-floor] [--no-refine]
-//! [--no-size-cue]` (default scenes: walk, walk2, hop, arms, occlusion).
+//! [--no-size-cue] [--cutoff HZ | --no-smooth]` (default scenes: walk, walk2, hop, arms,
+//! occlusion; the tracks' smoothing as `SolveConfig::default()` unless given).
 #[path = "../tests/common/mod.rs"]
 mod common;
 fn main() {
     let no_floor = std::env::args().any(|a| a == "--no-floor");
     let no_refine = std::env::args().any(|a| a == "--no-refine");
     let no_size = std::env::args().any(|a| a == "--no-size-cue");
+    let args: Vec<String> = std::env::args().collect();
+    let cutoff: Option<f64> = args
+        .iter()
+        .position(|a| a == "--cutoff")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|v| v.parse().ok());
+    let no_smooth = args.iter().any(|a| a == "--no-smooth");
     println!(
         "| scene | frames | in-plane MAE ° | depth MAE ° | sign ok | dir median ° | dir p90 ° | MPJPE mm |"
     );
     println!("|---|---|---|---|---|---|---|---|");
     let named: Vec<String> = std::env::args()
         .skip(1)
-        .filter(|a| !a.starts_with("--"))
+        .filter(|a| !a.starts_with("--") && a.parse::<f64>().is_err())
         .collect();
     let default = ["walk", "walk2", "hop", "arms", "occlusion"].map(String::from);
     for name in if named.is_empty() {
@@ -29,8 +37,30 @@ fn main() {
         cfg.floor_contact = !no_floor;
         cfg.refine = !no_refine;
         cfg.size_cue = !no_size;
+        if no_smooth {
+            cfg.smoothing = monocap_solve::Smoothing::Off;
+        } else if let Some(c) = cutoff {
+            cfg.smoothing = monocap_solve::Smoothing::Butterworth { cutoff_hz: c };
+        }
         let sol = monocap_solve::solve(&tracks, &scene.set, &lengths, &cfg).expect("solve");
         let m = common::evaluate(&scene, &sol, common::init_frames(&scene));
         println!("| {name} | {} | {} |", tracks.frames.len(), m.cells());
+        // Key frames of the solved motion after the init pose (cubic, 0.5°), the joints that
+        // keep most first: #5's target is ≤ 25 % on every joint.
+        let moving = common::after_init(&scene, &sol.motion);
+        let k = monocap_solve::reduce(&moving, 0.5, monocap_solve::KeyMethod::Cubic);
+        let mut fr: Vec<(f64, String)> = k
+            .stats(&moving)
+            .iter()
+            .filter(|s| s.frames > 0)
+            .map(|s| (s.keys as f64 / s.frames as f64, s.joint.clone()))
+            .collect();
+        fr.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let top: Vec<String> = fr
+            .iter()
+            .take(3)
+            .map(|(f, j)| format!("{j} {:.0}%", 100.0 * f))
+            .collect();
+        eprintln!("{name} cubic keys, most kept: {}", top.join(", "));
     }
 }

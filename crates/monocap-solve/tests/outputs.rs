@@ -243,8 +243,12 @@ fn key_frames_on_the_true_walk_keep_few_frames() {
         total(split),
         total(thesis)
     );
-    // Cubic keys: the target, at most 25 % of the frames on every joint (the jerky
-    // wrists and right thumb are at 25 %, the rest at 4–23 %), and about 14 % over all joints.
+    // Cubic keys: at most 25 % of the frames on every joint (the jerky wrists and right thumb
+    // are at 25 %, the rest at 4–23 %), and about 14 % over all joints. These fractions count
+    // the 38 frames of the init pose and blend; on the 62 walking frames alone the truth's
+    // ankles and wrists keep 27–34 % and the joints monocap solves (hips, knees, shoulders,
+    // elbows, spine) at most 26 %. The target on monocap's own output, walking frames only:
+    // `cubic_keys_of_the_tracked_walk_keep_a_quarter_of_its_frames`.
     let frac = |s: &keys::KeyStats| s.keys as f64 / s.frames as f64;
     for s in cubic.stats(&motion) {
         assert!(frac(&s) <= 0.25, "cubic keys {s:?}");
@@ -418,4 +422,45 @@ fn end_to_end_through_the_real_tracker() {
     assert!(m.in_plane_mae < 2.0, "{m:?}");
     assert!(m.dir_median < 15.0, "{m:?}");
     assert!(m.mpjpe_mm < 200.0, "{m:?}");
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn cubic_keys_of_the_tracked_walk_keep_a_quarter_of_its_frames() {
+    // #5's key-frame target on what a user gets: five seconds of the held-out CMU walk
+    // (walk2, 25 fps) rendered, through the real tracker and the solve, with the init pose cut
+    // off (its still frames need almost no keys and would flatter the fraction). Cubic keys at
+    // 0.5° keep at most a quarter of the 112 walking frames on every joint (14–22 % measured);
+    // the slerp methods cannot on the same curves, so the per-joint check can fail. The
+    // 2.5 s `walk` window alone keeps up to 26 %: it ends mid-stride, and the truth's own
+    // curves there keep 26 % on the right hip.
+    let Some(scene) = common::scene("walk2", "full12", Some(5.0)) else {
+        return;
+    };
+    let (tracks, lengths) = common::tracked(&scene);
+    let sol = solve(&tracks, &scene.set, &lengths, &common::config(&scene)).expect("solve");
+    let walking = common::after_init(&scene, &sol.motion);
+    assert!(
+        walking.frames.len() >= 100,
+        "{} frames",
+        walking.frames.len()
+    );
+    let frac = |s: &keys::KeyStats| s.keys as f64 / s.frames as f64;
+    let cubic = keys::reduce(&walking, 0.5, KeyMethod::Cubic);
+    assert_bound(&cubic, &walking, 0.5, "tracked walk cubic");
+    eprintln!(
+        "tracked walk ({} frames) cubic keys: {}",
+        walking.frames.len(),
+        common::key_line(&cubic, &walking, |_| true)
+    );
+    for s in cubic.stats(&walking) {
+        assert!(frac(&s) <= 0.25, "cubic keys {s:?}");
+    }
+    let split = keys::reduce(&walking, 0.5, KeyMethod::Split);
+    let over = split
+        .stats(&walking)
+        .iter()
+        .filter(|s| frac(s) > 0.25)
+        .count();
+    assert!(over >= 8, "{over} joints over 25 % with slerp keys");
 }

@@ -208,6 +208,15 @@ pub fn init_frames(scene: &Scene) -> usize {
     ((c.init_s + c.blend_s) * c.fps).round() as usize
 }
 
+/// `motion` without the scene's init pose and blend ([`init_frames`]): the frames a key-frame
+/// fraction is fair on (still frames need almost no keys).
+pub fn after_init(scene: &Scene, motion: &monocap_core::Motion) -> monocap_core::Motion {
+    monocap_core::Motion {
+        frames: motion.frames[init_frames(scene).min(motion.frames.len())..].to_vec(),
+        ..motion.clone()
+    }
+}
+
 impl Metrics {
     /// The table cells after the frame count: in-plane, depth, sign, direction median and p90,
     /// MPJPE (the accuracy and tracked examples print the same columns).
