@@ -85,6 +85,12 @@ pub fn solve_and_export(
     let mut x_section = key_section(&keyed, &solution.motion, tol);
     x_section["file"] = json!("take.x");
     section["x"] = x_section;
+    if !keyed_glb.method.is_cubic() {
+        // What `--glb-keys cubic` would keep (not written): the sparser keys a user can
+        // choose, reported beside the linear ones every importer plays exactly.
+        let cubic = monocap_solve::reduce(&solution.motion, tol, GLB_CUBIC_METHOD);
+        section["cubic"] = key_section(&cubic, &solution.motion, tol);
+    }
     report.stages.insert("keys".into(), section);
     report.stage_times.push(StageTime::new("keys", t));
 

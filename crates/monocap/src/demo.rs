@@ -125,12 +125,17 @@ pub fn run(a: DemoArgs, quiet: bool) -> Result<(), Failure> {
             100.0 * s.sign_correct
         );
     }
-    let kept = report
-        .stages
-        .get("keys")
-        .and_then(|k| k.get("kept_fraction"));
-    if let Some(kept) = kept.and_then(|v| v.as_f64()) {
-        println!("  {:<34} {:>9.1}%", "key frames kept", 100.0 * kept);
+    let keys = report.stages.get("keys");
+    let kept = |k: Option<&serde_json::Value>| k?.get("kept_fraction")?.as_f64();
+    if let Some(kept) = kept(keys) {
+        println!(
+            "  {:<34} {:>9.1}%",
+            "key frames kept (take.glb, linear)",
+            100.0 * kept
+        );
+    }
+    if let Some(kept) = kept(keys.and_then(|k| k.get("cubic"))) {
+        println!("  {:<34} {:>9.1}%", "  with --glb-keys cubic", 100.0 * kept);
     }
     println!();
     println!(

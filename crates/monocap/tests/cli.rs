@@ -225,6 +225,12 @@ fn capture_writes_a_take_and_refuses_to_overwrite_it() {
     assert!(has(&glb(&cubic), "CUBICSPLINE"));
     let kept = |v: serde_json::Value| v["kept_fraction"].as_f64().unwrap();
     assert!(kept(keys(&cubic)) < kept(keys(&take)));
+    // The linear take reports what the cubic keys would keep: the same keys as written.
+    assert_eq!(kept(keys(&take)["cubic"].clone()), kept(keys(&cubic)));
+    assert!(
+        keys(&cubic).get("cubic").is_none(),
+        "no alternative when written"
+    );
 }
 
 #[test]
