@@ -990,7 +990,11 @@ fn solve_signs(
             let near = |t: usize| gap[t][i] <= max_gap;
             let unsure =
                 |t: usize| !(states[t][l.parent].is_measured() && states[t][l.child].is_measured());
-            may[j][t] = near(t) || near(t + 1) || unsure(t) || unsure(t + 1);
+            // A person's forced signs may change anywhere (a forced stretch that starts or
+            // ends mid-swing, two of opposite signs meeting): without a switch there the group
+            // had no path at all, and all its limbs came out "toward".
+            let forced_edge = forced[t][i] != forced[t + 1][i];
+            may[j][t] = near(t) || near(t + 1) || unsure(t) || unsure(t + 1) || forced_edge;
         }
     }
     let mut dirs: Vec<DVec3> = vec![DVec3::ZERO; limbs.len()];

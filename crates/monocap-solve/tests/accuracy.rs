@@ -284,6 +284,82 @@ fn flip_changes_the_run_and_flipping_back_restores_it() {
 
 #[test]
 #[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn forced_signs_that_change_mid_swing_leave_the_other_limbs_alone() {
+    // A person may force any frames, not only where the solve itself may switch a sign (near
+    // the image plane). The sign solve allowed switches only there, so two forced stretches of
+    // opposite signs meeting mid-swing left the limbs' group no path at all and every limb of
+    // it came out "toward" (the occlusion walk with a forearm forced to the truth's signs in
+    // every frame: 270–375 mm on two of sixteen seeds). Here a forearm more than 30° out of
+    // the image plane is forced its own sign over the first half of that stretch and the other
+    // over the second.
+    let Some((_, sols)) = solve_seeds("occlusion", &[1]) else {
+        return;
+    };
+    let sol = &sols[0];
+    let n = sol.signs.len();
+    let depth = |t: usize, l: usize| {
+        let limb = sol.limbs[l].set_limb?;
+        sol.angles
+            .iter()
+            .find(|x| x.frame == t && x.limb == limb)
+            .map(|x| x.depth_deg)
+    };
+    // The longest such stretch of a forearm (nothing hangs from it).
+    let mut best: Option<(usize, usize, usize)> = None;
+    for l in (0..sol.limbs.len()).filter(|&l| sol.limbs[l].name.ends_with("_hand")) {
+        let mut t = 0;
+        while t < n {
+            if depth(t, l).is_some_and(|d| d.abs() > 30.0) {
+                let s = t;
+                while t < n && depth(t, l).is_some_and(|d| d.abs() > 30.0) {
+                    t += 1;
+                }
+                if best.is_none_or(|(_, a, b)| t - s > b - a + 1) {
+                    best = Some((l, s, t - 1));
+                }
+            }
+            t += 1;
+        }
+    }
+    let (limb, a, b) = best.expect("a forearm out of the plane");
+    assert!(b - a >= 6, "stretch {a}..={b}");
+    let mid = (a + b) / 2;
+    let own = sol.signs[mid][limb];
+    let forced = vec![
+        monocap_solve::ForcedSign {
+            limb,
+            first_frame: a,
+            last_frame: mid,
+            sign: own,
+        },
+        monocap_solve::ForcedSign {
+            limb,
+            first_frame: mid + 1,
+            last_frame: b,
+            sign: -own,
+        },
+    ];
+    let fixed = sol.with_forced_signs(forced).expect("solve");
+    for t in a..=b {
+        let want = if t <= mid { own } else { -own };
+        assert_eq!(fixed.signs[t][limb], want, "frame {t}");
+    }
+    for l in (0..sol.limbs.len()).filter(|&l| l != limb) {
+        let same = (0..n)
+            .filter(|&t| fixed.signs[t][l] == sol.signs[t][l])
+            .count();
+        assert!(
+            same * 10 >= n * 9,
+            "{}: {same} of {n} frames keep their sign with {} forced over {a}..={mid}, {}..={b}",
+            sol.limbs[l].name,
+            sol.limbs[limb].name,
+            mid + 1
+        );
+    }
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
 fn a_listed_runs_flip_lines_flip_it_as_solution_flip_does() {
     // The three-quarter walk lists doubtful sign runs; the lines a person pastes into a
     // sign-fixes file (`monocap capture --signs`) must do what a flip does.
