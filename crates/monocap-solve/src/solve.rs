@@ -216,11 +216,9 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                 .all(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]) <= INIT_STILL_PX)
         })
         .collect();
-    // The thighs bound the root depth when the set has them, else the torso segments.
-    let bound_kind = if limbs
-        .iter()
-        .any(|l| depth_kind(l.role) == Some(DepthBound::Exact))
-    {
+    // The thighs (and the upper arms) bound the root depth when the set has thighs, else the
+    // torso segments do.
+    let bound_kind = if limbs.iter().any(|l| matches!(l.role, Role::Thigh { .. })) {
         DepthBound::Exact
     } else {
         DepthBound::Midpoint
@@ -252,15 +250,27 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         let mut y = vec![0.0; n];
         let mut w = vec![0.0; n];
         for t in 0..n {
-            let mut best = f64::INFINITY;
+            let (mut best, mut arm) = (f64::INFINITY, f64::INFINITY);
             for (i, l) in limbs.iter().enumerate() {
                 if depth_kind(l.role) != Some(bound_kind) || !measured(t, l) {
                     continue;
                 }
                 if let Some(b) = depth_bound(bound_kind, &rays[t], &rel_depth[t], l, len_m[i]) {
-                    best = best.min(b);
+                    if matches!(l.role, Role::UpperArm { .. }) {
+                        arm = arm.min(b);
+                    } else {
+                        best = best.min(b);
+                    }
                 }
             }
+            // An upper arm's bound counts where it is tighter than the thighs' by more than the
+            // error of the shoulders' depth offset it carries; with no thigh measured it is the
+            // only bound, taken as it is (slackened, the root would rest on the slack).
+            best = if best.is_finite() {
+                best.min(arm + ARM_BOUND_SLACK_M)
+            } else {
+                arm
+            };
             if best.is_finite() {
                 y[t] = best;
                 w[t] = 1.0;
@@ -711,6 +721,19 @@ fn check(
     Ok(())
 }
 
+/// Slack (m) on an upper arm's bound of the root depth before it joins the thighs'. Upper arms
+/// are rigid too, and where neither thigh is near perpendicular to its ray (a stand off the
+/// optical axis, a crouch) the thighs' bounds are loose and the root drifts far on them: the
+/// `occlusion` walk's root read 1.06 × its true depth over the stand that ends it. But an
+/// arm's bound is its shoulder's, carried to the root by the shoulders' depth offset from the
+/// previous pass, which misses a forward lean by up to ~10 cm (in the hop's crouches a bound
+/// 4–10 % under the truth, and the thighs flipped). Sixteen seeds, MPJPE mm walk / walk2 / hop
+/// / arms / occlusion at 0.2 px, then 0.5 px: without the arms 30.8 / 33.4 / 36.3 / 16.7 /
+/// 57.3 and 40.9 / 47.3 / 50.1 / 32.8 / 71.3; with 0.3 m 30.1 / 33.5 / 33.6 / 16.7 / 50.0 and
+/// 40.7 / 47.3 / 50.9 / 32.8 / 64.1; a relative slack instead (4 %) 29.4 / 33.7 / 34.6 / 16.7 /
+/// 49.7, but at 0.5 px the hop 62.1 and walk2 57.4 (eight seeds).
+pub const ARM_BOUND_SLACK_M: f64 = 0.3;
+
 /// How a limb bounds the root depth.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum DepthBound {
@@ -726,7 +749,8 @@ enum DepthBound {
 
 /// Which limbs bound the root depth, and how. The thighs, exactly: they are rigid, start at
 /// the hips (so the offset is only the hip line's), and pass through the image plane at every
-/// step of a walk and whenever the actor stands. The torso segments are not rigid (hip to
+/// step of a walk and whenever the actor stands; the upper arms too, exactly, with a slack
+/// ([`ARM_BOUND_SLACK_M`]). The torso segments are not rigid (hip to
 /// shoulder varies by ±2–5 % in the CMU takes, and the init T-pose's torso is tilted 16° for
 /// subject 01), so an envelope of their bounds was biased: hop root depth 8 % short. Measured
 /// over noise seeds 1, 2, 3, 7 (depth MAE walk / hop / arms / occlusion): torso midpoint
@@ -736,7 +760,7 @@ enum DepthBound {
 /// (upper7), with the midpoint bound, which measured better there (exact: walk 12.5° → 13.6°).
 fn depth_kind(role: Role) -> Option<DepthBound> {
     match role {
-        Role::Thigh { .. } => Some(DepthBound::Exact),
+        Role::Thigh { .. } | Role::UpperArm { .. } => Some(DepthBound::Exact),
         Role::Torso { .. } => Some(DepthBound::Midpoint),
         _ => None,
     }

@@ -896,3 +896,40 @@ fn the_walking_shoulders_lean_where_the_actor_faces() {
         "shoulders {bias_mm:+.1} mm off in depth"
     );
 }
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn the_root_stays_put_where_the_actor_stands_off_axis() {
+    // The three-quarter walk stops ~20° off the optical axis and stands: neither thigh is near
+    // perpendicular to its ray, so the thighs' bounds on the root depth are loose, and the root
+    // drifted far on them (last 15 frames, seeds 1–3: 1.056 / 1.066 / 1.058 × the true depth;
+    // MPJPE 66.2 / 66.0 / 55.1 mm). The upper arms' bounds, with their slack, hold it: 1.020 /
+    // 1.029 / 1.039, MPJPE 47.7 / 50.8 / 47.9.
+    let Some((scene, sols)) = solve_seeds("occlusion", &[1, 2, 3]) else {
+        return;
+    };
+    let n = scene.truth.len();
+    let set = &scene.set;
+    let (l, r) = (set.find("l_hip").unwrap(), set.find("r_hip").unwrap());
+    let ratios: Vec<f64> = sols
+        .iter()
+        .map(|sol| {
+            (n - 15..n)
+                .map(|t| {
+                    (sol.joints_cam[t][l].z + sol.joints_cam[t][r].z)
+                        / (scene.truth[t][l].cam.z + scene.truth[t][r].cam.z)
+                })
+                .sum::<f64>()
+                / 15.0
+        })
+        .collect();
+    let m = metrics_of(&scene, &sols);
+    let mpjpe = mean_of(&m, |x| x.mpjpe_mm);
+    eprintln!("standing root depth / truth {ratios:?}, MPJPE {mpjpe:.1} mm");
+    let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
+    assert!(
+        (mean - 1.0).abs() < 0.04,
+        "root depth {mean:.3} × the truth"
+    );
+    assert!(mpjpe < 55.0, "MPJPE {mpjpe:.1} mm");
+}
