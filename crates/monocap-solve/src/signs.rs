@@ -221,6 +221,24 @@ fn solve_window(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>], margins: bool) -> G
         let (alpha, back) = ctx.forward();
         (alpha, back, ctx.backward())
     };
+    // No path keeps to the switch rules (unary costs that no sequence switching only where
+    // allowed can meet): decoding would return an arbitrary sequence that breaks them, a
+    // broken take that looks solved. The solver's own forced signs always leave a path (a
+    // switch is allowed at each forced stretch's edges); for any other caller, the rules give
+    // way rather than the costs.
+    if alpha[n - 1].iter().all(|v| !v.is_finite())
+        && mask.iter().take(n - 1).any(|&m| m != (1 << k) - 1)
+    {
+        let anywhere = vec![true; n];
+        let free: Vec<GroupLimb<'_>> = limbs
+            .iter()
+            .map(|l| GroupLimb {
+                accel: l.accel,
+                may_switch: &anywhere,
+            })
+            .collect();
+        return solve_window(&free, unary, margins);
+    }
     // Decode.
     let w_last = pairs[n - 1].width();
     let last = argmin_f32(&alpha[n - 1]);
@@ -670,6 +688,30 @@ mod tests {
             }
         }
         accel
+    }
+
+    #[test]
+    fn a_group_with_no_path_under_its_switch_rules_switches_where_it_must() {
+        // One limb that may never switch, but whose costs demand the far sign first and the
+        // near one last: the rules give way (before, the decode followed infinite costs and
+        // returned a sequence that broke both demands).
+        let n = 12;
+        let accel = vec![[0.0; 8]; n];
+        let may = vec![false; n];
+        let limbs = [GroupLimb {
+            accel: &accel,
+            may_switch: &may,
+        }];
+        let mut unary = vec![vec![0.0; 2]; n];
+        unary[0][0] = INF;
+        unary[n - 1][1] = INF;
+        for margins in [false, true] {
+            let sol = solve_group_with(&limbs, &unary, margins);
+            assert_eq!(sol.states[0], 1, "margins {margins}");
+            assert_eq!(sol.states[n - 1], 0, "margins {margins}");
+            let switches = sol.states.windows(2).filter(|w| w[0] != w[1]).count();
+            assert_eq!(switches, 1, "margins {margins}: {:?}", sol.states);
+        }
     }
 
     #[test]
