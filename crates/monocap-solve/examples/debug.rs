@@ -1,6 +1,6 @@
 //! Per-limb breakdown of the solver's errors on one scene (a development aid):
 //! `cargo run --release -p monocap-solve --example debug -- walk full12 [noise] [seed]`; `LIMB=i` adds
-//! that limb's depth per frame, `CAND=i` both of its candidates from the solved parent; `NOFLOOR=1`
+//! that limb's depth per frame, `CAND=i` both of its candidates from the solved parent (from frame `CFROM`, default the first after the init); `NOFLOOR=1`
 //! solves without ground contact, `NOREFINE=1` without the joint refinement.
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -76,7 +76,11 @@ fn main() {
             0.5 * (f64::from(cfg.image_size.0) - 1.0),
             0.5 * (f64::from(cfg.image_size.1) - 1.0),
         );
-        for t in from..sc.truth.len() {
+        let c0 = std::env::var("CFROM")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(from);
+        for t in c0..sc.truth.len() {
             let q = tracks.frames[t][l.child];
             let ray = monocap_core::glam::DVec3::new((q.x - cx) / f, -(q.y - cy) / f, -1.0);
             let p = sol.joints_cam[t][l.parent];
