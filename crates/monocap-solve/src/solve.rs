@@ -1008,6 +1008,11 @@ fn solve_signs(
             );
         }
         let l = &limbs[i];
+        if let Role::Forearm { left } = l.role
+            && let Some(u) = index.upper_arm[usize::from(!left)]
+        {
+            add_elbow_smoothness(&mut accel[j], i, u, cand, current);
+        }
         for t in 0..n.saturating_sub(1) {
             // The two solutions meet where the limb crosses the plane perpendicular to the
             // child's ray (the image plane in the orthographic limit).
@@ -1062,6 +1067,44 @@ fn solve_signs(
         })
         .collect();
     signs::solve_group_with(&gl, &unary, margins)
+}
+
+/// Weight of the elbow's bend (upper arm × forearm, unit directions: the hinge axis scaled by
+/// the sine of the flexion) in the sign solve's acceleration, beside the forearm's own. An
+/// elbow is a hinge: its flexion changes smoothly and its axis turns only with the humerus,
+/// slowly. A forearm's mirror about the image plane bends the elbow back and forth and tilts
+/// its axis as the upper arm swings, even where the forearm's direction itself moves as
+/// smoothly as the truth's: the three-quarter `occlusion` walk's far forearm, whose mirror
+/// switches at the same crossings, cost 1.3 % less acceleration than the truth (seed 1), and no
+/// prior tells the two apart. Sixteen noise seeds at 0.2 px, MPJPE mm walk / walk2 / hop / arms
+/// / occlusion: without 30.1 / 33.5 / 33.6 / 16.7 / 50.0 (occlusion depth 7.97°, sign 89.9 %,
+/// p90 20.1°); 0.25: occlusion 44.8; 0.35: 44.0; **0.5: 30.0 / 33.4 / 34.0 / 16.7 / 43.5
+/// (5.68°, 93.5 %, 12.3°)**; 0.75: 45.1; 1: 45.5. At 0.5 px 40.6 / 47.3 / 51.4 / 32.9 / 62.0
+/// (without 40.7 / 47.3 / 50.9 / 32.8 / 64.1); through the real tracker within 0.2 mm but the
+/// occlusion walk (78.3 → 79.4, its sign 84.9 → 87.3 %). The flexion angle alone did less
+/// (0.5: occlusion 45.6), as did the forearm's direction relative to the swung upper arm (47.0).
+pub const ELBOW_BEND_WEIGHT: f64 = 0.5;
+
+/// Adds [`ELBOW_BEND_WEIGHT`] × the squared second difference of the elbow's bend to forearm
+/// `fore`'s acceleration table, with the upper arm `upper` as `current` has it: the bend needs
+/// both limbs' signs and the solve's terms are one limb's each, so the upper arm's comes from
+/// the previous decision (the two are in one group, re-solved over the rounds).
+fn add_elbow_smoothness(
+    accel: &mut [[f64; 8]],
+    fore: usize,
+    upper: usize,
+    cand: &[Vec<[DVec3; 2]>],
+    current: &[Vec<usize>],
+) {
+    let n = cand.len();
+    let bend = |t: usize, b: usize| cand[t][upper][current[t][upper]].cross(cand[t][fore][b]);
+    for t in 1..n.saturating_sub(1) {
+        for (idx, cost) in accel[t].iter_mut().enumerate() {
+            let (a, b, c) = ((idx >> 2) & 1, (idx >> 1) & 1, idx & 1);
+            let d = bend(t + 1, c) - 2.0 * bend(t, b) + bend(t - 1, a);
+            *cost += ELBOW_BEND_WEIGHT * d.length_squared();
+        }
+    }
 }
 
 /// The spine (hip centre to shoulder centre) counts as upright while its squared depth

@@ -904,7 +904,8 @@ fn the_root_stays_put_where_the_actor_stands_off_axis() {
     // perpendicular to its ray, so the thighs' bounds on the root depth are loose, and the root
     // drifted far on them (last 15 frames, seeds 1–3: 1.056 / 1.066 / 1.058 × the true depth;
     // MPJPE 66.2 / 66.0 / 55.1 mm). The upper arms' bounds, with their slack, hold it: 1.020 /
-    // 1.029 / 1.039, MPJPE 47.7 / 50.8 / 47.9.
+    // 1.029 / 1.039, MPJPE 47.7 / 50.8 / 47.9 (37.0 / 45.5 / 39.2 once the elbow's bend is
+    // kept smooth, which sets the far forearm right).
     let Some((scene, sols)) = solve_seeds("occlusion", &[1, 2, 3]) else {
         return;
     };
@@ -932,4 +933,46 @@ fn the_root_stays_put_where_the_actor_stands_off_axis() {
         "root depth {mean:.3} × the truth"
     );
     assert!(mpjpe < 55.0, "MPJPE {mpjpe:.1} mm");
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn the_far_forearm_keeps_its_elbow_a_hinge() {
+    // The three-quarter walk's far (right) forearm: its mirror about the image plane switches
+    // at the same crossings as the truth and costs a little less acceleration, and no prior
+    // tells them apart, so the whole arm came out mirrored (seeds 1, 3, 4: 6, 16 and 4 of 35
+    // limb-frames with the right sign). The elbow's bend (its hinge axis times the sine of the
+    // flexion) moves smoothly only in the truth: 35, 35, 34 of 35 with its smoothness
+    // (ELBOW_BEND_WEIGHT), MPJPE 47.5 → 36.6 mm.
+    let Some((scene, sols)) = solve_seeds("occlusion", &[1, 3, 4]) else {
+        return;
+    };
+    let from = common::init_frames(&scene);
+    let (r_elbow, r_hand) = (scene.set.find("r_elbow"), scene.set.find("r_hand"));
+    let limb = scene
+        .set
+        .limbs
+        .iter()
+        .position(|l| Some(l.parent) == r_elbow && Some(l.child) == r_hand)
+        .expect("full12 has the right forearm");
+    let frames = (from..scene.truth.len())
+        .filter(|&t| {
+            let l = &scene.set.limbs[limb];
+            let v = scene.truth[t][l.child].cam - scene.truth[t][l.parent].cam;
+            monocap_core::angles::depth_deg(v).abs() > 15.0
+        })
+        .count();
+    let right: Vec<usize> = sols
+        .iter()
+        .map(|s| frames - wrong_signs(&scene, s, limb, from))
+        .collect();
+    let m = metrics_of(&scene, &sols);
+    let mpjpe = mean_of(&m, |x| x.mpjpe_mm);
+    eprintln!("right forearm signs right {right:?} of {frames}, MPJPE {mpjpe:.1} mm");
+    let share = right.iter().sum::<usize>() as f64 / (frames * right.len()) as f64;
+    assert!(
+        share >= 0.85,
+        "right forearm signs {right:?} of {frames} each"
+    );
+    assert!(mpjpe < 42.0, "MPJPE {mpjpe:.1} mm");
 }
