@@ -986,13 +986,7 @@ fn solve_signs(
     let mut may: Vec<Vec<bool>> = vec![vec![true; n]; k];
     let max_gap = 2.0 * SWITCH_MAX_DEG.to_radians();
     for (j, &i) in group.iter().enumerate() {
-        for t in 1..n.saturating_sub(1) {
-            for idx in 0..8 {
-                let (a, b, c) = ((idx >> 2) & 1, (idx >> 1) & 1, idx & 1);
-                let d = cand[t + 1][i][c] - 2.0 * cand[t][i][b] + cand[t - 1][i][a];
-                accel[j][t][idx] = d.length_squared();
-            }
-        }
+        add_squared_acceleration(&mut accel[j], 1.0, |t, b| cand[t][i][b]);
         if let Some(g) = ground {
             add_counter_swing(
                 &mut accel[j],
@@ -1096,13 +1090,25 @@ fn add_elbow_smoothness(
     cand: &[Vec<[DVec3; 2]>],
     current: &[Vec<usize>],
 ) {
-    let n = cand.len();
-    let bend = |t: usize, b: usize| cand[t][upper][current[t][upper]].cross(cand[t][fore][b]);
+    add_squared_acceleration(accel, ELBOW_BEND_WEIGHT, |t, b| {
+        cand[t][upper][current[t][upper]].cross(cand[t][fore][b])
+    });
+}
+
+/// Adds `weight` × |x(t+1) − 2 x(t) + x(t−1)|² to a limb's acceleration table for every frame
+/// t with both neighbours, each entry with its own signs (`x(t, bit)`, bits indexed as
+/// [`signs::GroupLimb::accel`] says).
+fn add_squared_acceleration(
+    accel: &mut [[f64; 8]],
+    weight: f64,
+    x: impl Fn(usize, usize) -> DVec3,
+) {
+    let n = accel.len();
     for t in 1..n.saturating_sub(1) {
         for (idx, cost) in accel[t].iter_mut().enumerate() {
             let (a, b, c) = ((idx >> 2) & 1, (idx >> 1) & 1, idx & 1);
-            let d = bend(t + 1, c) - 2.0 * bend(t, b) + bend(t - 1, a);
-            *cost += ELBOW_BEND_WEIGHT * d.length_squared();
+            let d = x(t + 1, c) - 2.0 * x(t, b) + x(t - 1, a);
+            *cost += weight * d.length_squared();
         }
     }
 }
