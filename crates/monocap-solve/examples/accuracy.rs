@@ -1,7 +1,8 @@
 //! Prints the solver's accuracy per scene against the renderer's ground truth:
 //! `cargo run --release -p monocap-solve --example accuracy [-- --noise 0.2] [--seed 7]
-//! [--repeat 1] [--no-floor] [--no-refine] [--no-size-cue]` (the seed of the pixel noise: the solve is sensitive to it, so compare variants
-//! over several; the solve time printed is the fastest of `--repeat` runs).
+//! [--repeat 1] [--no-floor] [--no-refine] [--no-size-cue] [--only SCENE]` (the seed of the pixel noise: the solve is sensitive to it, so compare variants
+//! over several; the solve time printed is the fastest of `--repeat` runs; `--only` keeps one
+//! scene, both marker sets).
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -58,6 +59,11 @@ fn main() {
         ("upper7", "walk"),
         ("upper7", "arms"),
     ] {
+        if let Some(i) = args.iter().position(|a| a == "--only")
+            && args.get(i + 1).is_some_and(|o| o != scene)
+        {
+            continue;
+        }
         let Some(sc) = common::scene(scene, set, None) else {
             return;
         };

@@ -1,7 +1,8 @@
 //! Per-limb breakdown of the solver's errors on one scene (a development aid):
 //! `cargo run --release -p monocap-solve --example debug -- walk full12 [noise] [seed]`; `LIMB=i` adds
 //! that limb's depth per frame, `CAND=i` both of its candidates from the solved parent (from frame `CFROM`, default the first after the init); `NOFLOOR=1`
-//! solves without ground contact, `NOREFINE=1` without the joint refinement.
+//! solves without ground contact, `NOREFINE=1` without the joint refinement; `ROOTZ=1` prints
+//! the root's solved depth over the true one, every third frame.
 #[path = "../tests/common/mod.rs"]
 mod common;
 fn main() {
@@ -167,6 +168,13 @@ fn main() {
         e / c as f64,
         rel / c as f64
     );
+    if std::env::var("ROOTZ").is_ok() {
+        // The root's depth, solved over true, every third frame.
+        for t in (from..sc.truth.len()).step_by(3) {
+            let tc: Vec<_> = sc.truth[t].iter().map(|x| x.cam).collect();
+            println!("z{t} {:.4}", hip(&sol.joints_cam[t]).z / hip(&tc).z);
+        }
+    }
     if std::env::var("RHO").is_ok() {
         let f = 0.5 * f64::from(cfg.image_size.1)
             / (0.5 * cfg.fov_deg.unwrap_or(40.0).to_radians()).tan();

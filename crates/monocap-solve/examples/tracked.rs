@@ -1,7 +1,8 @@
 //! The solver through the real tracker on the rendered scenes (a development aid):
 //! `cargo run --release -p monocap-solve --example tracked [-- SCENE...] [--no-floor] [--no-refine]
 //! [--no-size-cue] [--cutoff HZ | --no-smooth]` (default scenes: walk, walk2, hop, arms,
-//! occlusion; the tracks' smoothing as `SolveConfig::default()` unless given).
+//! occlusion; the tracks' smoothing as `SolveConfig::default()` unless given). `ROOTZ=1` adds
+//! the root's solved depth over the true one, every third frame.
 #[path = "../tests/common/mod.rs"]
 mod common;
 fn main() {
@@ -45,6 +46,20 @@ fn main() {
         let sol = monocap_solve::solve(&tracks, &scene.set, &lengths, &cfg).expect("solve");
         let m = common::evaluate(&scene, &sol, common::init_frames(&scene));
         println!("| {name} | {} | {} |", tracks.frames.len(), m.cells());
+        if std::env::var("ROOTZ").is_ok()
+            && let (Some(a), Some(b)) = (scene.set.find("l_hip"), scene.set.find("r_hip"))
+        {
+            // The hips' depth, solved over true, every third frame.
+            let v: Vec<String> = (0..scene.truth.len())
+                .step_by(3)
+                .map(|t| {
+                    let s = 0.5 * (sol.joints_cam[t][a] + sol.joints_cam[t][b]);
+                    let g = 0.5 * (scene.truth[t][a].cam + scene.truth[t][b].cam);
+                    format!("{:.4}", s.z / g.z)
+                })
+                .collect();
+            println!("z {}", v.join(" "));
+        }
         // Key frames of the solved motion after the init pose (cubic, 0.5°), the joints that
         // keep most first: #5's target is ≤ 25 % on every joint.
         let moving = common::after_init(&scene, &sol.motion);

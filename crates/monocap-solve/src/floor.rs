@@ -94,13 +94,8 @@ pub fn mark_contacts(
 ) {
     let n = rays.len();
     for t in 0..n {
-        let (lo, hi) = (t.saturating_sub(2), (t + 2).min(n.saturating_sub(1)));
         let still = |m: usize| {
-            hi > lo
-                && (lo..=hi).all(|k| measured[k][m])
-                && (rays[hi][m] - rays[lo][m]).truncate().length() * depth[t][m] * fps
-                    / (hi - lo) as f64
-                    <= STANCE_SPEED_M_S
+            image_speed(rays, depth, measured, m, t, fps).is_some_and(|v| v <= STANCE_SPEED_M_S)
         };
         let lowest = feet
             .iter()
@@ -112,6 +107,70 @@ pub fn mark_contacts(
                 && rays[t][f.marker].y * depth[t][f.marker] <= lowest + LOWEST_FOOT_TOL_M;
         }
     }
+}
+
+/// How fast (m/s) marker `m` moves across the image around frame `t`: over a ±2-frame window,
+/// at its depth `depth[t][m]`. `None` where the window has an unmeasured frame or only one.
+fn image_speed(
+    rays: &[Vec<DVec3>],
+    depth: &[Vec<f64>],
+    measured: &[Vec<bool>],
+    m: usize,
+    t: usize,
+    fps: f64,
+) -> Option<f64> {
+    let n = rays.len();
+    let (lo, hi) = (t.saturating_sub(2), (t + 2).min(n.saturating_sub(1)));
+    (hi > lo && (lo..=hi).all(|k| measured[k][m])).then(|| {
+        (rays[hi][m] - rays[lo][m]).truncate().length() * depth[t][m] * fps / (hi - lo) as f64
+    })
+}
+
+/// A stand lasts at least this long (s): both feet and the root still for a moment also happen
+/// in a walk's double support and a hop's crouch, which last 0.1–0.2 s.
+pub const STAND_MIN_S: f64 = 0.3;
+
+/// Per frame: the actor stands — the `root` marker and every foot still in the image (each
+/// slower than [`STANCE_SPEED_M_S`] at its depth, as [`mark_contacts`] measures it) for at
+/// least [`STAND_MIN_S`], outside the `excluded` frames. All false without feet: a still root
+/// alone may be walking straight at the camera.
+pub fn standing(
+    feet: &[Foot],
+    root: usize,
+    rays: &[Vec<DVec3>],
+    depth: &[Vec<f64>],
+    measured: &[Vec<bool>],
+    excluded: &[bool],
+    fps: f64,
+) -> Vec<bool> {
+    let n = rays.len();
+    let slow = |m: usize, t: usize| {
+        image_speed(rays, depth, measured, m, t, fps).is_some_and(|v| v <= STANCE_SPEED_M_S)
+    };
+    let mut out: Vec<bool> = (0..n)
+        .map(|t| {
+            !feet.is_empty()
+                && !excluded[t]
+                && slow(root, t)
+                && feet.iter().all(|f| slow(f.marker, t))
+        })
+        .collect();
+    let min_len = (STAND_MIN_S * fps).round().max(1.0) as usize;
+    let mut t = 0;
+    while t < n {
+        if !out[t] {
+            t += 1;
+            continue;
+        }
+        let start = t;
+        while t < n && out[t] {
+            t += 1;
+        }
+        if t - start < min_len {
+            out[start..t].fill(false);
+        }
+    }
+    out
 }
 
 /// Per frame of `n`: the feet take steps around it — within `window` frames each of two feet
@@ -323,6 +382,56 @@ mod tests {
             })
             .collect();
         assert!(fit_floor(&few, &joints).is_none());
+    }
+
+    #[test]
+    fn a_stand_needs_the_root_and_both_feet_still_for_long_enough() {
+        // 4 m away at 25 fps: a still init (excluded), single support with the root moving,
+        // a 0.2 s stop, single support on the other foot, then a stand to the end.
+        let (n, fps, depth) = (60, 25.0, 4.0);
+        let moving = |m: usize, t: usize| match m {
+            0 => (10..30).contains(&t) || (35..45).contains(&t),
+            1 => (35..45).contains(&t),
+            _ => (10..30).contains(&t),
+        };
+        let speed = [1.2, 2.4, 2.4];
+        let mut rays = vec![vec![DVec3::new(0.0, 0.0, -1.0); 3]; n];
+        for t in 1..n {
+            for m in 0..3 {
+                let step = if moving(m, t - 1) {
+                    speed[m] / fps
+                } else {
+                    0.0
+                };
+                rays[t][m] = rays[t - 1][m] + DVec3::new(step / depth, 0.0, 0.0);
+            }
+        }
+        let depths = vec![vec![depth; 3]; n];
+        let measured = vec![vec![true; 3]; n];
+        let excluded: Vec<bool> = (0..n).map(|t| t < 10).collect();
+        let feet: Vec<Foot> = (1..3)
+            .map(|marker| Foot {
+                marker,
+                chain: Vec::new(),
+                contact: vec![false; n],
+            })
+            .collect();
+        let stand = standing(&feet, 0, &rays, &depths, &measured, &excluded, fps);
+        // The ±2-frame window sees the last step until frame 46; the stop is still for two
+        // frames only (32, 33), under STAND_MIN_S.
+        let expect: Vec<bool> = (0..n).map(|t| t >= 47).collect();
+        assert_eq!(stand, expect);
+        // A foot unseen in frame 49 breaks the stand where its window reaches (47–51), which
+        // leaves eight frames; in frame 50, seven, too few. No feet, no stand.
+        let mut gap = measured.clone();
+        gap[49][2] = false;
+        let cut = standing(&feet, 0, &rays, &depths, &gap, &excluded, fps);
+        assert_eq!(cut, (0..n).map(|t| t >= 52).collect::<Vec<_>>());
+        gap[49][2] = true;
+        gap[50][2] = false;
+        let cut = standing(&feet, 0, &rays, &depths, &gap, &excluded, fps);
+        assert!(!cut.contains(&true));
+        assert!(!standing(&[], 0, &rays, &depths, &measured, &excluded, fps).contains(&true));
     }
 
     #[test]

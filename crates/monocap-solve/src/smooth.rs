@@ -60,11 +60,23 @@ pub fn whittaker(y: &[f64], w: &[f64], lambda: f64) -> Vec<f64> {
 /// samples; `w` as long as `y`). Panics on a `lambdas` of another length (a programming
 /// error).
 pub fn whittaker_rows(y: &[f64], w: &[f64], lambdas: &[f64]) -> Vec<f64> {
+    whittaker_rows_held(y, w, lambdas, &[])
+}
+
+/// [`whittaker_rows`] that also holds the curve still where asked: `+ Σ μ_k (z[k+1] − z[k])²`
+/// with `holds[k]` = μ_k (`y.len() − 1` of them, or none at all). A second difference alone
+/// lets the curve drift at any constant pace; a first difference stops it. Panics on a
+/// `holds` of another non-zero length.
+pub fn whittaker_rows_held(y: &[f64], w: &[f64], lambdas: &[f64], holds: &[f64]) -> Vec<f64> {
     let n = y.len();
     assert_eq!(
         lambdas.len(),
         n.saturating_sub(2),
         "one weight per second difference"
+    );
+    assert!(
+        holds.is_empty() || holds.len() == n.saturating_sub(1),
+        "one hold per first difference"
     );
     // The ridge below scales with the largest weight.
     let lambda = lambdas.iter().copied().fold(0.0, f64::max);
@@ -97,6 +109,12 @@ pub fn whittaker_rows(y: &[f64], w: &[f64], lambdas: &[f64]) -> Vec<f64> {
                 }
             }
         }
+    }
+    for (k, &mu) in holds.iter().enumerate() {
+        // Row of the first difference: [-1, 1] at k, k+1.
+        d0[k] += mu;
+        d0[k + 1] += mu;
+        d1[k] -= mu;
     }
     // A tiny ridge keeps the system positive definite when every weight is zero.
     let ridge = 1e-9 * (1.0 + lambda);
@@ -173,8 +191,23 @@ pub fn lower_envelope_kinks(
     kinks: &[bool],
     kink: f64,
 ) -> Vec<f64> {
+    lower_envelope_held(y, w, (lambda, p, iterations), (kinks, kink), &[])
+}
+
+/// [`lower_envelope_kinks`] (`shape` = λ, p, iterations; `corners` = kinks, kink) that holds
+/// still where `holds` asks ([`whittaker_rows_held`]: a weight per first difference, empty =
+/// none): where every bound is loose, nothing else keeps the curve from rising toward them.
+pub fn lower_envelope_held(
+    y: &[f64],
+    w: &[f64],
+    shape: (f64, f64, usize),
+    corners: (&[bool], f64),
+    holds: &[f64],
+) -> Vec<f64> {
+    let (lambda, p, iterations) = shape;
+    let (kinks, kink) = corners;
     let mut rows = vec![lambda; y.len().saturating_sub(2)];
-    let mut z = whittaker(y, w, lambda);
+    let mut z = whittaker_rows_held(y, w, &rows, holds);
     for _ in 0..iterations {
         let ww: Vec<f64> = y
             .iter()
@@ -188,7 +221,7 @@ pub fn lower_envelope_kinks(
                 *row = lambda * kink / d.max(kink);
             }
         }
-        z = whittaker_rows(y, &ww, &rows);
+        z = whittaker_rows_held(y, &ww, &rows, holds);
     }
     z
 }
@@ -277,9 +310,10 @@ mod tests {
     }
 
     #[test]
-    fn per_row_weights_match_a_dense_solve() {
-        // Σ w (y − z)² + Σ λ_k (Δ²z_k)² solved densely, against the band solver; one row much
-        // lighter than the others, so a row applied one frame off shows.
+    fn per_row_weights_and_holds_match_a_dense_solve() {
+        // Σ w (y − z)² + Σ λ_k (Δ²z_k)² + Σ μ_k (Δz_k)² solved densely, against the band
+        // solver; one row much lighter than the others and one hold much heavier, so a row or
+        // a hold applied one frame off shows.
         let n = 12;
         let y: Vec<f64> = (0..n)
             .map(|i| (i as f64 * 0.7).sin() + 0.1 * i as f64)
@@ -296,7 +330,15 @@ mod tests {
         let lambdas: Vec<f64> = (0..n - 2)
             .map(|k| if k == 5 { 0.05 } else { 3.0 + k as f64 })
             .collect();
-        let z = whittaker_rows(&y, &w, &lambdas);
+        // Holds on a few first differences, one of them heavy.
+        let holds: Vec<f64> = (0..n - 1)
+            .map(|k| match k {
+                2 => 40.0,
+                7 | 8 => 0.5,
+                _ => 0.0,
+            })
+            .collect();
+        let z = whittaker_rows_held(&y, &w, &lambdas, &holds);
         let ridge = 1e-9 * (1.0 + lambdas.iter().copied().fold(0.0, f64::max));
         let mut a = vec![vec![0.0; n]; n];
         let mut b: Vec<f64> = (0..n).map(|i| w[i] * y[i]).collect();
@@ -310,6 +352,12 @@ mod tests {
                     a[k + i][k + j] += l * c[i] * c[j];
                 }
             }
+        }
+        for (k, mu) in holds.iter().enumerate() {
+            a[k][k] += mu;
+            a[k + 1][k + 1] += mu;
+            a[k][k + 1] -= mu;
+            a[k + 1][k] -= mu;
         }
         // Gaussian elimination (the matrix is positive definite).
         for col in 0..n {

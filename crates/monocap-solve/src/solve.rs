@@ -203,9 +203,6 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                 .collect()
         })
         .collect();
-    let measured = |t: usize, l: &SolverLimb| {
-        states[t][l.parent].is_measured() && states[t][l.child].is_measured()
-    };
 
     // Frames still in the init pose: every marker within INIT_STILL_PX of where it was.
     let still: Vec<bool> = pts
@@ -247,42 +244,20 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         // 1. Root depth: a limb of length L reaches the child's ray only if its parent is
         // within L of it, which bounds the parent's depth; the root is at most that plus the
         // parent's depth offset from the root (see `depth_bound`).
-        let mut y = vec![0.0; n];
-        let mut w = vec![0.0; n];
-        for t in 0..n {
-            let (mut best, mut arm) = (f64::INFINITY, f64::INFINITY);
-            for (i, l) in limbs.iter().enumerate() {
-                if depth_kind(l.role) != Some(bound_kind) || !measured(t, l) {
-                    continue;
-                }
-                if let Some(b) = depth_bound(bound_kind, &rays[t], &rel_depth[t], l, len_m[i]) {
-                    if matches!(l.role, Role::UpperArm { .. }) {
-                        arm = arm.min(b);
-                    } else {
-                        best = best.min(b);
-                    }
-                }
-            }
-            // An upper arm's bound counts where it is tighter than the thighs' by more than the
-            // error of the shoulders' depth offset it carries; with no thigh measured it is the
-            // only bound, taken as it is (slackened, the root would rest on the slack).
-            best = if best.is_finite() {
-                best.min(arm + ARM_BOUND_SLACK_M)
-            } else {
-                arm
-            };
-            if best.is_finite() {
-                y[t] = best;
-                w[t] = 1.0;
-            }
-        }
+        let (y, w) = root_depth_bounds(
+            bound_kind,
+            &limbs,
+            &rays,
+            &rel_depth,
+            &len_m,
+            &measured_m,
+            |_| ARM_BOUND_SLACK_M,
+        );
         if w.iter().all(|v| *v == 0.0) {
             return Err(SolveError::Input(
                 "no frame has a measured limb to estimate the depth from".into(),
             ));
         }
-        // Frames without a bound take the nearest frame's value (the smoother ignores them).
-        fill_missing(&mut y, &w);
         // The floor, from the standing feet of the previous pass's reconstruction. Not in the
         // orthographic mode: its rays are parallel, so a sign moves a foot in depth only, never
         // up or down, and the floor's cost would only break ties at random.
@@ -313,32 +288,34 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
             None => Vec::new(),
         };
         let kink = KINK_ACCEL_M_S2 / (tracks.fps * tracks.fps);
-        z0 = smooth::lower_envelope_kinks(
-            &y,
-            &w,
-            lambda,
-            ENVELOPE_ASYMMETRY,
-            ENVELOPE_ITERATIONS,
-            &kinks,
-            kink,
-        );
-        // The init frame is where the lengths were measured (the caller's `lengths` come from
-        // `config.init_frame`), so there the root stands at the depth that makes them hold
-        // exactly; the envelope of noisy per-frame bounds sits 0.5–2.2 % nearer (it rests on
-        // their low excursions), and a near root reads every in-plane limb that much
-        // foreshortened. So the whole curve is scaled to meet that depth at the init frame.
-        // The cost: in a stride, with fewer tight bounds than the standing T-pose, the root now
-        // reads 1–3 % far, so more limb-frames are clamped (low-confidence runs on the seed-7
-        // occlusion scene 11 → 17). Only with the thighs' bound: the torso's (upper7) errs by
-        // the spine's own stretch, 2–5 % in a walk, and scaled so it measured far worse (upper7
-        // walk MPJPE 102 → 154 mm). Not in the orthographic mode, whose root depth is a scale
-        // (measured worse there: sign 83 → 79 %).
-        if bound_kind == DepthBound::Exact && !intr.ortho && z0[init] > 0.0 {
-            let k = intr.focal / px_per_m / z0[init];
-            for z in z0.iter_mut() {
-                *z *= k;
+        let depth_curve = |y: &[f64], w: &[f64], holds: &[f64]| {
+            let mut z = smooth::lower_envelope_held(
+                y,
+                w,
+                (lambda, ENVELOPE_ASYMMETRY, ENVELOPE_ITERATIONS),
+                (&kinks, kink),
+                holds,
+            );
+            // The init frame is where the lengths were measured (the caller's `lengths` come from
+            // `config.init_frame`), so there the root stands at the depth that makes them hold
+            // exactly; the envelope of noisy per-frame bounds sits 0.5–2.2 % nearer (it rests on
+            // their low excursions), and a near root reads every in-plane limb that much
+            // foreshortened. So the whole curve is scaled to meet that depth at the init frame. The
+            // cost: in a stride, with fewer tight bounds than the standing T-pose, the root now
+            // reads 1–3 % far, so more limb-frames are clamped (low-confidence runs on the seed-7
+            // occlusion scene 11 → 17). Only with the thighs' bound: the torso's (upper7) errs by
+            // the spine's own stretch, 2–5 % in a walk, and scaled so it measured far worse (upper7
+            // walk MPJPE 102 → 154 mm). Not in the orthographic mode, whose root depth is a scale
+            // (measured worse there: sign 83 → 79 %).
+            if bound_kind == DepthBound::Exact && !intr.ortho && z[init] > 0.0 {
+                let k = intr.focal / px_per_m / z[init];
+                for v in z.iter_mut() {
+                    *v *= k;
+                }
             }
-        }
+            z
+        };
+        z0 = depth_curve(&y, &w, &[]);
 
         let root_est: Vec<DVec3> = (0..n).map(|t| rays[t][root] * z0[t]).collect();
         let stepping = floor::stepping(&feet, (STEP_WINDOW_S * tracks.fps).round() as usize, n);
@@ -457,6 +434,49 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                         }
                     }
                 }
+            }
+        }
+        // 3b. For the last reconstruction, the root depth of a stand where both thighs are
+        // out of the image plane (see STAND_ARM_SLACK_M): the upper arms' bounds nearly as
+        // they are, and the depth held still. Not for the sign solve, which measured worse
+        // with it.
+        if outer + 1 == OUTER_ITERATIONS
+            && outer > 0
+            && bound_kind == DepthBound::Exact
+            && !intr.ortho
+        {
+            // Where the actor stands, read from the previous pass's reconstruction.
+            let depth = depths(&joints);
+            let stand =
+                floor::standing(&feet, root, &rays, &depth, &measured_m, &still, tracks.fps);
+            let held: Vec<bool> = (0..n)
+                .map(|t| {
+                    stand[t]
+                        && thighs_off_plane(&limbs, &joints[t], &rays[t])
+                        && on_a_straight_leg(&index, &limbs, &joints[t])
+                })
+                .collect();
+            if held.contains(&true) {
+                let (y, w) = root_depth_bounds(
+                    bound_kind,
+                    &limbs,
+                    &rays,
+                    &rel_depth,
+                    &len_m,
+                    &measured_m,
+                    |t| {
+                        if held[t] {
+                            STAND_ARM_SLACK_M
+                        } else {
+                            ARM_BOUND_SLACK_M
+                        }
+                    },
+                );
+                let holds: Vec<f64> = held
+                    .windows(2)
+                    .map(|p| if p[0] && p[1] { lambda } else { 0.0 })
+                    .collect();
+                z0 = depth_curve(&y, &w, &holds);
             }
         }
         // 4. Reconstruction with the chosen signs, limb by limb down the tree.
@@ -734,6 +754,35 @@ fn check(
 /// 49.7, but at 0.5 px the hop 62.1 and walk2 57.4 (eight seeds).
 pub const ARM_BOUND_SLACK_M: f64 = 0.3;
 
+/// The upper arms' slack (m) on the root depth's bound over a stand ([`floor::standing`]) on a
+/// straight leg with both thighs out of the image plane, for the last reconstruction. Standing
+/// still and upright, the actor does not lean into a stride, so the shoulders' depth offset is
+/// good to a few centimetres; and with the thighs' bounds loose, the root otherwise rises
+/// toward the slack: the `occlusion` walk's closing stand read 1.03–1.06 × its true depth, and
+/// that alone cost ~6 mm of MPJPE (the true depth there: 43.5 → 37.2 mm). Over those frames
+/// the depth is also held still (a first-difference weight equal to the smoothing's). Sixteen
+/// seeds, MPJPE mm walk / walk2 / hop / arms / occlusion at 0.2 px: without 30.0 / 33.4 / 34.0
+/// / 16.7 / 43.5; **with 29.8 / 33.4 / 33.7 / 16.7 / 39.6** (32 seeds: occlusion 42.95 →
+/// 39.0); slack 0.1 m: 29.6 / 33.4 / 33.7 / 16.7 / 39.3, 0.2: occlusion 39.9, 0.3 (the hold
+/// alone): 40.5. At 0.5 px 40.6 / 47.3 / 51.4 / 32.9 / 62.0 → 40.3 / 47.3 / 51.4 / 33.1 /
+/// 59.3. Through the real tracker walk 26.5 → 26.7, dropout 49.9 → 50.5, the rest unchanged
+/// (with 0.1 m: walk 27.3, dropout 51.4: the front view's stand has its legs in the plane,
+/// where a root a few tenths of a per cent near gives them depth). Without the straight leg,
+/// the tracked `hop`'s crouch took the bound (29.2 → 30.7 mm); over every stand, thighs in the
+/// plane or not, the hold cost the `arms` scene 0.9 mm; a smaller slack over the stands in
+/// every pass, so that the signs see it too, measured 42.1 mm on the occlusion walk (its sign
+/// 93.5 → 92.3 %: the sign solve is tuned to the root it has).
+pub const STAND_ARM_SLACK_M: f64 = 0.15;
+
+/// A knee bent less than this (degrees) is straight: standing on it, the actor is upright, not
+/// crouching (a crouch bends both knees 25–40° and leans the torso, and through the tracker
+/// the `hop`'s crouch put the upper arms' bounds 2–7 % under the true depth).
+pub const KNEE_STRAIGHT_DEG: f64 = 15.0;
+
+/// A thigh this far (degrees) out of the plane perpendicular to its knee's ray bounds the root
+/// depth loosely: its bound is 1 / cos of that above the truth (1.5 % at 10°).
+pub const THIGH_OFF_PLANE_DEG: f64 = 10.0;
+
 /// How a limb bounds the root depth.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum DepthBound {
@@ -789,6 +838,78 @@ fn depth_bound(
             (lp > 1e-12).then(|| len / lp + off)
         }
     }
+}
+
+/// Per frame, the tightest bound any limb puts on the root depth and 1 where one did (0 and
+/// the nearest frame's bound where none did): the thighs' (or the torso's) as they are, the
+/// upper arms' slackened by `arm_slack(t)` m. `measured[t][m]`: marker m seen in frame t.
+fn root_depth_bounds(
+    kind: DepthBound,
+    limbs: &[SolverLimb],
+    rays: &[Vec<DVec3>],
+    rel_depth: &[Vec<f64>],
+    len_m: &[f64],
+    measured: &[Vec<bool>],
+    arm_slack: impl Fn(usize) -> f64,
+) -> (Vec<f64>, Vec<f64>) {
+    let n = rays.len();
+    let mut y = vec![0.0; n];
+    let mut w = vec![0.0; n];
+    for t in 0..n {
+        let (mut best, mut arm) = (f64::INFINITY, f64::INFINITY);
+        for (i, l) in limbs.iter().enumerate() {
+            if depth_kind(l.role) != Some(kind) || !(measured[t][l.parent] && measured[t][l.child])
+            {
+                continue;
+            }
+            if let Some(b) = depth_bound(kind, &rays[t], &rel_depth[t], l, len_m[i]) {
+                if matches!(l.role, Role::UpperArm { .. }) {
+                    arm = arm.min(b);
+                } else {
+                    best = best.min(b);
+                }
+            }
+        }
+        // An upper arm's bound counts where it is tighter than the thighs' by more than the
+        // error of the shoulders' depth offset it carries; with no thigh measured it is the
+        // only bound, taken as it is (slackened, the root would rest on the slack).
+        best = if best.is_finite() {
+            best.min(arm + arm_slack(t))
+        } else {
+            arm
+        };
+        if best.is_finite() {
+            y[t] = best;
+            w[t] = 1.0;
+        }
+    }
+    // Frames without a bound take the nearest frame's value (the smoother ignores them).
+    fill_missing(&mut y, &w);
+    (y, w)
+}
+
+/// Whether every thigh of a reconstructed frame (`joints`, unit-depth `rays`) points more than
+/// [`THIGH_OFF_PLANE_DEG`] out of the plane perpendicular to its knee's ray, so that no
+/// thigh's bound on the root depth is tight there.
+fn thighs_off_plane(limbs: &[SolverLimb], joints: &[DVec3], rays: &[DVec3]) -> bool {
+    let limit = THIGH_OFF_PLANE_DEG.to_radians().sin();
+    limbs
+        .iter()
+        .filter(|l| matches!(l.role, Role::Thigh { .. }))
+        .all(|l| {
+            let d = (joints[l.child] - joints[l.parent]).normalize_or_zero();
+            d.dot(rays[l.child].normalize_or_zero()).abs() > limit
+        })
+}
+
+/// Whether a reconstructed frame (`joints`) stands on a straight leg: some knee bent less than
+/// [`KNEE_STRAIGHT_DEG`].
+fn on_a_straight_leg(index: &BodyIndex, limbs: &[SolverLimb], joints: &[DVec3]) -> bool {
+    let dir = |i: usize| joints[limbs[i].child] - joints[limbs[i].parent];
+    (0..2).any(|s| match (index.thigh[s], index.shank[s]) {
+        (Some(t), Some(k)) => dir(t).angle_between(dir(k)) < KNEE_STRAIGHT_DEG.to_radians(),
+        _ => false,
+    })
 }
 
 /// The solver's limbs, the set's (with their init lengths) then links joining its trees at

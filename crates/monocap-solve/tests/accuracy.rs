@@ -904,8 +904,10 @@ fn the_root_stays_put_where_the_actor_stands_off_axis() {
     // perpendicular to its ray, so the thighs' bounds on the root depth are loose, and the root
     // drifted far on them (last 15 frames, seeds 1–3: 1.056 / 1.066 / 1.058 × the true depth;
     // MPJPE 66.2 / 66.0 / 55.1 mm). The upper arms' bounds, with their slack, hold it: 1.020 /
-    // 1.029 / 1.039, MPJPE 47.7 / 50.8 / 47.9 (37.0 / 45.5 / 39.2 once the elbow's bend is
-    // kept smooth, which sets the far forearm right).
+    // 1.029 / 1.039, MPJPE 47.7 / 50.8 / 47.9 (40.6 mm over the three once the elbow's bend is
+    // kept smooth, which sets the far forearm right). Over the stand itself the final
+    // reconstruction trusts the arms' bounds more and holds the depth still
+    // (STAND_ARM_SLACK_M): 1.002 / 1.016 / 1.015, MPJPE 37.5.
     let Some((scene, sols)) = solve_seeds("occlusion", &[1, 2, 3]) else {
         return;
     };
@@ -927,12 +929,11 @@ fn the_root_stays_put_where_the_actor_stands_off_axis() {
     let m = metrics_of(&scene, &sols);
     let mpjpe = mean_of(&m, |x| x.mpjpe_mm);
     eprintln!("standing root depth / truth {ratios:?}, MPJPE {mpjpe:.1} mm");
-    let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
     assert!(
-        (mean - 1.0).abs() < 0.04,
-        "root depth {mean:.3} × the truth"
+        ratios.iter().all(|r| (r - 1.0).abs() < 0.02),
+        "root depth {ratios:.3?} × the truth"
     );
-    assert!(mpjpe < 55.0, "MPJPE {mpjpe:.1} mm");
+    assert!(mpjpe < 39.0, "MPJPE {mpjpe:.1} mm");
 }
 
 #[test]
