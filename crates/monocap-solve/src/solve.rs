@@ -578,8 +578,6 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
     let mut reasons = vec![vec![RunReason::Sign; limbs.len()]; n];
     for t in 0..n {
         for (i, l) in limbs.iter().enumerate() {
-            let v = joints[t][l.child] - joints[t][l.parent];
-            let _ = v;
             let c_sign = if gap[t][i] < 2.0 * SIGN_FREE_DEG.to_radians() {
                 1.0
             } else {
@@ -771,7 +769,9 @@ pub const ARM_BOUND_SLACK_M: f64 = 0.3;
 /// the tracked `hop`'s crouch took the bound (29.2 → 30.7 mm); over every stand, thighs in the
 /// plane or not, the hold cost the `arms` scene 0.9 mm; a smaller slack over the stands in
 /// every pass, so that the signs see it too, measured 42.1 mm on the occlusion walk (its sign
-/// 93.5 → 92.3 %: the sign solve is tuned to the root it has).
+/// 93.5 → 92.3 %: the sign solve is tuned to the root it has). The guards' thresholds matter
+/// little: thighs out of the plane by 5° / 15° instead of 10°, occlusion 39.5 / 39.7 mm; a
+/// straight knee under 10° / 20° instead of 15°, every figure the same.
 pub const STAND_ARM_SLACK_M: f64 = 0.15;
 
 /// A knee bent less than this (degrees) is straight: standing on it, the actor is upright, not
