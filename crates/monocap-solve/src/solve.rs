@@ -244,15 +244,18 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         // 1. Root depth: a limb of length L reaches the child's ray only if its parent is
         // within L of it, which bounds the parent's depth; the root is at most that plus the
         // parent's depth offset from the root (see `depth_bound`).
-        let (y, w) = root_depth_bounds(
-            bound_kind,
-            &limbs,
-            &rays,
-            &rel_depth,
-            &len_m,
-            &measured_m,
-            |_| ARM_BOUND_SLACK_M,
-        );
+        let bounds = |arm_slack: &dyn Fn(usize) -> f64| {
+            root_depth_bounds(
+                bound_kind,
+                &limbs,
+                &rays,
+                &rel_depth,
+                &len_m,
+                &measured_m,
+                arm_slack,
+            )
+        };
+        let (y, w) = bounds(&|_| ARM_BOUND_SLACK_M);
         if w.iter().all(|v| *v == 0.0) {
             return Err(SolveError::Input(
                 "no frame has a measured limb to estimate the depth from".into(),
@@ -457,21 +460,13 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                 })
                 .collect();
             if held.contains(&true) {
-                let (y, w) = root_depth_bounds(
-                    bound_kind,
-                    &limbs,
-                    &rays,
-                    &rel_depth,
-                    &len_m,
-                    &measured_m,
-                    |t| {
-                        if held[t] {
-                            STAND_ARM_SLACK_M
-                        } else {
-                            ARM_BOUND_SLACK_M
-                        }
-                    },
-                );
+                let (y, w) = bounds(&|t| {
+                    if held[t] {
+                        STAND_ARM_SLACK_M
+                    } else {
+                        ARM_BOUND_SLACK_M
+                    }
+                });
                 let holds: Vec<f64> = held
                     .windows(2)
                     .map(|p| if p[0] && p[1] { lambda } else { 0.0 })
