@@ -57,7 +57,10 @@
 //!    (coordinate descent, two rounds).
 //! 6. Exact reconstruction with the chosen signs (from the second pass on, the shoulders'
 //!    centre at the hips' depth unless the spine clearly leans: the torso is not rigid, so its
-//!    foreshortening near the image plane says nothing); steps 3–6 run three times.
+//!    foreshortening near the image plane says nothing); steps 3–6 run three times. Before the
+//!    last one, over a stand on a straight leg with both thighs out of the image plane
+//!    ([`floor::standing`]), the root depth is recomputed with the upper arms' bounds trusted
+//!    more and held still ([`smooth::lower_envelope_held`]), for the reconstruction only.
 //! 7. Confidence per limb-frame from the sign margin (min-marginal), clamping and the tracks'
 //!    states; low-confidence runs are listed for [`Solution::flip`], or for a person's
 //!    sign-fixes file ([`signfix`]: each run's [`signfix::flip_lines`], applied with
