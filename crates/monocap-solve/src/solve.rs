@@ -28,6 +28,13 @@ pub const DEPTH_SMOOTHING_PERIOD_S: f64 = 0.8;
 /// Asymmetry of the depth envelope: bounds that the curve exceeds pull this much harder
 /// (relative) than bounds it stays under, because every limb only gives an upper bound.
 pub const ENVELOPE_ASYMMETRY: f64 = 0.99;
+/// [`ENVELOPE_ASYMMETRY`] for the torso's midpoint bounds (marker sets without thighs): the
+/// spine stretches by 2–5 %, so those "bounds" scatter on both sides of the true depth, and a
+/// curve resting on their low excursions read the root near. Sixteen seeds, upper7 walk /
+/// arms MPJPE mm at 0.2 px: 0.99 95.9 / 45.2, 0.95 79.2 / 44.6, **0.9 75.7 / 44.4**, 0.8
+/// 79.4 / 44.2, 0.7 76.0 / 44.0; at 0.5 px 111.4 / 63.1 → 102.7 / 60.3 (0.7: walk 127.5).
+/// The thighs' exact bounds keep 0.99 (0.9 there: full12 walk 30.0 → 36.0).
+pub const MIDPOINT_ENVELOPE_ASYMMETRY: f64 = 0.9;
 /// Seconds either side of a flight (both feet off the floor) where the root-depth curve may
 /// turn corners ([`smooth::lower_envelope_kinks`]): the crouch before a take-off and the
 /// landing (rounded to frames: 13 at 25 fps). Sixteen seeds, hop MPJPE: 0.24 s 40.3 mm, 0.32
@@ -291,11 +298,15 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
             None => Vec::new(),
         };
         let kink = KINK_ACCEL_M_S2 / (tracks.fps * tracks.fps);
+        let asymmetry = match bound_kind {
+            DepthBound::Exact => ENVELOPE_ASYMMETRY,
+            DepthBound::Midpoint => MIDPOINT_ENVELOPE_ASYMMETRY,
+        };
         let depth_curve = |y: &[f64], w: &[f64], holds: &[f64]| {
             let mut z = smooth::lower_envelope_held(
                 y,
                 w,
-                (lambda, ENVELOPE_ASYMMETRY, ENVELOPE_ITERATIONS),
+                (lambda, asymmetry, ENVELOPE_ITERATIONS),
                 (&kinks, kink),
                 holds,
             );

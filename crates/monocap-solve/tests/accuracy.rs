@@ -977,3 +977,29 @@ fn the_far_forearm_keeps_its_elbow_a_hinge() {
     );
     assert!(mpjpe < 42.0, "MPJPE {mpjpe:.1} mm");
 }
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn upper7_root_depth_rests_among_the_torsos_bounds() {
+    // Without thighs the root depth comes from the torso's midpoint bounds, which the spine's
+    // stretch scatters to both sides of the truth; an envelope as asymmetric as the thighs'
+    // (0.99) rested on their low excursions. Walk, seeds 1–6, MPJPE mm: at 0.99 85.2 / 89.5
+    // / 77.1 / 121.9 / 95.5 / 104.0 (mean 95.5, depth MAE 7.2°); at 0.9
+    // (MIDPOINT_ENVELOPE_ASYMMETRY) 63.5 / 97.1 / 62.7 / 109.5 / 63.8 / 82.9 (79.9, 6.25°).
+    let Some(scene) = common::scene("walk", "upper7", None) else {
+        return;
+    };
+    let from = common::init_frames(&scene);
+    let m: Vec<common::Metrics> = (1..=6)
+        .map(|seed| {
+            let tracks = common::tracks(&scene, 0.2, seed);
+            let lengths = common::init_lengths(&tracks, &scene.set);
+            let sol = solve(&tracks, &scene.set, &lengths, &common::config(&scene)).expect("solve");
+            common::evaluate(&scene, &sol, from)
+        })
+        .collect();
+    let (mpjpe, depth) = (mean_of(&m, |x| x.mpjpe_mm), mean_of(&m, |x| x.depth_mae));
+    eprintln!("upper7 walk: MPJPE {mpjpe:.1} mm, depth MAE {depth:.2}°");
+    assert!(mpjpe < 88.0, "MPJPE {mpjpe:.1} mm");
+    assert!(depth < 7.0, "depth MAE {depth:.2}°");
+}
