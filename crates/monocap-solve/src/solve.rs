@@ -450,10 +450,10 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
                 }
             }
         }
-        // 3b. For the last reconstruction, the root depth of a stand where both thighs are
-        // out of the image plane (see STAND_ARM_SLACK_M): the upper arms' bounds nearly as
-        // they are, and the depth held still. Not for the sign solve, which measured worse
-        // with it.
+        // 3b. For the last reconstruction, the root depth of a stand on a straight leg with
+        // both thighs out of the image plane (see STAND_ARM_SLACK_M): the upper arms' bounds
+        // nearly as they are, and the depth held still. Not for the sign solve, which
+        // measured worse with it.
         if outer + 1 == OUTER_ITERATIONS
             && outer > 0
             && bound_kind == DepthBound::Exact
