@@ -426,6 +426,24 @@ fn end_to_end_through_the_real_tracker() {
 
 #[test]
 #[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn the_dropout_walk_through_the_tracker_follows_the_hidden_knee() {
+    // The `dropout` scene's right knee is unseen for a second while the leg kicks. Filled
+    // along a curve through the gap's ends it came out 70 px off and the take's MPJPE was
+    // 50.5 mm; filled in the frame of the measured hip and foot, 39.8 mm (in-plane 3.66° →
+    // 1.71°).
+    let Some(scene) = common::scene("dropout", "full12", None) else {
+        return;
+    };
+    let (tracks, lengths) = common::tracked(&scene);
+    let sol = solve(&tracks, &scene.set, &lengths, &common::config(&scene)).expect("solve");
+    let m = common::evaluate(&scene, &sol, common::init_frames(&scene));
+    eprintln!("dropout through the tracker: {m:?}");
+    assert!(m.mpjpe_mm < 44.0, "{m:?}");
+    assert!(m.in_plane_mae < 2.5, "{m:?}");
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
 fn cubic_keys_of_the_tracked_walk_keep_a_quarter_of_its_frames() {
     // #5's key-frame target on what a user gets: five seconds of the held-out CMU walk
     // (walk2, 25 fps) rendered, through the real tracker and the solve, with the init pose cut

@@ -545,16 +545,19 @@ fn gap_filling_on_dropouts_against_truth() {
         }
     }
     // The 10-frame l_hand dropout, a smooth arm swing: the curve must beat carrying the hand
-    // along with the elbow. (The 25-frame r_knee dropout spans a fast, jerky knee motion that
-    // no interpolation can know about; it is printed, not asserted.)
-    let lh = set.find("l_hand").unwrap();
-    let (before, k) = err(&run.tracks, lh);
-    let (after, _) = err(&filled, lh);
-    assert!(k >= 10, "{k}");
-    assert!(
-        after < before,
-        "l_hand filled RMSE {after} vs carried {before}"
-    );
+    // along with the elbow. The 25-frame r_knee dropout spans a kick no curve through the
+    // gap's ends can know about (one put it 70.7 px RMSE off, worse than carrying it along,
+    // 53.9): in the frame of the measured hip and foot it follows the leg (31.1).
+    for (name, gain) in [("l_hand", 1.0), ("r_knee", 0.7)] {
+        let m = set.find(name).unwrap();
+        let (before, k) = err(&run.tracks, m);
+        let (after, _) = err(&filled, m);
+        assert!(k >= 10, "{name}: {k}");
+        assert!(
+            after < gain * before,
+            "{name} filled RMSE {after} vs carried {before}"
+        );
+    }
     for (a, b) in filled.frames.iter().zip(&run.tracks.frames) {
         for (p, q) in a.iter().zip(b) {
             assert_eq!(p.state, q.state);
