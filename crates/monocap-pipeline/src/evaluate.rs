@@ -94,8 +94,7 @@ pub fn read_truth_tracks(
 pub fn score_tracks(tracks: &Tracks, truth: &[Vec<TruthPoint>]) -> TrackScore {
     let mut s = TrackScore::default();
     let mut sq = 0.0;
-    for (f, (pts, gt)) in tracks.frames.iter().zip(truth).enumerate() {
-        let _ = f;
+    for (pts, gt) in tracks.frames.iter().zip(truth) {
         for (k, p) in pts.iter().enumerate() {
             if p.state == TrackState::Lost {
                 s.lost += 1;
