@@ -36,7 +36,7 @@ pub fn solve_and_export(
     let names = monocap_solve::limb_names(&config.markers, &init);
     let forced = signfix::resolve(sign_fixes, &names, Some(tracks.frames.len()), signs_source)
         .map_err(input)?;
-    let mut solve_cfg = SolveConfig {
+    let solve_cfg = SolveConfig {
         height_m: config.height_m,
         smoothing: match config.smooth_hz {
             Some(cutoff_hz) => Smoothing::Butterworth { cutoff_hz },
@@ -53,16 +53,8 @@ pub fn solve_and_export(
         forced_signs: forced,
         ..SolveConfig::default()
     };
-    let mut solution = monocap_solve::solve(tracks, &config.markers, limb_lengths_px, &solve_cfg)
+    let solution = monocap_solve::solve(tracks, &config.markers, limb_lengths_px, &solve_cfg)
         .map_err(input)?;
-    if !sign_fixes.is_empty() && solution.limbs.iter().map(|l| &l.name).ne(names.iter()) {
-        // Smoothed tracks can link the trees at another marker (a near tie of distances in the
-        // init pose): the fixes are resolved against the solve's own limbs and solved again.
-        solve_cfg.forced_signs =
-            signfix::forced_signs(sign_fixes, &solution, signs_source).map_err(input)?;
-        solution = monocap_solve::solve(tracks, &config.markers, limb_lengths_px, &solve_cfg)
-            .map_err(input)?;
-    }
     if let Some(given) = &config.signs {
         // Used without an error: the take keeps it for later re-runs.
         take.keep_sign_fixes(given)?;

@@ -161,7 +161,12 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         })
         .collect();
 
-    let (limbs, root) = solver_limbs(set, &pts[init], lengths);
+    // The trees are linked at the measured init pose, not the smoothed one: the limbs a take's
+    // sign fixes name ([`crate::limb_names`], from the tracks' own init frame) are then the
+    // limbs of every solve of it, smoothed or not (a near tie of distances could link at
+    // another marker after smoothing, and a fix naming the link limb no longer applied).
+    let raw_init: Vec<[f64; 2]> = tracks.frames[init].iter().map(|p| [p.x, p.y]).collect();
+    let (limbs, root) = solver_limbs(set, &raw_init, lengths);
     let order = bfs_order(root, &limbs, nm);
 
     // Pixels → metres at the init frame, from the limbs of known proportion.

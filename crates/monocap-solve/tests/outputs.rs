@@ -411,6 +411,62 @@ fn bad_inputs_are_typed_errors_with_the_details() {
 
 #[test]
 #[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn a_smoothed_solve_links_its_trees_where_the_sign_fixes_name_them() {
+    // The init frame (10 here) with the left shoulder a hair nearer the left hip than the
+    // right, and a few pixels nearer the right one in the frames around it: smoothing moves
+    // it across the tie. The link limb a sign-fixes file names (`limb_names` of the tracks'
+    // init frame) must be the solve's link, smoothed or not, and a fix on it must hold there.
+    // (At frame 0 the filter's reflected padding keeps the point nearly where it is.)
+    let Some(scene) = common::scene("walk", "full12", Some(1.0)) else {
+        return;
+    };
+    let set = &scene.set;
+    let mut tracks = common::tracks(&scene, 0.0, 1);
+    let lengths = common::init_lengths(&tracks, set);
+    let (ls, lh, rh) = (
+        set.find("l_shoulder").unwrap(),
+        set.find("l_hip").unwrap(),
+        set.find("r_hip").unwrap(),
+    );
+    let init = 10;
+    for (f, row) in tracks.frames.iter_mut().enumerate().take(2 * init) {
+        // On the hips' perpendicular bisector at the shoulder's height, then nudged.
+        let (a, b) = (row[lh], row[rh]);
+        let (mx, my) = (0.5 * (a.x + b.x), 0.5 * (a.y + b.y));
+        let (ux, uy) = (b.x - a.x, b.y - a.y);
+        let n = ux.hypot(uy);
+        let x = mx - uy * (row[ls].y - my) / ux;
+        let toward_r = if f == init { -0.01 } else { 4.0 };
+        row[ls].x = x + toward_r * ux / n;
+        row[ls].y += toward_r * uy / n;
+    }
+    let at = |f: usize| -> Vec<[f64; 2]> { tracks.frames[f].iter().map(|p| [p.x, p.y]).collect() };
+    let names = monocap_solve::limb_names(set, &at(init));
+    assert!(names.contains(&"l_hip-l_shoulder".to_string()), "{names:?}");
+    let around = monocap_solve::limb_names(set, &at(init + 1));
+    assert!(
+        around.contains(&"r_hip-l_shoulder".to_string()),
+        "{around:?}"
+    );
+    let link = names.iter().position(|n| n == "l_hip-l_shoulder").unwrap();
+    let fixes =
+        monocap_solve::signfix::parse_sign_fixes("l_hip-l_shoulder,30,40,away", "t").unwrap();
+    let cfg = SolveConfig {
+        smoothing: monocap_solve::Smoothing::Butterworth { cutoff_hz: 3.0 },
+        init_frame: init,
+        forced_signs: monocap_solve::signfix::resolve(&fixes, &names, None, "t").unwrap(),
+        ..common::config(&scene)
+    };
+    let sol = solve(&tracks, set, &lengths, &cfg).expect("solve");
+    let solved: Vec<&str> = sol.limbs.iter().map(|l| l.name.as_str()).collect();
+    assert_eq!(solved, names, "the solve's limbs");
+    for t in 30..=40 {
+        assert_eq!(sol.signs[t][link], -1, "frame {t}");
+    }
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
 fn end_to_end_through_the_real_tracker() {
     let Some(scene) = common::scene("walk", "full12", Some(1.0)) else {
         return;
