@@ -381,8 +381,9 @@ fn solve_inputs(inputs: solve::Inputs, config: SolveConfig) -> Result<Solution, 
 
 /// The names (`parent-child`) of the limbs a solve of a take with these init positions (px,
 /// per marker of `set`) will have, in [`Solution::limbs`] order: the set's limbs, then the
-/// links the solver adds between its trees (which depend on the init pose). Lets a sign-fixes
-/// file be checked before the long stages run.
+/// links the solver adds between its trees (which depend on the init pose, as measured:
+/// smoothing does not move them). Lets a sign-fixes file be checked before the long stages
+/// run.
 /// With fewer positions than markers only the set's own limbs are named.
 pub fn limb_names(set: &MarkerSet, init_positions: &[[f64; 2]]) -> Vec<String> {
     if init_positions.len() < set.markers.len() {
