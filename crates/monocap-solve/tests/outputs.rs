@@ -465,16 +465,23 @@ fn a_smoothed_solve_links_its_trees_where_the_sign_fixes_name_them() {
     }
 }
 
-#[test]
-#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
-fn end_to_end_through_the_real_tracker() {
-    let Some(scene) = common::scene("walk", "full12", Some(1.0)) else {
-        return;
-    };
+/// Scene `name` (cut to `seconds`) rendered, tracked by the real tracker, solved, and compared
+/// with the truth after the init pose.
+fn through_the_tracker(name: &str, seconds: Option<f64>) -> Option<common::Metrics> {
+    let scene = common::scene(name, "full12", seconds)?;
     let (tracks, lengths) = common::tracked(&scene);
     let sol = solve(&tracks, &scene.set, &lengths, &common::config(&scene)).expect("solve");
     let m = common::evaluate(&scene, &sol, common::init_frames(&scene));
-    eprintln!("through the tracker: {m:?}");
+    eprintln!("{name} through the tracker: {m:?}");
+    Some(m)
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn end_to_end_through_the_real_tracker() {
+    let Some(m) = through_the_tracker("walk", Some(1.0)) else {
+        return;
+    };
     assert!(m.in_plane_mae < 2.0, "{m:?}");
     assert!(m.dir_median < 15.0, "{m:?}");
     assert!(m.mpjpe_mm < 200.0, "{m:?}");
@@ -487,13 +494,9 @@ fn the_dropout_walk_through_the_tracker_follows_the_hidden_knee() {
     // along a curve through the gap's ends it came out 70 px off and the take's MPJPE was
     // 50.5 mm; filled in the frame of the measured hip and foot, 39.8 mm (in-plane 3.66° →
     // 1.71°).
-    let Some(scene) = common::scene("dropout", "full12", None) else {
+    let Some(m) = through_the_tracker("dropout", None) else {
         return;
     };
-    let (tracks, lengths) = common::tracked(&scene);
-    let sol = solve(&tracks, &scene.set, &lengths, &common::config(&scene)).expect("solve");
-    let m = common::evaluate(&scene, &sol, common::init_frames(&scene));
-    eprintln!("dropout through the tracker: {m:?}");
     assert!(m.mpjpe_mm < 44.0, "{m:?}");
     assert!(m.in_plane_mae < 2.5, "{m:?}");
 }
