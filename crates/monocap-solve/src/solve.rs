@@ -1118,7 +1118,11 @@ fn solve_signs(
     let mut may: Vec<Vec<bool>> = vec![vec![true; n]; k];
     let max_gap = 2.0 * SWITCH_MAX_DEG.to_radians();
     for (j, &i) in group.iter().enumerate() {
-        add_squared_acceleration(&mut accel[j], 1.0, |t, b| cand[t][i][b]);
+        if matches!(limbs[i].role, Role::Thigh { .. }) {
+            add_crossing_acceleration(&mut accel[j], |t, b| cand[t][i][b], |t| gap[t][i]);
+        } else {
+            add_squared_acceleration(&mut accel[j], 1.0, |t, b| cand[t][i][b]);
+        }
         if let Some(g) = ground {
             add_counter_swing(
                 &mut accel[j],
@@ -1235,12 +1239,56 @@ fn add_squared_acceleration(
     weight: f64,
     x: impl Fn(usize, usize) -> DVec3,
 ) {
+    add_acceleration_terms(accel, weight, |t, [a, b, c]| {
+        [x(t - 1, a), x(t, b), x(t + 1, c)]
+    });
+}
+
+/// [`add_squared_acceleration`] of a thigh's direction (`x(t, bit)`, unit vectors), with a
+/// change of sign crossing the image plane where it is nearest to it: of the two frames of
+/// the change, the one whose candidates are closer together (`gap(t)`, their angle) is taken
+/// at their bisector, not at either candidate. A root depth 1 % off puts a thigh's two
+/// candidates ±8° apart at the plane, so a true crossing paid a kink there that a turn-back
+/// short of the plane did not, and confident thighs came out mirrored. Only the thighs: for
+/// the other limbs it measured worse (see BENCHMARKS.md, twelfth sitting).
+fn add_crossing_acceleration(
+    accel: &mut [[f64; 8]],
+    x: impl Fn(usize, usize) -> DVec3,
+    gap: impl Fn(usize) -> f64,
+) {
+    let mid = |t: usize| (x(t, 0) + x(t, 1)).normalize_or_zero();
+    add_acceleration_terms(accel, 1.0, |t, [a, b, c]| {
+        let prev = if a != b && gap(t - 1) <= gap(t) {
+            mid(t - 1)
+        } else {
+            x(t - 1, a)
+        };
+        let here = if (a != b && gap(t) < gap(t - 1)) || (b != c && gap(t) <= gap(t + 1)) {
+            mid(t)
+        } else {
+            x(t, b)
+        };
+        let next = if b != c && gap(t + 1) < gap(t) {
+            mid(t + 1)
+        } else {
+            x(t + 1, c)
+        };
+        [prev, here, next]
+    });
+}
+
+/// Adds `weight` × |p₊ − 2 p + p₋|² for every frame t with both neighbours and every sign
+/// triple (a, b, c) of frames t − 1, t, t + 1, the three points given by `points(t, [a, b, c])`.
+fn add_acceleration_terms(
+    accel: &mut [[f64; 8]],
+    weight: f64,
+    points: impl Fn(usize, [usize; 3]) -> [DVec3; 3],
+) {
     let n = accel.len();
     for t in 1..n.saturating_sub(1) {
         for (idx, cost) in accel[t].iter_mut().enumerate() {
-            let (a, b, c) = ((idx >> 2) & 1, (idx >> 1) & 1, idx & 1);
-            let d = x(t + 1, c) - 2.0 * x(t, b) + x(t - 1, a);
-            *cost += weight * d.length_squared();
+            let [p, q, r] = points(t, [(idx >> 2) & 1, (idx >> 1) & 1, idx & 1]);
+            *cost += weight * (r - 2.0 * q + p).length_squared();
         }
     }
 }
