@@ -53,8 +53,8 @@
 //!    show steps, each arm swings against its own leg) and the markers' apparent sizes
 //!    ([`size`]: a nearer sphere looks bigger; tested on the take and left out where the
 //!    radii do not follow the depths), with
-//!    a sign change only where the two solutions nearly meet; groups are solved in turn
-//!    (coordinate descent, two rounds).
+//!    a sign change only where the two solutions nearly meet (a thigh's costed as crossing
+//!    at their bisector); groups are solved in turn (coordinate descent, two rounds).
 //! 6. Exact reconstruction with the chosen signs (from the second pass on, the shoulders'
 //!    centre at the hips' depth unless the spine clearly leans: the torso is not rigid, so its
 //!    foreshortening near the image plane says nothing); steps 3–6 run three times. Before the
