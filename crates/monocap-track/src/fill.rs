@@ -359,4 +359,67 @@ mod tests {
             assert_eq!(frame, want, "{}", name(m));
         }
     }
+
+    proptest::proptest! {
+        /// Any tracks: measured points and every state stay as they were, every point of a
+        /// gap with measured ends and at most `max_gap` frames is filled, and nothing filled is
+        /// NaN or infinite (coincident markers, which give a chain no frame, included).
+        #[test]
+        fn filling_keeps_what_was_measured_and_fills_every_short_gap(
+            seed in proptest::collection::vec((0u8..5, 0u8..4, 0u8..4), 12 * 2..12 * 40),
+            max_gap in 1usize..30,
+        ) {
+            let set = MarkerSet::full12();
+            let nm = set.markers.len();
+            let nf = seed.len() / nm;
+            let frames: Vec<Vec<TrackPoint>> = seed[..nf * nm]
+                .chunks(nm)
+                .map(|row| {
+                    row.iter()
+                        .map(|&(s, x, y)| TrackPoint {
+                            // Few distinct places, so markers often coincide.
+                            x: 100.0 * f64::from(x),
+                            y: 100.0 * f64::from(y),
+                            state: TrackState::ALL[usize::from(s)],
+                            radius_px: None,
+                        })
+                        .collect()
+                })
+                .collect();
+            let before = Tracks {
+                markers: set.markers.iter().map(|m| m.name.clone()).collect(),
+                fps: 25.0,
+                frames,
+            };
+            let mut after = before.clone();
+            let filled = fill_gaps(&mut after, &set, max_gap);
+            let mut expected = 0;
+            for m in 0..nm {
+                let mut f = 0;
+                while f < nf {
+                    if before.frames[f][m].state.is_measured() {
+                        f += 1;
+                        continue;
+                    }
+                    let start = f;
+                    while f < nf && !before.frames[f][m].state.is_measured() {
+                        f += 1;
+                    }
+                    if start > 0 && f < nf && f - start <= max_gap {
+                        expected += f - start;
+                    }
+                }
+            }
+            proptest::prop_assert_eq!(filled, expected);
+            for (a, b) in after.frames.iter().zip(&before.frames) {
+                for (p, q) in a.iter().zip(b) {
+                    proptest::prop_assert_eq!(p.state, q.state);
+                    proptest::prop_assert!(p.x.is_finite() && p.y.is_finite(), "{:?}", p);
+                    if q.state.is_measured() {
+                        proptest::prop_assert_eq!((p.x, p.y), (q.x, q.y));
+                    }
+                }
+            }
+        }
+    }
 }
