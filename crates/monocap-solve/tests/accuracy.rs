@@ -144,6 +144,37 @@ fn wrong_signs(
         .count()
 }
 
+/// Per solution, the limb-frames (after the init pose) of the set's limb `parent` → `child`
+/// whose depth sign is right, and how many limb-frames have a sign to get right (true depth
+/// angle over 15°).
+fn signs_right(
+    scene: &common::Scene,
+    sols: &[monocap_solve::Solution],
+    parent: &str,
+    child: &str,
+) -> (Vec<usize>, usize) {
+    let from = common::init_frames(scene);
+    let (p, c) = (scene.set.find(parent), scene.set.find(child));
+    let limb = scene
+        .set
+        .limbs
+        .iter()
+        .position(|l| Some(l.parent) == p && Some(l.child) == c)
+        .expect("the set has the limb");
+    let l = &scene.set.limbs[limb];
+    let frames = (from..scene.truth.len())
+        .filter(|&t| {
+            let v = scene.truth[t][l.child].cam - scene.truth[t][l.parent].cam;
+            monocap_core::angles::depth_deg(v).abs() > 15.0
+        })
+        .count();
+    let right = sols
+        .iter()
+        .map(|s| frames - wrong_signs(scene, s, limb, from))
+        .collect();
+    (right, frames)
+}
+
 #[test]
 #[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
 fn the_floor_and_the_lean_from_motion_are_left_out_of_orthographic_solves() {
@@ -949,25 +980,7 @@ fn the_far_forearm_keeps_its_elbow_a_hinge() {
     let Some((scene, sols)) = solve_seeds("occlusion", &[1, 3, 4]) else {
         return;
     };
-    let from = common::init_frames(&scene);
-    let (r_elbow, r_hand) = (scene.set.find("r_elbow"), scene.set.find("r_hand"));
-    let limb = scene
-        .set
-        .limbs
-        .iter()
-        .position(|l| Some(l.parent) == r_elbow && Some(l.child) == r_hand)
-        .expect("full12 has the right forearm");
-    let frames = (from..scene.truth.len())
-        .filter(|&t| {
-            let l = &scene.set.limbs[limb];
-            let v = scene.truth[t][l.child].cam - scene.truth[t][l.parent].cam;
-            monocap_core::angles::depth_deg(v).abs() > 15.0
-        })
-        .count();
-    let right: Vec<usize> = sols
-        .iter()
-        .map(|s| frames - wrong_signs(&scene, s, limb, from))
-        .collect();
+    let (right, frames) = signs_right(&scene, &sols, "r_elbow", "r_hand");
     let m = metrics_of(&scene, &sols);
     let mpjpe = mean_of(&m, |x| x.mpjpe_mm);
     eprintln!("right forearm signs right {right:?} of {frames}, MPJPE {mpjpe:.1} mm");
@@ -990,25 +1003,7 @@ fn a_thigh_crossing_the_image_plane_is_not_turned_back() {
     let Some((scene, sols)) = solve_seeds("occlusion", &[8, 15]) else {
         return;
     };
-    let from = common::init_frames(&scene);
-    let (r_hip, r_knee) = (scene.set.find("r_hip"), scene.set.find("r_knee"));
-    let limb = scene
-        .set
-        .limbs
-        .iter()
-        .position(|l| Some(l.parent) == r_hip && Some(l.child) == r_knee)
-        .expect("full12 has the right thigh");
-    let frames = (from..scene.truth.len())
-        .filter(|&t| {
-            let l = &scene.set.limbs[limb];
-            let v = scene.truth[t][l.child].cam - scene.truth[t][l.parent].cam;
-            monocap_core::angles::depth_deg(v).abs() > 15.0
-        })
-        .count();
-    let right: Vec<usize> = sols
-        .iter()
-        .map(|s| frames - wrong_signs(&scene, s, limb, from))
-        .collect();
+    let (right, frames) = signs_right(&scene, &sols, "r_hip", "r_knee");
     eprintln!("right thigh signs right {right:?} of {frames}");
     assert!(frames >= 20, "{frames} signed frames");
     for r in &right {
