@@ -276,9 +276,13 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         // The floor, from the standing feet of the previous pass's reconstruction. Not in the
         // orthographic mode: its rays are parallel, so a sign moves a foot in depth only, never
         // up or down, and the floor's cost would only break ties at random.
-        let floor_fit = if outer > 0 && config.floor_contact && !intr.ortho {
-            let depth = depths(&joints);
-            floor::mark_contacts(&mut feet, &rays, &depth, &measured_m, tracks.fps);
+        // The previous pass's joint depths, read by the floor's contacts and the stand (step 3b).
+        let prev_depth = (outer > 0).then(|| depths(&joints));
+        let floor_fit = if let Some(depth) = prev_depth
+            .as_ref()
+            .filter(|_| config.floor_contact && !intr.ortho)
+        {
+            floor::mark_contacts(&mut feet, &rays, depth, &measured_m, tracks.fps);
             floor::fit_floor(&feet, &joints)
         } else {
             None
@@ -460,14 +464,12 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         // nearly as they are, and the depth held still. Not for the sign solve, which
         // measured worse with it.
         if outer + 1 == OUTER_ITERATIONS
-            && outer > 0
+            && let Some(depth) = &prev_depth
             && bound_kind == DepthBound::Exact
             && !intr.ortho
         {
             // Where the actor stands, read from the previous pass's reconstruction.
-            let depth = depths(&joints);
-            let stand =
-                floor::standing(&feet, root, &rays, &depth, &measured_m, &still, tracks.fps);
+            let stand = floor::standing(&feet, root, &rays, depth, &measured_m, &still, tracks.fps);
             let held: Vec<bool> = (0..n)
                 .map(|t| {
                     stand[t]
