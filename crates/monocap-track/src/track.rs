@@ -220,6 +220,23 @@ pub const WOBBLE_MEMORY: f64 = 0.1;
 const OCCLUDED_VELOCITY_DAMPING: f64 = 0.6;
 /// Velocity kept per frame while a marker is briefly unseen (`predicted`).
 const PREDICTED_VELOCITY_DAMPING: f64 = 0.7;
+/// A marker that vanishes with its prediction within this many marker radii of another marker
+/// found that frame is taken to be behind it (a hand passing in front of the hips, the far
+/// shoulder behind the near one in a side view) and is reported at that marker while it stays
+/// unseen, instead of where its limb neighbour carries it. On 24 views and stretches of the
+/// `occlusion` walk (yaw -70° to 80°) the hidden markers' guesses went 6.67 → 5.89 px off on
+/// average, the tracked MPJPE 101.7 → 89.9 mm (the standard scene 77.5 → 57.8). At 2 radii
+/// (6.50 px, 100.1 mm) the far hip, 8.9 px from the hand in front of it when it vanished, was
+/// left to drift. No other standard scene has such a marker.
+pub const BEHIND_REACH_RADII: f64 = 5.0;
+/// Fraction of the offset to the marker in front kept each frame: a marker fully hidden by
+/// another is under its centre, so the offset at the moment of vanishing closes (0.5 and 0.7
+/// measured alike; 1.0, never closing: 6.42 px, 102.8 mm on the 24 views).
+pub const BEHIND_OFFSET_KEPT: f64 = 0.5;
+/// Once the marker in front is more than this many radii from where the skeleton would carry
+/// the hidden one, it has moved off and the hidden marker is carried as before (never
+/// letting go: 6.00 px, 90.7 mm).
+pub const BEHIND_RELEASE_RADII: f64 = 10.0;
 
 /// Tracker settings.
 #[derive(Clone, Debug, PartialEq)]
@@ -310,6 +327,9 @@ struct MarkerTrack {
     ay: Axis,
     missed: usize,
     carry: Option<(usize, [f64; 2])>,
+    /// The marker found this frame that an unseen marker vanished behind, and the offset from
+    /// it that the reported position keeps (closing by [`BEHIND_OFFSET_KEPT`] per frame).
+    behind: Option<(usize, [f64; 2])>,
 }
 
 /// The frame-by-frame tracker.
@@ -369,6 +389,7 @@ impl Tracker {
                 ay: Axis::new(p[1]),
                 missed: 0,
                 carry: None,
+                behind: None,
             })
             .collect();
         let out = calibration
@@ -437,6 +458,7 @@ impl Tracker {
                 ay: Axis::new(last.y),
                 missed: 0,
                 carry: None,
+                behind: None,
             };
             // Replay the last few measured positions through the filter for a velocity, then
             // predict up to the frame before `frame`.
@@ -676,6 +698,7 @@ impl Tracker {
                 t.ay = Axis::new(p[1]);
                 t.missed = 0;
                 t.carry = None;
+                t.behind = None;
                 self.out[i] = TrackPoint {
                     x: p[0],
                     y: p[1],
@@ -717,6 +740,7 @@ impl Tracker {
                 }
                 t.missed = 0;
                 t.carry = None;
+                t.behind = None;
                 self.lost_help[i] = None;
                 let b = &self.blobs[m.blob];
                 self.out[i] = TrackPoint {
@@ -737,6 +761,9 @@ impl Tracker {
         for i in 0..n {
             if done[i] {
                 continue;
+            }
+            if self.tracks[i].missed == 0 {
+                self.tracks[i].behind = self.occluder(i, pred[i], &result);
             }
             if self.tracks[i].missed == 0 {
                 let prev = prev_out[i];
@@ -825,6 +852,22 @@ impl Tracker {
                         }
                     }
                 }
+                // Reported where it vanished behind another marker while that one is seen near
+                // where the skeleton would carry it; the filter and the carry above stay as
+                // they are, so identities are decided as without it.
+                if let Some((k, off)) = self.tracks[i].behind {
+                    let front = [self.out[k].x, self.out[k].y];
+                    let apart = (front[0] - pos[0]).hypot(front[1] - pos[1]);
+                    if result[k].is_some() && apart < BEHIND_RELEASE_RADII * self.radius {
+                        pos = [front[0] + off[0], front[1] + off[1]];
+                        self.tracks[i].behind = Some((
+                            k,
+                            [off[0] * BEHIND_OFFSET_KEPT, off[1] * BEHIND_OFFSET_KEPT],
+                        ));
+                    } else {
+                        self.tracks[i].behind = None;
+                    }
+                }
                 self.out[i] = TrackPoint {
                     x: pos[0],
                     y: pos[1],
@@ -872,6 +915,26 @@ impl Tracker {
         );
         self.flag_doubts(frame, &result, &pred, &sigma);
         &self.out
+    }
+
+    /// The marker found by a blob this frame nearest to where marker `i`, just vanished, was
+    /// predicted, if within [`BEHIND_REACH_RADII`]: what it is taken to be behind, with the
+    /// offset between them.
+    fn occluder(
+        &self,
+        i: usize,
+        pred: [f64; 2],
+        result: &[Option<Match>],
+    ) -> Option<(usize, [f64; 2])> {
+        (0..result.len())
+            .filter(|&k| k != i && result[k].is_some())
+            .map(|k| {
+                let off = [pred[0] - self.out[k].x, pred[1] - self.out[k].y];
+                (k, off, off[0].hypot(off[1]))
+            })
+            .filter(|&(_, _, d)| d <= BEHIND_REACH_RADII * self.radius)
+            .min_by(|a, b| a.2.total_cmp(&b.2))
+            .map(|(k, off, _)| (k, off))
     }
 
     /// Detects over the whole frame, in the one blob order every path uses.

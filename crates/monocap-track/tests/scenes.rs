@@ -386,16 +386,19 @@ fn occlusion() {
     // A hidden marker rides with the neighbour it moved with most rigidly, and is held only to
     // neighbours found this frame. Carried by the first neighbour found, the near hip rode with
     // its swinging knee, 30 px off for 15 frames: the unseen points were 14.4 px off on
-    // average (full12), 13.0 with the rigid carrier alone, 12.0 with both.
+    // average (full12), 13.0 with the rigid carrier alone, 12.0 with both. A marker vanishing
+    // next to another one is reported at it (the far hip behind the hand at the closing stand,
+    // the far shoulder behind the near one): 12.2 → 10.8 px, upper7 16.8 → 12.8.
     both_sets("occlusion", |rep, what| {
         println!(
             "{what}: unseen points {:.1} px off on average",
             rep.unseen_mean()
         );
         assert!(rep.unseen > 0, "{what}: nothing was hidden");
-        // upper7 has no knees or second hip to ride with (16.6 px).
+        // upper7 has no knees or second hip to ride with.
+        let bound = if what.ends_with("upper7") { 14.0 } else { 11.5 };
         assert!(
-            what.ends_with("upper7") || rep.unseen_mean() < 12.5,
+            rep.unseen_mean() < bound,
             "{what}: unseen points {:.1} px off on average",
             rep.unseen_mean()
         );
