@@ -503,6 +503,18 @@ fn the_dropout_walk_through_the_tracker_follows_the_hidden_knee() {
 
 #[test]
 #[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn the_occlusion_walk_through_the_tracker_keeps_hidden_markers_behind_those_in_front() {
+    // The `occlusion` walk ends with the far hip and the near one hidden behind the hand, and
+    // the far shoulder behind the near one. Carried by their limb neighbours they drifted
+    // 10–13 px (MPJPE 77.5 mm); reported at the marker they vanished behind, 57.8 mm.
+    let Some(m) = through_the_tracker("occlusion", None) else {
+        return;
+    };
+    assert!(m.mpjpe_mm < 65.0, "{m:?}");
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
 fn cubic_keys_of_the_tracked_walk_keep_a_quarter_of_its_frames() {
     // #5's key-frame target on what a user gets: five seconds of the held-out CMU walk
     // (walk2, 25 fps) rendered, through the real tracker and the solve, with the init pose cut

@@ -35,12 +35,24 @@ pub struct Scene {
 
 /// Builds scene `name` for `markers`, optionally cut to `seconds` of motion after the init.
 pub fn scene(name: &str, markers: &str, seconds: Option<f64>) -> Option<Scene> {
+    scene_with(name, markers, |cfg| {
+        if let Some(sec) = seconds {
+            cfg.duration_s = Some(sec);
+        }
+    })
+}
+
+/// Builds scene `name` for `markers` with its configuration changed by `edit` (a variant of a
+/// standard scene: another view, another stretch of the motion).
+pub fn scene_with(
+    name: &str,
+    markers: &str,
+    edit: impl FnOnce(&mut monocap_synth::SceneConfig),
+) -> Option<Scene> {
     let dir = bvh_dir()?;
     let s = scenes::scene(name, markers, &dir).expect("scene");
     let mut cfg = s.config;
-    if let Some(sec) = seconds {
-        cfg.duration_s = Some(sec);
-    }
+    edit(&mut cfg);
     let set = cfg.marker_set.clone();
     let renderer = Renderer::new(&s.motion, cfg).expect("renderer");
     let fps = renderer.config().fps;
