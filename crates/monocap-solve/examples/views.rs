@@ -3,7 +3,8 @@
 //! `cargo run --release -p monocap-solve --example views [-- --yaws 40,50 --starts 4.2]`.
 //! Per variant: the tracker's hidden-marker guesses (mean px from the truth), measured points
 //! more than 5 px from their own marker (identity errors), the solve through the tracker, and
-//! the solve of the truth's 2-D points with 0.2 px noise (seed 1).
+//! the solve of the truth's 2-D points with 0.2 px noise (mean over noise seeds 1–4, and the
+//! worst of them).
 #[path = "../tests/common/mod.rs"]
 mod common;
 
@@ -55,17 +56,22 @@ fn main() {
             let from = common::init_frames(&scene);
             let sol = monocap_solve::solve(&tracks, &scene.set, &lengths, &cfg).expect("solve");
             let m = common::evaluate(&scene, &sol, from);
-            let synth = common::tracks(&scene, 0.2, 1);
-            let sl = common::init_lengths(&synth, &scene.set);
-            let ssol = monocap_solve::solve(&synth, &scene.set, &sl, &cfg).expect("solve");
-            let sm = common::evaluate(&scene, &ssol, from);
+            let seeds: Vec<f64> = (1..=4)
+                .map(|seed| {
+                    let synth = common::tracks(&scene, 0.2, seed);
+                    let sl = common::init_lengths(&synth, &scene.set);
+                    let s = monocap_solve::solve(&synth, &scene.set, &sl, &cfg).expect("solve");
+                    common::evaluate(&scene, &s, from).mpjpe_mm
+                })
+                .collect();
+            let mean = seeds.iter().sum::<f64>() / seeds.len() as f64;
+            let worst = seeds.iter().copied().fold(0.0, f64::max);
             println!(
-                "| {yaw} | {start} | {hidden} | {guess:.2} | {wrong} | {} | {:.1} |",
-                m.cells(),
-                sm.mpjpe_mm
+                "| {yaw} | {start} | {hidden} | {guess:.2} | {wrong} | {} | {mean:.1} (worst {worst:.1}) |",
+                m.cells()
             );
             tracked.push(m.mpjpe_mm);
-            exact.push(sm.mpjpe_mm);
+            exact.extend(seeds);
             guesses.push(guess);
         }
     }
@@ -84,7 +90,8 @@ fn main() {
         tracked.len()
     );
     println!(
-        "truth 2-D (0.2 px): MPJPE mean {sm:.1} mm, median {smed:.1}, {sin} of {} within 40 mm",
+        "truth 2-D (0.2 px, 4 seeds each): MPJPE mean {sm:.1} mm, median {smed:.1}, {sin} of {} \
+         solves within 40 mm",
         exact.len()
     );
 }
