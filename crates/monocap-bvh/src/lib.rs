@@ -30,7 +30,7 @@ mod reader;
 mod writer;
 
 pub use error::BvhError;
-pub use reader::{MAX_CHANNELS_PER_JOINT, parse};
+pub use reader::{FRAME_TIME_RANGE_S, MAX_ABS_VALUE, MAX_CHANNELS_PER_JOINT, parse};
 pub use writer::{MOTION_DECIMALS, write};
 
 use monocap_core::Motion;

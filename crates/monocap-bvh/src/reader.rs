@@ -10,6 +10,16 @@ use monocap_core::{Channel, Joint, Motion, Pose, Skeleton};
 
 /// The most channels one joint can have: three positions and three rotations.
 pub const MAX_CHANNELS_PER_JOINT: usize = 6;
+/// Largest magnitude accepted for an OFFSET component or a channel value (skeleton units,
+/// or degrees for rotations). Real files use centimetres, inches or metres: 1e6 is 10 km in
+/// centimetres, and 1e6 degrees is 2,800 turns of an unwrapped spinning joint, far past any
+/// capture. Beyond it the values are corrupt, and they overflow to infinity once scaled or
+/// squared (a root at 1e308 gave -inf marker positions), or make `sin`/`cos` meaningless.
+pub const MAX_ABS_VALUE: f64 = 1e6;
+/// Frame Times accepted, in seconds: 1e-5 s is a 100 kHz capture, 10 s a frame every ten
+/// seconds (time-lapse). Outside it a file's keys land at time 0 or past `u32::MAX` ticks in
+/// the formats monocap writes (`.x` keys are integer ticks).
+pub const FRAME_TIME_RANGE_S: std::ops::RangeInclusive<f64> = 1e-5..=10.0;
 
 /// A token: a slice of the original text and its byte offset there.
 #[derive(Clone, Copy, Debug)]
@@ -144,7 +154,7 @@ impl<'a> Parser<'a> {
 
     fn number(&mut self, what: &str) -> Result<f64, BvhError> {
         let t = self.next_or_eof(what, "")?;
-        parse_finite(t.text).map_err(|m| self.error(t.start, format!("{what}: {m}")))
+        parse_bounded(t.text).map_err(|m| self.error(t.start, format!("{what}: {m}")))
     }
 
     /// Reads `HIERARCHY … MOTION`, returning the joints and the joint indices in the order
@@ -491,7 +501,18 @@ impl<'a> Parser<'a> {
         })?;
         let ft = self.labelled_value(&["Frame", "Time"])?;
         let frame_time = match parse_finite(ft.text) {
-            Ok(v) if v > 0.0 => v,
+            Ok(v) if FRAME_TIME_RANGE_S.contains(&v) => v,
+            Ok(v) if v > 0.0 => {
+                return Err(self.error(
+                    ft.start,
+                    format!(
+                        "Frame Time {} is outside {}..={} s",
+                        shown(ft.text),
+                        FRAME_TIME_RANGE_S.start(),
+                        FRAME_TIME_RANGE_S.end()
+                    ),
+                ));
+            }
             Ok(_) => {
                 return Err(self.error(
                     ft.start,
@@ -526,6 +547,18 @@ fn parse_finite(t: &str) -> Result<f64, String> {
         Ok(_) => Err(format!("value {} is not finite", shown(t))),
         Err(_) => Err(format!("expected a number, found {}", shown(t))),
     }
+}
+
+/// Parses a finite number of magnitude at most [`MAX_ABS_VALUE`].
+fn parse_bounded(t: &str) -> Result<f64, String> {
+    let v = parse_finite(t)?;
+    if v.abs() > MAX_ABS_VALUE {
+        return Err(format!(
+            "value {} is too large (the limit is ±{MAX_ABS_VALUE:e})",
+            shown(t)
+        ));
+    }
+    Ok(v)
 }
 
 /// Where a channel's value goes in a pose.
@@ -612,7 +645,7 @@ pub fn parse(text: &str, source: &str) -> Result<Motion, BvhError> {
         for (k, v) in values.iter_mut().enumerate() {
             match words.next() {
                 Some(w) => {
-                    *v = parse_finite(w).map_err(|m| {
+                    *v = parse_bounded(w).map_err(|m| {
                         p.error(
                             at(w),
                             format!("frame {} value {}: {m}", frames.len(), k + 1),

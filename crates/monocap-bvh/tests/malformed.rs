@@ -459,3 +459,53 @@ proptest! {
         let _ = monocap_bvh::parse(&text, "fuzz.bvh");
     }
 }
+
+#[test]
+fn values_too_large_to_use() {
+    fails(
+        &with_line(19, Some("1e308 1 2 3 4 5 6 7 8")),
+        19,
+        1,
+        "frame 0 value 1: value '1e308' is too large (the limit is ±1e6)",
+    );
+    fails(
+        &with_line(20, Some("1 2 3 4 -2e6 6 7 8 9")),
+        20,
+        9,
+        "frame 1 value 5: value '-2e6' is too large (the limit is ±1e6)",
+    );
+    fails(
+        &with_line(8, Some("\t\tOFFSET 0 1e7 0")),
+        8,
+        12,
+        "OFFSET y: value '1e7' is too large (the limit is ±1e6)",
+    );
+    fails(
+        &with_line(12, Some("\t\t\tOFFSET 1e300 1 0")),
+        12,
+        11,
+        "OFFSET x: value '1e300' is too large (the limit is ±1e6)",
+    );
+    // The bound itself is still a value.
+    assert!(monocap_bvh::parse(&with_line(19, Some("1e6 1 2 3 4 5 6 7 -1e6")), "ok.bvh").is_ok());
+}
+
+#[test]
+fn frame_times_outside_the_usable_range() {
+    fails(
+        &with_line(18, Some("Frame Time: 1e-300")),
+        18,
+        13,
+        "Frame Time '1e-300' is outside 0.00001..=10 s",
+    );
+    fails(
+        &with_line(18, Some("Frame Time: 1e300")),
+        18,
+        13,
+        "Frame Time '1e300' is outside 0.00001..=10 s",
+    );
+    for ok in ["0.00001", "10", "0.0083333"] {
+        let text = with_line(18, Some(&format!("Frame Time: {ok}")));
+        assert!(monocap_bvh::parse(&text, "ok.bvh").is_ok(), "{ok}");
+    }
+}

@@ -216,9 +216,7 @@ impl MarkerSet {
         let file: SetFile = toml::from_str(text).map_err(|e| err(e.to_string()))?;
         let mut markers = Vec::new();
         for (i, m) in file.markers.iter().enumerate() {
-            if m.name.is_empty() {
-                return Err(err(format!("marker #{} has an empty name", i + 1)));
-            }
+            check_marker_name(&m.name).map_err(|why| err(format!("marker #{}: {why}", i + 1)))?;
             if markers.iter().any(|x: &Marker| x.name == m.name) {
                 return Err(err(format!("marker {:?} is defined twice", m.name)));
             }
@@ -269,6 +267,12 @@ impl MarkerSet {
         };
         set.check_forest().map_err(err)?;
         Ok(set)
+    }
+
+    /// [`MarkerSet::from_toml_str`] on a file's bytes; text that is not UTF-8 is refused with
+    /// the byte offset of the first bad byte.
+    pub fn from_toml_bytes(bytes: &[u8], source_name: &str) -> Result<MarkerSet, CoreError> {
+        Self::from_toml_str(toml_text(bytes, source_name)?, source_name)
     }
 
     /// Checks that every marker has at most one parent limb and that the limbs have no cycle.
@@ -444,6 +448,12 @@ impl RigMap {
         None
     }
 
+    /// [`RigMap::from_toml_str`] on a file's bytes; text that is not UTF-8 is refused with the
+    /// byte offset of the first bad byte.
+    pub fn from_toml_bytes(bytes: &[u8], source_name: &str) -> Result<RigMap, CoreError> {
+        Self::from_toml_str(toml_text(bytes, source_name)?, source_name)
+    }
+
     /// Parses a `[markers]` table of marker → joint name (or list of names).
     ///
     /// ```toml
@@ -550,6 +560,42 @@ pub fn marker_positions(world: &[DVec3], sites: &[Vec<usize>]) -> Vec<DVec3> {
         .iter()
         .map(|s| s.iter().map(|&j| world[j]).sum::<DVec3>() / s.len().max(1) as f64)
         .collect()
+}
+
+/// Why `name` cannot name a marker, if it cannot: marker names go unquoted into CSV files
+/// (tracks.csv, gt_tracks.csv, corrections, sign fixes) whose readers split on commas and
+/// trim cells, so a name must be non-empty, without surrounding spaces, and free of commas,
+/// quotes and control characters (newlines, tabs).
+pub fn check_marker_name(name: &str) -> Result<(), String> {
+    if name.trim().is_empty() {
+        return Err(format!("the marker name {name:?} is empty"));
+    }
+    if name.trim() != name {
+        return Err(format!(
+            "the marker name {name:?} starts or ends with white space"
+        ));
+    }
+    if let Some(c) = name
+        .chars()
+        .find(|c| matches!(c, ',' | '"' | '\'') || c.is_control())
+    {
+        return Err(format!(
+            "the marker name {name:?} contains {c:?} (names go into CSV files: no commas, \
+             quotes or control characters)"
+        ));
+    }
+    Ok(())
+}
+
+/// `bytes` as UTF-8 text, or an error naming `source_name` and the first bad byte's offset.
+fn toml_text<'a>(bytes: &'a [u8], source_name: &str) -> Result<&'a str, CoreError> {
+    std::str::from_utf8(bytes).map_err(|e| CoreError::MarkerSet {
+        source_name: source_name.into(),
+        message: format!(
+            "the file is not UTF-8 text (invalid byte at offset {})",
+            e.valid_up_to()
+        ),
+    })
 }
 
 #[derive(Deserialize)]
@@ -660,6 +706,66 @@ child = "a"
             .unwrap_err()
             .to_string();
         assert!(e.contains("mauve"), "{e}");
+    }
+
+    #[test]
+    fn marker_names_that_would_break_csv_are_refused() {
+        let set = |name: &str| {
+            let quoted: String = name
+                .chars()
+                .map(|c| match c {
+                    '"' | '\\' => format!("\\{c}"),
+                    c if c.is_control() => format!("\\u{:04x}", c as u32),
+                    c => c.to_string(),
+                })
+                .collect();
+            let text = format!("[[markers]]\nname = \"ok\"\n[[markers]]\nname = \"{quoted}\"\n");
+            MarkerSet::from_toml_str(&text, "names.toml")
+        };
+        for (name, why) in [
+            ("l_hand,x", "contains ','"),
+            ("say \"hi\"", "contains '\"'"),
+            ("two\nlines", "contains '\\n'"),
+            ("tab\there", "contains '\\t'"),
+            ("bell\u{7}", "contains '\\u{7}'"),
+            ("", "is empty"),
+            ("   ", "is empty"),
+            (" l_hand", "starts or ends with white space"),
+        ] {
+            let e = set(name).unwrap_err().to_string();
+            assert!(
+                e.starts_with("marker set names.toml: marker #2: the marker name"),
+                "{name:?}: {e}"
+            );
+            assert!(
+                e.contains(&format!("{name:?}")) && e.contains(why),
+                "{name:?}: {e}"
+            );
+        }
+        // Names other tools accept stay valid: Unicode, dots, dashes, spaces inside.
+        for name in ["l_hand", "linke Hand", "main.gauche", "hand-2", "Hüfte"] {
+            assert!(set(name).is_ok(), "{name:?}");
+        }
+    }
+
+    #[test]
+    fn non_utf8_toml_names_the_byte_offset() {
+        let mut bytes = b"[[markers]]\nname = \"a".to_vec();
+        bytes.push(0xff);
+        bytes.extend_from_slice(b"\"\n");
+        let e = MarkerSet::from_toml_bytes(&bytes, "bad.toml")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "marker set bad.toml: the file is not UTF-8 text (invalid byte at offset 21)"
+        );
+        let e = RigMap::from_toml_bytes(&bytes, "rig.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("rig.toml") && e.contains("offset 21"), "{e}");
+        let ok = MarkerSet::from_toml_bytes(b"[[markers]]\nname = \"a\"\n", "ok.toml").unwrap();
+        assert_eq!(ok.markers[0].name, "a");
     }
 
     #[test]

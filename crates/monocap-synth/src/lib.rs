@@ -137,6 +137,25 @@ pub const AUTO_FIT_FILL: f64 = 0.7;
 pub const DEFAULT_MARKER_RADIUS_M: f64 = 0.03;
 /// Sub-frames of motion blur cover this fraction of the frame interval (a 180° shutter).
 pub const SHUTTER_FRACTION: f64 = 0.5;
+/// Longest render accepted, in seconds after the init pose: an hour is 90,000 frames at
+/// 25 fps; more is a typo (`1e9`), and preparing it alone (the auto-fit visits every frame)
+/// would run for hours.
+pub const MAX_DURATION_S: f64 = 3600.0;
+/// Output frame rates accepted: 1 to 1000 fps, the rates the Y4M reader accepts back.
+pub const FPS_RANGE: std::ops::RangeInclusive<f64> = 1.0..=1000.0;
+/// Camera yaw accepted, degrees (a full turn either way).
+pub const YAW_RANGE_DEG: std::ops::RangeInclusive<f64> = -360.0..=360.0;
+/// Camera elevation accepted, degrees: short of straight down or up, where the camera's
+/// up direction is undefined.
+pub const ELEVATION_RANGE_DEG: std::ops::RangeInclusive<f64> = -89.0..=89.0;
+/// Largest distractor position or radius accepted, pixels (the largest image is 8192 wide).
+pub const MAX_DISTRACTOR_PX: f64 = 1e5;
+
+/// Seconds of `motion` after `config.start_s` at the config's playback speed: the longest
+/// `duration_s` that renders motion rather than its last pose held still.
+pub fn motion_left_s(motion: &Motion, config: &SceneConfig) -> f64 {
+    (motion.duration() - config.start_s) / config.time_scale
+}
 
 /// Everything that decides a render; written to scene.json.
 #[derive(Clone, Debug, Serialize)]
@@ -268,7 +287,7 @@ impl Renderer {
         if motion.frames.is_empty() {
             return Err(SynthError::Motion("the motion has no frames".into()));
         }
-        if config.start_s < 0.0 || config.start_s > motion.duration() {
+        if !(0.0..=motion.duration()).contains(&config.start_s) {
             return Err(SynthError::Config {
                 name: "start",
                 message: format!(
@@ -334,7 +353,7 @@ impl Renderer {
         let total_s = config.init_s
             + config
                 .duration_s
-                .unwrap_or((motion_m.duration() - config.start_s) / config.time_scale);
+                .unwrap_or_else(|| motion_left_s(&motion_m, &config));
         let frame_count = (total_s * config.fps).round().max(1.0) as usize;
 
         let timeline = Timeline {
@@ -644,8 +663,16 @@ fn check_config(c: &SceneConfig) -> Result<(), SynthError> {
             format!("{}x{} is outside 16..=8192", c.width, c.height),
         );
     }
-    if !positive(c.fps) || c.fps > 1000.0 {
-        return bad("fps", format!("{} is outside (0, 1000]", c.fps));
+    if !FPS_RANGE.contains(&c.fps) {
+        return bad("fps", format!("{} is outside 1..=1000", c.fps));
+    }
+    if !YAW_RANGE_DEG.contains(&c.camera.yaw_deg) {
+        let yaw = c.camera.yaw_deg;
+        return bad("yaw", format!("{yaw} degrees is outside -360..=360"));
+    }
+    if !ELEVATION_RANGE_DEG.contains(&c.camera.elevation_deg) {
+        let e = c.camera.elevation_deg;
+        return bad("elevation", format!("{e} degrees is outside -89..=89"));
     }
     if !(1.0..170.0).contains(&c.camera.fov_deg) {
         return bad(
@@ -658,6 +685,26 @@ fn check_config(c: &SceneConfig) -> Result<(), SynthError> {
     }
     if let Some(d) = c.duration_s.filter(|d| !positive(*d)) {
         return bad("duration", format!("{d} s must be positive"));
+    }
+    if let Some(d) = c.duration_s.filter(|d| *d > MAX_DURATION_S) {
+        return bad(
+            "duration",
+            format!("{d} s is longer than the most a render may be ({MAX_DURATION_S} s)"),
+        );
+    }
+    let px = |v: f64| v.abs() <= MAX_DISTRACTOR_PX; // false for NaN
+    if let Some(d) = c
+        .distractors
+        .iter()
+        .find(|d| !px(d.x) || !px(d.y) || !positive(d.radius_px) || !px(d.radius_px))
+    {
+        return bad(
+            "distractor",
+            format!(
+                "{},{},{} must be finite, within ±{MAX_DISTRACTOR_PX} px, with a positive radius",
+                d.x, d.y, d.radius_px
+            ),
+        );
     }
     if !(0.001..0.5).contains(&c.marker_radius_m) {
         return bad(

@@ -43,6 +43,15 @@ pub enum VideoError {
         detail: String,
     },
 
+    /// A numbered image sequence has a hole or two files for one number.
+    #[error("{path}: image sequence: {message}")]
+    Sequence {
+        /// The folder or pattern.
+        path: PathBuf,
+        /// Which number is missing or doubled, and where.
+        message: String,
+    },
+
     /// The format was recognised but only the ffmpeg route decodes it, and ffmpeg is absent.
     #[error(
         "{path}: found {format}, which monocap decodes through ffmpeg, but no ffmpeg executable \

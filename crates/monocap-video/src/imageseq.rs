@@ -69,6 +69,164 @@ fn expand_pattern(pattern: &str, n: u64) -> Option<String> {
     ))
 }
 
+/// A file name split around its last run of digits: `frame_00012.png` is
+/// (`frame_`, 12, 5 digits, `.png`).
+#[derive(Debug, PartialEq)]
+struct Numbered<'a> {
+    prefix: &'a str,
+    number: u128,
+    digits: usize,
+    suffix: &'a str,
+}
+
+/// Splits `name` around the last run of digits before its extension; `None` without digits.
+fn split_number(name: &str) -> Option<Numbered<'_>> {
+    let stem_len = name.rfind('.').unwrap_or(name.len());
+    let stem = &name[..stem_len];
+    let end = stem.rfind(|c: char| c.is_ascii_digit())? + 1;
+    let start = stem[..end]
+        .rfind(|c: char| !c.is_ascii_digit())
+        .map_or(0, |i| i + 1);
+    let number = stem[start..end].parse().ok()?;
+    Some(Numbered {
+        prefix: &name[..start],
+        number,
+        digits: end - start,
+        suffix: &name[end..],
+    })
+}
+
+/// Keeps a folder's numbered sequence: when more than half of the images share one naming
+/// pattern (`frame_%05d.png`, the same text around the number), the files that do not match
+/// it are ignored (a stray `zzz_extra.png` or `cover.png` is not a frame), and a number
+/// missing from the run, or given twice, is an error naming it. Without such a majority (no
+/// numbers, or several patterns side by side) every image is kept in natural order.
+fn numbered_run(dir: &Path, files: Vec<PathBuf>) -> Result<Vec<PathBuf>, VideoError> {
+    let names: Vec<String> = files
+        .iter()
+        .map(|p| {
+            p.file_name()
+                .unwrap_or_default()
+                .to_string_lossy()
+                .into_owned()
+        })
+        .collect();
+    let split: Vec<Option<Numbered<'_>>> = names.iter().map(|n| split_number(n)).collect();
+    let same = |a: &Numbered<'_>, b: &Numbered<'_>| a.prefix == b.prefix && a.suffix == b.suffix;
+    let count = |k: &Numbered<'_>| split.iter().flatten().filter(|s| same(s, k)).count();
+    let Some((best, members)) = split
+        .iter()
+        .flatten()
+        .map(|k| (k, count(k)))
+        .max_by_key(|&(_, c)| c)
+    else {
+        return Ok(files);
+    };
+    if members < 2 || 2 * members <= files.len() {
+        return Ok(files);
+    }
+    let mut run: Vec<(&Numbered<'_>, &PathBuf)> = split
+        .iter()
+        .zip(&files)
+        .filter_map(|(s, f)| s.as_ref().filter(|s| same(s, best)).map(|s| (s, f)))
+        .collect();
+    run.sort_by_key(|(s, _)| s.number);
+    for (i, pair) in run.windows(2).enumerate() {
+        check_step(dir, pair[0].0, pair[1].0, i + 1)?;
+    }
+    Ok(run.into_iter().map(|(_, f)| f.clone()).collect())
+}
+
+/// The file name `n` would have next to `like`.
+fn numbered_name(like: &Numbered<'_>, n: u128) -> String {
+    format!("{}{n:0w$}{}", like.prefix, like.suffix, w = like.digits)
+}
+
+/// Checks that `b` follows `a` directly in a run; `index` is `b`'s place in the video.
+fn check_step(
+    dir: &Path,
+    a: &Numbered<'_>,
+    b: &Numbered<'_>,
+    index: usize,
+) -> Result<(), VideoError> {
+    let error = |message: String| VideoError::Sequence {
+        path: dir.to_path_buf(),
+        message,
+    };
+    if a.number == b.number {
+        return Err(error(format!(
+            "{} and {} are both number {}",
+            numbered_name(a, a.number),
+            numbered_name(b, b.number),
+            a.number
+        )));
+    }
+    let missing = a.number.saturating_add(1);
+    if b.number != missing {
+        let also = if b.number - a.number > 2 {
+            format!(" (numbers {missing} to {} are all missing)", b.number - 1)
+        } else {
+            String::new()
+        };
+        return Err(error(format!(
+            "{} is missing: frame {index} of the sequence, between {} and {}{also}",
+            numbered_name(a, missing),
+            numbered_name(a, a.number),
+            numbered_name(b, b.number)
+        )));
+    }
+    Ok(())
+}
+
+/// After a pattern's run stopped at the missing number `next`, checks that no later number
+/// exists in the folder (a hole in the sequence, which would drop the rest silently).
+fn check_pattern_continues(pattern: &Path, pat: &str, next: u64) -> Result<(), VideoError> {
+    let Some(missing) = expand_pattern(pat, next).filter(|p| !Path::new(p).is_file()) else {
+        return Ok(()); // the run stopped at its length limit, not at a hole
+    };
+    let Some(name) = pattern
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+    else {
+        return Ok(());
+    };
+    let Some(i) = name.rfind('%') else {
+        return Ok(());
+    };
+    let rest = &name[i + 1..];
+    let Some(d) = rest.find('d') else {
+        return Ok(());
+    };
+    let (prefix, suffix) = (&name[..i], &rest[d + 1..]);
+    let dir = match pattern.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Ok(());
+    };
+    let later = entries
+        .flatten()
+        .filter_map(|e| {
+            let n = e.file_name().to_string_lossy().into_owned();
+            let digits = n.strip_prefix(prefix)?.strip_suffix(suffix)?;
+            let ok = !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit());
+            ok.then(|| digits.parse::<u64>().ok()).flatten()
+        })
+        .filter(|&n| n > next)
+        .min();
+    match later {
+        Some(n) => Err(VideoError::Sequence {
+            path: pattern.to_path_buf(),
+            message: format!(
+                "{missing} is missing, but the sequence goes on (number {n} exists): \
+                 the frames after the hole would be dropped"
+            ),
+        }),
+        None => Ok(()),
+    }
+}
+
 impl ImageSequence {
     /// Opens a folder, a printf pattern, or a single image file.
     pub fn open(path: impl AsRef<Path>, fps: Rational) -> Result<Self, VideoError> {
@@ -146,7 +304,7 @@ impl ImageSequence {
         files.sort_by_cached_key(|p| {
             natural_key(&p.file_name().unwrap_or_default().to_string_lossy())
         });
-        Ok(files)
+        numbered_run(dir, files)
     }
 
     fn list_pattern(pattern: &Path) -> Result<Vec<PathBuf>, VideoError> {
@@ -170,6 +328,7 @@ impl ImageSequence {
                 files.push(p);
                 n += 1;
             }
+            check_pattern_continues(pattern, &pat, n)?;
         }
         Ok(files)
     }
@@ -263,5 +422,18 @@ mod tests {
         let mut v = vec!["f10.png", "f2.png", "f1.png"];
         v.sort_by_key(|s| natural_key(s));
         assert_eq!(v, ["f1.png", "f2.png", "f10.png"]);
+    }
+
+    #[test]
+    fn names_split_around_their_last_number() {
+        let n = split_number("take2_frame_00012.png").unwrap();
+        assert_eq!(
+            (n.prefix, n.number, n.digits, n.suffix),
+            ("take2_frame_", 12, 5, ".png")
+        );
+        assert_eq!(numbered_name(&n, 9), "take2_frame_00009.png");
+        assert_eq!(split_number("zzz_extra.png"), None);
+        let n = split_number("7.tif").unwrap();
+        assert_eq!((n.prefix, n.number, n.suffix), ("", 7, ".tif"));
     }
 }

@@ -413,6 +413,17 @@ impl Mp4Reader {
             // first; sample offsets are absolute, so parsing ftyp+moov alone is enough.
             parsed = catch_quietly(|| re_mp4::Mp4::read_bytes(&header));
         }
+        if !matches!(parsed, Ok(Ok(_)))
+            && let Some((offset, message)) = box_problem(&mut file, file_len)
+        {
+            // The demuxer's own errors carry no place; a box whose size runs past its parent
+            // or past the end of the file is the usual cause, and its place is known.
+            return Err(VideoError::BadHeader {
+                path,
+                offset,
+                message,
+            });
+        }
         let mp4 = match parsed {
             Ok(Ok(m)) => m,
             Ok(Err(e)) => {
@@ -845,6 +856,104 @@ fn salvage_header(file: &mut BufReader<File>, file_len: u64) -> Option<Vec<u8>> 
         pos = pos.checked_add(size)?;
     }
     have_moov.then_some(out)
+}
+
+/// Boxes whose payload is a sequence of boxes, walked by [`box_problem`].
+const CONTAINER_BOXES: [&[u8; 4]; 10] = [
+    b"moov", b"trak", b"mdia", b"minf", b"stbl", b"edts", b"dinf", b"mvex", b"moof", b"traf",
+];
+/// Boxes [`box_problem`] reads at most, so a file of tiny boxes cannot make it slow.
+const MAX_WALKED_BOXES: usize = 100_000;
+/// Container nesting [`box_problem`] follows at most (real files nest 6 deep).
+const MAX_BOX_DEPTH: usize = 16;
+
+/// A box type for a message: its four letters, or hex when they are not printable.
+fn box_name(kind: &[u8]) -> String {
+    if kind.iter().all(|b| b.is_ascii_graphic() || *b == b' ') {
+        format!("'{}'", String::from_utf8_lossy(kind))
+    } else {
+        format!(
+            "0x{}",
+            kind.iter().map(|b| format!("{b:02x}")).collect::<String>()
+        )
+    }
+}
+
+/// One box header: (size in bytes, header length, type); `None` if it cannot be read.
+fn read_box_header(file: &mut BufReader<File>, pos: u64, end: u64) -> Option<(u64, u64, [u8; 4])> {
+    file.seek(SeekFrom::Start(pos)).ok()?;
+    let mut h = [0u8; 16];
+    file.read_exact(&mut h[..8]).ok()?;
+    let kind = [h[4], h[5], h[6], h[7]];
+    match u32::from_be_bytes([h[0], h[1], h[2], h[3]]) {
+        0 => Some((end - pos, 8, kind)),
+        1 if end - pos >= 16 => {
+            file.read_exact(&mut h[8..16]).ok()?;
+            Some((u64::from_be_bytes(h[8..16].try_into().ok()?), 16, kind))
+        }
+        1 => Some((u64::MAX, 16, kind)),
+        n => Some((u64::from(n), 8, kind)),
+    }
+}
+
+/// The first box whose size does not fit (past the end of the file, past its parent, or
+/// smaller than its header): its byte offset and what is wrong, for a located message.
+fn box_problem(file: &mut BufReader<File>, file_len: u64) -> Option<(u64, String)> {
+    let mut budget = MAX_WALKED_BOXES;
+    walk_boxes(file, file_len, (0, file_len), None, 0, &mut budget)
+}
+
+/// [`box_problem`] over the boxes in `span`; `parent` is the enclosing box's name and offset.
+fn walk_boxes(
+    file: &mut BufReader<File>,
+    file_len: u64,
+    (mut pos, end): (u64, u64),
+    parent: Option<(&str, u64)>,
+    depth: usize,
+    budget: &mut usize,
+) -> Option<(u64, String)> {
+    let inside = parent.map_or(String::new(), |(n, at)| format!(" of {n} (at byte {at})"));
+    while pos < end && *budget > 0 {
+        *budget -= 1;
+        if end - pos < 8 {
+            return Some((
+                pos,
+                format!(
+                    "{} bytes are left{inside}, too few for a box header",
+                    end - pos
+                ),
+            ));
+        }
+        let (size, header, kind) = read_box_header(file, pos, end)?;
+        let name = box_name(&kind);
+        if size < header {
+            return Some((
+                pos,
+                format!("box {name} claims {size} bytes, less than its own {header}-byte header"),
+            ));
+        }
+        let left = end - pos;
+        if size > left {
+            let why = if parent.is_none() {
+                format!(
+                    "the file is truncated (or the size corrupt): box {name} claims {size} bytes, \
+                     the file has {left} from here ({file_len} in all)"
+                )
+            } else {
+                format!("box {name} claims {size} bytes, more than the {left} left{inside}")
+            };
+            return Some((pos, why));
+        }
+        if depth < MAX_BOX_DEPTH && CONTAINER_BOXES.iter().any(|c| **c == kind) {
+            let span = (pos + header, pos + size);
+            let found = walk_boxes(file, file_len, span, Some((&name, pos)), depth + 1, budget);
+            if found.is_some() {
+                return found;
+            }
+        }
+        pos += size;
+    }
+    None
 }
 
 /// Crops and narrows an HEVC picture to packed 8-bit 4:2:0 planes.

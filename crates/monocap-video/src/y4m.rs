@@ -22,6 +22,10 @@ const MAX_HEADER_LEN: u64 = 4096;
 const MAX_FRAME_HEADER_LEN: u64 = 1024;
 /// Read buffer size: large enough that the frame header and the start of the data come in one read.
 const READ_BUFFER: usize = 1 << 16;
+/// Frame rates accepted, in frames per second. Cameras, screen recorders and high-speed
+/// cameras all lie in 1..=1000; a header outside it is corrupt (`F4294967295:1`) or so slow
+/// (`F1:1000000`, a frame every 11 days) that every time in a take would be meaningless.
+pub const FPS_RANGE: std::ops::RangeInclusive<f64> = 1.0..=1000.0;
 
 /// A parsed Y4M stream header.
 #[derive(Debug, Clone, PartialEq)]
@@ -95,10 +99,7 @@ pub fn parse_header(path: &Path, line: &[u8]) -> Result<Y4mHeader, VideoError> {
                     .split_once(':')
                     .ok_or_else(|| bad(path, off, format!("frame rate `{val}` is not N:D")))?;
                 let (n, d) = (num(n)?, num(d)?);
-                if n == 0 || d == 0 || n > u64::from(u32::MAX) || d > u64::from(u32::MAX) {
-                    return Err(bad(path, off, format!("frame rate {n}:{d} is not usable")));
-                }
-                fps = Rational::new(n as u32, d as u32);
+                fps = frame_rate(path, off, n, d)?;
             }
             "C" => colorspace = val.to_string(),
             "X" => {
@@ -145,6 +146,24 @@ pub fn parse_header(path: &Path, line: &[u8]) -> Result<Y4mHeader, VideoError> {
         full_range,
         len: line.len() as u64 + 1,
     })
+}
+
+/// Checks a header's `F` tag `n:d` against [`FPS_RANGE`].
+fn frame_rate(path: &Path, off: u64, n: u64, d: u64) -> Result<Rational, VideoError> {
+    let usable = n > 0 && d > 0 && n <= u64::from(u32::MAX) && d <= u64::from(u32::MAX);
+    let fps = n as f64 / d as f64;
+    if !usable || !FPS_RANGE.contains(&fps) {
+        return Err(bad(
+            path,
+            off,
+            format!(
+                "frame rate {n}:{d} is not usable (must be {} to {} frames per second)",
+                FPS_RANGE.start(),
+                FPS_RANGE.end()
+            ),
+        ));
+    }
+    Ok(Rational::new(n as u32, d as u32))
 }
 
 /// Reads one `\n`-terminated line of at most `max` bytes; `None` at a clean end of file.
@@ -214,9 +233,11 @@ impl Y4mReader {
         {
             frame_header_len = Some(pos as u64 + 1);
         }
+        // An incomplete last frame is counted, so a reader asked for every frame reaches it
+        // and reports it (`TruncatedFrame`) instead of stopping silently before it.
         let frame_count = frame_header_len.map(|fh| {
             let body = file_len.saturating_sub(header.len);
-            body / (fh + header.frame_bytes())
+            body.div_ceil(fh + header.frame_bytes())
         });
         let info = VideoInfo {
             width: header.width,

@@ -8,7 +8,7 @@ use clap::Args;
 use monocap_pipeline::evaluate;
 use monocap_pipeline::{CaptureConfig, CaptureError};
 use monocap_synth::output::{OutputOptions, write_render};
-use monocap_synth::{Renderer, SceneConfig};
+use monocap_synth::{Renderer, SceneConfig, SynthError};
 use std::path::PathBuf;
 
 /// The bundled clip: 4.2 s of CMU subject 131 walking and stopping (assets/README.md says where it is from).
@@ -23,8 +23,8 @@ pub struct DemoArgs {
     /// Marker set: full12 or upper7.
     #[arg(long, default_value = "full12")]
     pub markers: String,
-    /// Seconds of walking after the init pose.
-    #[arg(long, default_value_t = 3.5)]
+    /// Seconds of walking after the init pose (at most 3.98: the bundled clip after its start).
+    #[arg(long, default_value_t = 3.5, value_parser = crate::positive_f64)]
     pub duration: f64,
 }
 
@@ -43,7 +43,13 @@ pub fn run(a: DemoArgs, quiet: bool) -> Result<(), Failure> {
         duration_s: Some(a.duration),
         ..SceneConfig::default()
     };
-    let renderer = Renderer::new(&motion, cfg).map_err(|e| internal(e.to_string()))?;
+    let source = "the bundled walk (assets/sample_walk.bvh)";
+    crate::synth::check_duration(&motion, &cfg, source)?;
+    let renderer = Renderer::new(&motion, cfg).map_err(|e| match e {
+        // Only --duration and --markers come from the user; the clip itself is known good.
+        SynthError::Config { .. } => crate::synth::render_failure(e, source),
+        e => internal(e.to_string()),
+    })?;
     let render_dir = a.out.join("render");
     let take_dir = a.out.join("take");
     let bar = progress::frames_bar("render", renderer.frame_count() as u64, quiet);

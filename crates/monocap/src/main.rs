@@ -62,6 +62,44 @@ impl Failure {
     }
 }
 
+/// Clap value parser for a finite number: NaN and infinities are refused, naming the flag.
+pub fn finite_f64(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number"))?;
+    if !v.is_finite() {
+        return Err(format!("`{s}` is not a finite number"));
+    }
+    Ok(v)
+}
+
+/// Clap value parser for a finite number within `range` (a message names the range).
+pub fn finite_in(
+    range: std::ops::RangeInclusive<f64>,
+) -> impl Fn(&str) -> Result<f64, String> + Clone + Send + Sync + 'static {
+    move |s: &str| {
+        let v = finite_f64(s)?;
+        if !range.contains(&v) {
+            return Err(format!(
+                "`{s}` is outside {}..={}",
+                range.start(),
+                range.end()
+            ));
+        }
+        Ok(v)
+    }
+}
+
+/// Clap value parser for a finite number greater than zero (a duration, a size).
+pub fn positive_f64(s: &str) -> Result<f64, String> {
+    let v = finite_f64(s)?;
+    if v <= 0.0 {
+        return Err(format!("{v} must be greater than 0"));
+    }
+    Ok(v)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
