@@ -19,9 +19,10 @@ const GLB_CUBIC_METHOD: KeyMethod = KeyMethod::Cubic;
 const X_KEY_METHOD: KeyMethod = KeyMethod::Split;
 
 /// Solves the tracks, reduces key frames, writes joints.csv, angles.csv, take.bvh, take.x,
-/// take.glb, take.trc (and character.x when a character was given); fills the report.
+/// take.glb, take.trc (and character.x when a character was given, read before tracking);
+/// fills the report.
 pub fn solve_and_export(
-    config: &CaptureConfig,
+    (config, character): (&CaptureConfig, Option<&monocap_xfile::XFile>),
     take: &TakeDir,
     tracks: &Tracks,
     limb_lengths_px: &[f64],
@@ -36,23 +37,7 @@ pub fn solve_and_export(
     let names = monocap_solve::limb_names(&config.markers, &init);
     let forced = signfix::resolve(sign_fixes, &names, Some(tracks.frames.len()), signs_source)
         .map_err(input)?;
-    let solve_cfg = SolveConfig {
-        height_m: config.height_m,
-        smoothing: match config.smooth_hz {
-            Some(cutoff_hz) => Smoothing::Butterworth { cutoff_hz },
-            None if config.smooth_off => Smoothing::Off,
-            None => SolveConfig::default().smoothing,
-        },
-        key_tolerance_deg: config.key_tolerance_deg,
-        fov_deg: config.fov_deg,
-        image_size,
-        init_frame: 0,
-        floor_contact: config.floor_contact,
-        refine: config.refine,
-        size_cue: config.size_cue,
-        forced_signs: forced,
-        ..SolveConfig::default()
-    };
+    let solve_cfg = solve_config(config, image_size, forced);
     let solution = monocap_solve::solve(tracks, &config.markers, limb_lengths_px, &solve_cfg)
         .map_err(input)?;
     if let Some(given) = &config.signs {
@@ -89,12 +74,12 @@ pub fn solve_and_export(
     let t = Instant::now();
     let io = |what: &str, e: &dyn std::fmt::Display| internal(format!("{what}: {e}"));
     solution
-        .write_angles_csv(&take.path("angles.csv"))
+        .write_angles_csv(&take.staged("angles.csv"))
         .map_err(|e| io("angles.csv", &e))?;
     solution
-        .write_joints_csv(&take.path("joints.csv"))
+        .write_joints_csv(&take.staged("joints.csv"))
         .map_err(|e| io("joints.csv", &e))?;
-    monocap_bvh::write_to(&take.path("take.bvh"), &solution.motion)
+    monocap_bvh::write_to(&take.staged("take.bvh"), &solution.motion)
         .map_err(|e| io("take.bvh", &e))?;
     let name = take_name(config);
     let x = monocap_xfile::write_take(
@@ -122,23 +107,22 @@ pub fn solve_and_export(
         }
     };
     monocap_gltf::write_glb_to(
-        &take.path("take.glb"),
+        &take.staged("take.glb"),
         &solution.motion,
         &name,
         &glb_options,
     )
     .map_err(|e| io("take.glb", &e))?;
     let trc = trc_of(&solution, &config.markers, tracks);
-    monocap_trc::write_to(&take.path("take.trc"), &trc).map_err(|e| io("take.trc", &e))?;
-    if let Some(ch) = &config.character {
-        let character = monocap_xfile::XFile::read(ch).map_err(input)?;
-        let map = monocap_xfile::JointMap::default_for(&solution.motion, &character);
+    monocap_trc::write_to(&take.staged("take.trc"), &trc).map_err(|e| io("take.trc", &e))?;
+    if let (Some(ch), Some(character)) = (&config.character, character) {
+        let map = monocap_xfile::JointMap::default_for(&solution.motion, character);
         // A character bone can combine several take joints, so it gets the one list that
         // holds every take curve within the bound.
         let x_frames =
             monocap_solve::reduce_shared(&solution.motion, tol, X_KEY_METHOD).root_frames;
         let applied = monocap_xfile::apply_with(
-            &character,
+            character,
             &solution.motion,
             &map,
             &name,
@@ -149,13 +133,93 @@ pub fn solve_and_export(
         )
         .map_err(input)?;
         applied
-            .write(take.path("character.x"))
+            .write(take.staged("character.x"))
             .map_err(|e| io("character.x", &e))?;
         report
             .stages
             .insert("character".into(), json!({"file": ch, "map": map.name}));
     }
     report.stage_times.push(StageTime::new("export", t));
+    Ok(())
+}
+
+/// The solver's settings for a capture.
+fn solve_config(
+    config: &CaptureConfig,
+    image_size: (u32, u32),
+    forced_signs: Vec<monocap_solve::ForcedSign>,
+) -> SolveConfig {
+    SolveConfig {
+        height_m: config.height_m,
+        smoothing: match config.smooth_hz {
+            Some(cutoff_hz) => Smoothing::Butterworth { cutoff_hz },
+            None if config.smooth_off => Smoothing::Off,
+            None => SolveConfig::default().smoothing,
+        },
+        key_tolerance_deg: config.key_tolerance_deg,
+        fov_deg: config.fov_deg,
+        image_size,
+        init_frame: 0,
+        floor_contact: config.floor_contact,
+        refine: config.refine,
+        size_cue: config.size_cue,
+        forced_signs,
+        ..SolveConfig::default()
+    }
+}
+
+/// Frames of the init pose the check before tracking solves ([`check_solvable`]).
+const CHECK_FRAMES: usize = 4;
+
+/// Solves the init frame alone (held for [`CHECK_FRAMES`] frames, unsmoothed) with the run's
+/// settings and applies it onto the character, if there is one: a marker set the solver or the
+/// skeleton cannot use, or a character the take cannot go onto, stops the run before tracking.
+pub fn check_solvable(
+    config: &CaptureConfig,
+    calibration: &monocap_track::Calibration,
+    fps: f64,
+    character: Option<&monocap_xfile::XFile>,
+) -> Result<(), CaptureError> {
+    let row: Vec<monocap_track::TrackPoint> = calibration
+        .init_positions
+        .iter()
+        .map(|p| monocap_track::TrackPoint {
+            x: p[0],
+            y: p[1],
+            state: monocap_track::TrackState::Tracked,
+            radius_px: None,
+        })
+        .collect();
+    let tracks = Tracks {
+        markers: config
+            .markers
+            .markers
+            .iter()
+            .map(|m| m.name.clone())
+            .collect(),
+        fps,
+        frames: vec![row; CHECK_FRAMES],
+    };
+    let mut cfg = solve_config(config, (calibration.width, calibration.height), Vec::new());
+    cfg.smoothing = Smoothing::Off;
+    let before = " (found on the init frame, before tracking)";
+    let solution =
+        monocap_solve::solve(&tracks, &config.markers, &calibration.limb_lengths_px, &cfg)
+            .map_err(|e| input(format!("{e}{before}")))?;
+    if let (Some(character), Some(path)) = (character, &config.character) {
+        let map = monocap_xfile::JointMap::default_for(&solution.motion, character);
+        monocap_xfile::apply_with(
+            character,
+            &solution.motion,
+            &map,
+            &take_name(config),
+            &monocap_xfile::ApplyOptions {
+                align_rest_directions: true,
+                key_frames: None,
+            },
+        )
+        .map_err(|e| input(format!("{}: {e}{before}", path.display())))?;
+    }
     Ok(())
 }
 

@@ -141,6 +141,8 @@ pub trait Progress {
     fn advance(&mut self, done: u64);
     /// The current stage is over.
     fn end(&mut self);
+    /// Something the user should know about how the run goes (e.g. why it tracks from frame 0).
+    fn note(&mut self, _message: &str) {}
 }
 
 /// Watches nothing.
@@ -200,7 +202,8 @@ pub fn capture(
     progress: &mut dyn Progress,
 ) -> Result<Report, CaptureError> {
     let t_all = Instant::now();
-    let take = take::TakeDir::prepare(
+    take::check_inputs(&config.out, &inputs(config))?;
+    let mut take = take::TakeDir::prepare(
         &config.out,
         config.force,
         config.corrections.is_some() || config.signs.is_some(),
@@ -213,6 +216,12 @@ pub fn capture(
         .unwrap_or_else(|| take.path("signs.csv"))
         .display()
         .to_string();
+    // So is the character: a missing or broken file stops the run before tracking.
+    let character = config
+        .character
+        .as_deref()
+        .map(|p| monocap_xfile::XFile::read(p).map_err(input))
+        .transpose()?;
     let mut times: Vec<StageTime> = Vec::new();
 
     // Decode: open and find the window.
@@ -272,9 +281,32 @@ pub fn capture(
     )
     .map_err(input)?;
 
-    // Corrections: the user's, or the ones the take already keeps.
-    let corrections = take.corrections(config.corrections.as_deref())?;
-    let previous = take.previous_tracks(&config.video, &window)?;
+    // Corrections: the user's, or the ones the take already keeps, checked against the take.
+    let mut bounds = monocap_track::correct::CorrectionBounds {
+        markers: &config.markers,
+        frames: window.len().map(|n| n as usize),
+        width: calibration.width,
+        height: calibration.height,
+    };
+    let corrections = take.corrections(config.corrections.as_deref(), &bounds)?;
+    if !config.track_only {
+        // The solver and the skeleton (and the character) on the init frame alone, so a marker
+        // set they cannot use stops the run now, not after tracking.
+        export::check_solvable(config, &calibration, fps, character.as_ref())?;
+    }
+    let previous = match take.previous_tracks(&config.video, &window, &config.markers, &info)? {
+        take::Previous::Tracks(t) => Some(t),
+        take::Previous::Other(why) => {
+            if !corrections.is_empty() {
+                progress.note(&format!(
+                    "{}: {why}; tracking from frame 0 rather than from the first correction",
+                    config.out.display()
+                ));
+            }
+            None
+        }
+        take::Previous::None => None,
+    };
 
     // Track (decode runs on its own thread ahead of the tracker).
     let t = Instant::now();
@@ -347,6 +379,11 @@ pub fn capture(
             config.video.display()
         )));
     }
+    if !corrections.is_empty() && bounds.frames != Some(tracks.frames.len()) {
+        // The video's length was not known before tracking: check the frames again.
+        bounds.frames = Some(tracks.frames.len());
+        take.corrections(config.corrections.as_deref(), &bounds)?;
+    }
 
     // Fill gaps.
     let t = Instant::now();
@@ -387,7 +424,7 @@ pub fn capture(
             Ok(())
         } else {
             export::solve_and_export(
-                config,
+                (config, character.as_ref()),
                 &take,
                 &tracks,
                 &calibration.limb_lengths_px,
@@ -422,6 +459,8 @@ pub fn capture(
     report.total_s = t_all.elapsed().as_secs_f64();
     take.write_json("report.json", &report)?;
     take.write_manifest(config, &info, &window)?;
+    // Everything succeeded: the files go into place (a failure above left the take as it was).
+    take.commit()?;
 
     let urgent: Vec<&report::Help> = report
         .corrections_needed
@@ -482,6 +521,22 @@ fn brightness_note(image: &monocap_core::RgbImage) -> String {
 /// A marker pixel has at least one channel this bright (markers are near-saturated colours in
 /// a dim room; the tracker's automatic threshold sits well below this).
 const BRIGHT_LEVEL: u8 = 160;
+
+/// The run's input files with what they are, to refuse a take folder that would overwrite one.
+fn inputs(config: &CaptureConfig) -> Vec<(&'static str, &Path)> {
+    let mut v: Vec<(&'static str, &Path)> = vec![("the video", &config.video)];
+    let optional = [
+        ("the character", &config.character),
+        ("the corrections file", &config.corrections),
+        ("the sign-fixes file", &config.signs),
+    ];
+    v.extend(
+        optional
+            .iter()
+            .filter_map(|(w, p)| p.as_deref().map(|p| (*w, p))),
+    );
+    v
+}
 
 /// Reads a corrections file.
 pub fn read_corrections(path: &Path) -> Result<Vec<Correction>, CaptureError> {

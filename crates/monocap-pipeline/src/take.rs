@@ -2,6 +2,8 @@
 //! it be re-run, and the corrections it keeps.
 
 use crate::{CaptureConfig, CaptureError, input, internal};
+use monocap_core::MarkerSet;
+use monocap_track::correct::{self, CorrectionBounds};
 use monocap_track::{Correction, Tracks};
 use monocap_video::VideoInfo;
 use serde::{Deserialize, Serialize};
@@ -76,9 +78,15 @@ pub fn window(
     Ok(Window { first, last })
 }
 
-/// A take folder being written.
+/// A take folder being written. A run writes into a staging folder inside it
+/// ([`STAGING_DIR`]) and [`TakeDir::commit`] moves the files into place only once everything
+/// succeeded; a run that fails (or panics) removes its staging folder on drop, so the take
+/// keeps the earlier run's files untouched and a new folder is left empty or removed.
 pub struct TakeDir {
     dir: PathBuf,
+    staging: PathBuf,
+    created: bool,
+    committed: bool,
 }
 
 /// The manifest: what a take was made from, so it can be re-run and checked.
@@ -90,18 +98,172 @@ pub struct Manifest {
     pub video: PathBuf,
     /// Its size in bytes, to notice a changed input.
     pub video_bytes: u64,
+    /// The input video's absolute path (symlinks resolved), to notice another video.
+    #[serde(default)]
+    pub video_path: Option<PathBuf>,
+    /// Its modification time (seconds since 1970), to notice a rewritten input.
+    #[serde(default)]
+    pub video_modified_s: Option<f64>,
     /// The frames covered.
     pub window: Window,
     /// Every parameter of the run.
     pub parameters: serde_json::Value,
 }
 
+/// What an earlier run of a take left to re-track from.
+#[derive(Debug)]
+pub enum Previous {
+    /// No earlier tracks (or no readable manifest): track from frame 0.
+    None,
+    /// The earlier run's tracks, of the same video, window and markers.
+    Tracks(Tracks),
+    /// The earlier run was made from other input: why, in words.
+    Other(String),
+}
+
+impl Manifest {
+    /// Why a run of `video` (`info`), `window` and `markers` is not the run this manifest
+    /// records, or `None` when it is the same as far as the manifest can tell.
+    pub fn differs(
+        &self,
+        video: &Path,
+        window: &Window,
+        markers: &MarkerSet,
+        info: &VideoInfo,
+    ) -> Option<String> {
+        let now = video.canonicalize().ok();
+        let was = self
+            .video_path
+            .clone()
+            .or_else(|| self.video.canonicalize().ok());
+        if self.video != video && (now.is_none() || was != now) {
+            return Some(format!(
+                "the take was captured from {}, not {}",
+                self.video.display(),
+                video.display()
+            ));
+        }
+        let bytes = std::fs::metadata(video).map(|m| m.len()).unwrap_or(0);
+        if self.video_bytes != bytes {
+            return Some(format!(
+                "{} is {bytes} bytes, the take's video was {}",
+                video.display(),
+                self.video_bytes
+            ));
+        }
+        let modified = (self.video_modified_s, modified_s(video));
+        if matches!(modified, (Some(a), Some(b)) if a != b) {
+            return Some(format!(
+                "{} was modified after the take was captured",
+                video.display()
+            ));
+        }
+        if self.window != *window {
+            return Some("the window (--start/--end) is not the take's".into());
+        }
+        let p = &self.parameters;
+        let names: Vec<&str> = markers.markers.iter().map(|m| m.name.as_str()).collect();
+        let was_names: Option<Vec<&str>> = p["marker_names"]
+            .as_array()
+            .map(|a| a.iter().filter_map(|v| v.as_str()).collect());
+        if was_names.is_some_and(|w| w != names) {
+            return Some("the marker set is not the take's".into());
+        }
+        let same_picture = p["width"].as_u64() == Some(u64::from(info.width))
+            && p["height"].as_u64() == Some(u64::from(info.height))
+            && p["fps"].as_f64() == Some(info.fps.as_f64());
+        if !same_picture {
+            return Some("the video's size or frame rate is not the take's".into());
+        }
+        None
+    }
+}
+
+/// A file's modification time in seconds since 1970, when the system gives one.
+fn modified_s(path: &Path) -> Option<f64> {
+    let t = std::fs::metadata(path).ok()?.modified().ok()?;
+    Some(t.duration_since(std::time::UNIX_EPOCH).ok()?.as_secs_f64())
+}
+
+/// Removes a file, if there is one.
+fn remove_if_present(path: &Path) -> std::io::Result<()> {
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(e),
+        _ => Ok(()),
+    }
+}
+
+impl Drop for TakeDir {
+    /// A run that did not commit leaves nothing of its own: the staging folder goes, and so
+    /// does a take folder this run created, if nothing else is in it.
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_dir_all(&self.staging);
+            if self.created {
+                let _ = std::fs::remove_dir(&self.dir);
+            }
+        }
+    }
+}
+
 /// Names of the files a take folder holds; an existing folder with any of them is a take.
 pub const TAKE_FILES: [&str; 4] = ["manifest.json", "report.json", "tracks.csv", "take.bvh"];
 
+/// Every file a run writes into a take, report.json and manifest.json last (they are moved
+/// into place last, so a take with them is complete). A file of these the run did not write
+/// (take.bvh of a `monocap track` run, character.x without `--character`) is removed when the
+/// run commits, so a take never mixes two runs.
+pub const OUTPUT_FILES: [&str; 11] = [
+    "tracks.csv",
+    "preview.png",
+    "joints.csv",
+    "angles.csv",
+    "take.bvh",
+    "take.x",
+    "take.glb",
+    "take.trc",
+    "character.x",
+    "report.json",
+    "manifest.json",
+];
+
+/// The user's files a take keeps between runs; replaced only by a run given a new one.
+pub const KEPT_FILES: [&str; 2] = ["corrections.csv", "signs.csv"];
+
+/// The folder inside a take where a run writes before it commits.
+pub const STAGING_DIR: &str = ".monocap-staging";
+
+/// Refuses a take folder `dir` that would overwrite one of the run's own `inputs` (what the
+/// input is, e.g. "the video", and its path): the same file (symlinks and hard links too) as a
+/// file the take writes, or an input folder that is the take folder itself.
+pub fn check_inputs(dir: &Path, inputs: &[(&str, &Path)]) -> Result<(), CaptureError> {
+    for (what, p) in inputs {
+        if p.is_dir() && monocap_core::fsutil::same_file(p, dir) {
+            return Err(input(format!(
+                "--out {}: is {what} itself; the take would be written among its files, choose another folder",
+                dir.display()
+            )));
+        }
+        let names = OUTPUT_FILES.iter().chain(&KEPT_FILES);
+        if let Some(name) = names
+            .filter(|n| !(*what == "the corrections file" && **n == "corrections.csv"))
+            .filter(|n| !(*what == "the sign-fixes file" && **n == "signs.csv"))
+            .find(|n| monocap_core::fsutil::same_file(p, &dir.join(n)))
+        {
+            return Err(input(format!(
+                "--out {}: {what} {} is the take's {name}, which this run writes; monocap never modifies its input, choose another folder",
+                dir.display(),
+                p.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
 impl TakeDir {
     /// Creates the folder, refusing to overwrite an existing take unless `force` or a
-    /// re-run with corrections or sign fixes (`correcting`) is asked for.
+    /// re-run with corrections or sign fixes (`correcting`) is asked for, and refusing a
+    /// take file's name that is not a regular file (a folder, a FIFO).
     pub fn prepare(dir: &Path, force: bool, correcting: bool) -> Result<TakeDir, CaptureError> {
         let existing = TAKE_FILES.iter().any(|f| dir.join(f).exists());
         if existing && !force && !correcting {
@@ -110,27 +272,52 @@ impl TakeDir {
                 dir.display()
             )));
         }
+        if dir.exists() && !dir.is_dir() {
+            return Err(input(format!("--out {}: is not a folder", dir.display())));
+        }
+        for name in OUTPUT_FILES.iter().chain(&KEPT_FILES) {
+            monocap_core::fsutil::check_replaceable(&dir.join(name)).map_err(input)?;
+        }
+        let created = !dir.exists();
         std::fs::create_dir_all(dir).map_err(|e| {
             input(format!(
                 "{}: cannot create the take folder: {e}",
                 dir.display()
             ))
         })?;
+        let staging = dir.join(STAGING_DIR);
+        // What an interrupted run left.
+        let _ = std::fs::remove_dir_all(&staging);
+        let _ = std::fs::remove_file(&staging);
+        std::fs::create_dir(&staging).map_err(|e| {
+            input(format!(
+                "{}: cannot create the staging folder: {e}",
+                staging.display()
+            ))
+        })?;
         Ok(TakeDir {
             dir: dir.to_path_buf(),
+            staging,
+            created,
+            committed: false,
         })
     }
 
-    /// The path of a file in the take.
+    /// The path of a file in the take as it is (an earlier run's, until this run commits).
     pub fn path(&self, name: &str) -> PathBuf {
         self.dir.join(name)
     }
 
-    /// Writes a file atomically.
+    /// Where this run writes the take's file `name` before it commits.
+    pub fn staged(&self, name: &str) -> PathBuf {
+        self.staging.join(name)
+    }
+
+    /// Writes a file of this run atomically (into the staging folder).
     pub fn write(&self, name: &str, bytes: &[u8]) -> Result<(), CaptureError> {
-        let p = self.path(name);
+        let p = self.staged(name);
         monocap_core::fsutil::write_atomic(&p, bytes)
-            .map_err(|e| internal(format!("{}: cannot write: {e}", p.display())))
+            .map_err(|e| internal(format!("{}: cannot write: {e}", self.path(name).display())))
     }
 
     /// Writes a value as pretty JSON.
@@ -139,15 +326,44 @@ impl TakeDir {
         self.write(name, text.as_bytes())
     }
 
-    /// The corrections to apply: a given file is read and kept in the take as corrections.csv;
-    /// without one, the take's own corrections.csv (from an earlier run) is used.
-    pub fn corrections(&self, given: Option<&Path>) -> Result<Vec<Correction>, CaptureError> {
-        match self.kept_file(given, "corrections.csv", true, |p| {
-            monocap_track::read_corrections(p).map_err(input)
-        })? {
-            Some(c) => Ok(c),
-            None => Ok(Vec::new()),
+    /// Moves this run's files into the take: an earlier run's report.json and manifest.json
+    /// go first (so an interruption leaves no complete-looking mix), then every output this
+    /// run wrote replaces its old one and every output it did not write is removed, report.json
+    /// and manifest.json last. Kept files this run did not replace stay.
+    pub fn commit(&mut self) -> Result<(), CaptureError> {
+        let io = |p: &Path, e: std::io::Error| internal(format!("{}: {e}", p.display()));
+        for name in ["manifest.json", "report.json"] {
+            remove_if_present(&self.path(name)).map_err(|e| io(&self.path(name), e))?;
         }
+        for name in OUTPUT_FILES.iter().chain(&KEPT_FILES) {
+            let (from, to) = (self.staged(name), self.path(name));
+            if from.exists() {
+                monocap_core::fsutil::check_replaceable(&to).map_err(input)?;
+                std::fs::rename(&from, &to).map_err(|e| io(&to, e))?;
+            } else if OUTPUT_FILES.contains(name) {
+                remove_if_present(&to).map_err(|e| io(&to, e))?;
+            }
+        }
+        self.committed = true;
+        let _ = std::fs::remove_dir_all(&self.staging);
+        Ok(())
+    }
+
+    /// The corrections to apply, checked against the take (`bounds`) so each error names the
+    /// file and line: a given file is kept in the take as corrections.csv once it passes;
+    /// without one, the take's own corrections.csv (from an earlier run) is used.
+    pub fn corrections(
+        &self,
+        given: Option<&Path>,
+        bounds: &CorrectionBounds,
+    ) -> Result<Vec<Correction>, CaptureError> {
+        let read = |p: &Path| {
+            let lines = correct::read_correction_lines(p).map_err(input)?;
+            correct::check_corrections(&lines, bounds, &p.display().to_string()).map_err(input)
+        };
+        Ok(self
+            .kept_file(given, "corrections.csv", true, read)?
+            .unwrap_or_default())
     }
 
     /// The sign fixes to apply: a given file, else the take's signs.csv from an earlier run.
@@ -185,7 +401,7 @@ impl TakeDir {
         match given {
             Some(p) => {
                 let value = read(p)?;
-                if copy && p.canonicalize().ok() != kept.canonicalize().ok() {
+                if copy && !monocap_core::fsutil::same_file(p, &kept) {
                     let text =
                         std::fs::read(p).map_err(|e| input(format!("{}: {e}", p.display())))?;
                     self.write(name, &text)?;
@@ -197,28 +413,30 @@ impl TakeDir {
         }
     }
 
-    /// The tracks of an earlier run of the same video and window, if the take has them.
+    /// The tracks of an earlier run of the same video (path, size, modification time), window,
+    /// marker set and picture, if the take has them; else why not.
     pub fn previous_tracks(
         &self,
         video: &Path,
         window: &Window,
-    ) -> Result<Option<Tracks>, CaptureError> {
+        markers: &MarkerSet,
+        info: &VideoInfo,
+    ) -> Result<Previous, CaptureError> {
         let (m, t) = (self.path("manifest.json"), self.path("tracks.csv"));
         if !m.exists() || !t.exists() {
-            return Ok(None);
+            return Ok(Previous::None);
         }
         let Ok(text) = std::fs::read_to_string(&m) else {
-            return Ok(None);
+            return Ok(Previous::None);
         };
         let Ok(manifest) = serde_json::from_str::<Manifest>(&text) else {
-            return Ok(None);
+            return Ok(Previous::None);
         };
-        let bytes = std::fs::metadata(video).map(|m| m.len()).unwrap_or(0);
-        if manifest.window != *window || manifest.video_bytes != bytes {
-            return Ok(None);
+        if let Some(why) = manifest.differs(video, window, markers, info) {
+            return Ok(Previous::Other(why));
         }
         monocap_track::io::read_tracks_csv(&t)
-            .map(Some)
+            .map(Previous::Tracks)
             .map_err(input)
     }
 
@@ -240,6 +458,8 @@ impl TakeDir {
             monocap: env!("CARGO_PKG_VERSION").to_string(),
             video: c.video.clone(),
             video_bytes: std::fs::metadata(&c.video).map(|m| m.len()).unwrap_or(0),
+            video_path: c.video.canonicalize().ok(),
+            video_modified_s: modified_s(&c.video),
             window: *window,
             parameters: serde_json::json!({
                 "markers": c.markers.name,
@@ -269,5 +489,36 @@ impl TakeDir {
             }),
         };
         self.write_json("manifest.json", &manifest)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_run_that_does_not_commit_leaves_the_take_as_it_was() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("take");
+        // Into a new folder: nothing is left.
+        let t = TakeDir::prepare(&dir, false, false).unwrap();
+        t.write("tracks.csv", b"new").unwrap();
+        drop(t);
+        assert!(!dir.exists());
+        // A committed run replaces its outputs and removes those it did not write.
+        std::fs::create_dir(&dir).unwrap();
+        for f in ["tracks.csv", "take.bvh", "corrections.csv"] {
+            std::fs::write(dir.join(f), b"old").unwrap();
+        }
+        let t = TakeDir::prepare(&dir, true, false).unwrap();
+        t.write("tracks.csv", b"new").unwrap();
+        drop(t);
+        assert_eq!(std::fs::read(dir.join("tracks.csv")).unwrap(), b"old");
+        let mut t = TakeDir::prepare(&dir, true, false).unwrap();
+        t.write("tracks.csv", b"new").unwrap();
+        t.commit().unwrap();
+        assert_eq!(std::fs::read(dir.join("tracks.csv")).unwrap(), b"new");
+        assert!(!dir.join("take.bvh").exists() && !dir.join(STAGING_DIR).exists());
+        assert_eq!(std::fs::read(dir.join("corrections.csv")).unwrap(), b"old");
     }
 }

@@ -33,13 +33,36 @@ pub struct ApplyArgs {
     pub force: bool,
 }
 
-/// The motion of a take folder or BVH file.
-pub fn load_take(path: &Path) -> Result<monocap_core::Motion, Failure> {
-    let bvh = if path.is_dir() {
+/// The BVH file a take argument names: a take folder's take.bvh, or the file itself.
+fn take_bvh(path: &Path) -> PathBuf {
+    if path.is_dir() {
         path.join("take.bvh")
     } else {
         path.to_path_buf()
-    };
+    }
+}
+
+/// Refuses an `--out` that is one of the inputs (the same file, through symlinks and hard
+/// links too) or an existing file that is not a regular one.
+fn check_out(a: &ApplyArgs) -> Result<(), Failure> {
+    let inputs = [
+        ("the character file", a.character.clone()),
+        ("the take's BVH file", take_bvh(&a.take)),
+    ];
+    for (what, p) in &inputs {
+        if monocap_core::fsutil::same_file(&a.out, p) {
+            return Err(Failure::input(format!(
+                "--out {} is {what} itself; monocap never modifies its input, choose another name",
+                a.out.display()
+            )));
+        }
+    }
+    monocap_core::fsutil::check_replaceable(&a.out).map_err(Failure::input)
+}
+
+/// The motion of a take folder or BVH file.
+pub fn load_take(path: &Path) -> Result<monocap_core::Motion, Failure> {
+    let bvh = take_bvh(path);
     if !bvh.exists() {
         return Err(Failure::input(format!(
             "{}: no take here (expected a take folder with take.bvh, or a .bvh file)",
@@ -51,16 +74,7 @@ pub fn load_take(path: &Path) -> Result<monocap_core::Motion, Failure> {
 
 /// Runs `monocap apply`.
 pub fn run(a: ApplyArgs, quiet: bool) -> Result<(), Failure> {
-    let same = |p: &Path, q: &Path| match (p.canonicalize(), q.canonicalize()) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => false,
-    };
-    if same(&a.out, &a.character) {
-        return Err(Failure::input(format!(
-            "--out {} is the character file itself; monocap never modifies its input, choose another name",
-            a.out.display()
-        )));
-    }
+    check_out(&a)?;
     if a.out.exists() && !a.force {
         return Err(Failure::input(format!(
             "{} exists; pass --force to overwrite it",

@@ -28,13 +28,13 @@ pub struct CaptureArgs {
     #[arg(long, default_value = "full12")]
     pub markers: String,
     /// The actor's height in metres (scales the 3-D output).
-    #[arg(long, default_value_t = 1.75)]
+    #[arg(long, default_value_t = 1.75, value_parser = crate::positive_f64)]
     pub height: f64,
     /// Start of the take in seconds: the actor holds the T-pose here.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::finite_f64)]
     pub start: Option<f64>,
     /// End of the take in seconds.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::finite_f64)]
     pub end: Option<f64>,
     /// A character (.x) to apply the take onto.
     #[arg(long)]
@@ -71,7 +71,7 @@ pub struct CaptureArgs {
     #[arg(long)]
     pub no_size_cue: bool,
     /// Key-frame tolerance in degrees.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = 0.5, value_parser = crate::finite_in(0.0..=180.0))]
     pub key_tolerance: f64,
     /// take.glb's interpolation: `linear` plays exactly in every importer; `cubic` (glTF
     /// CUBICSPLINE) keeps about half as many keys, but Blender's importer ignores its tangents.
@@ -157,6 +157,17 @@ impl Progress for CliProgress {
         }
         if self.format == LogFormat::Json {
             self.json("end", self.total.unwrap_or(0));
+        }
+    }
+
+    fn note(&mut self, message: &str) {
+        match self.format {
+            LogFormat::Text if !self.quiet => eprintln!("monocap: note: {message}"),
+            LogFormat::Text => {}
+            LogFormat::Json => eprintln!(
+                "{}",
+                serde_json::json!({"event": "note", "message": message})
+            ),
         }
     }
 }

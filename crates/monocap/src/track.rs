@@ -19,10 +19,10 @@ pub struct TrackArgs {
     #[arg(long, default_value = "full12")]
     pub markers: String,
     /// Start in seconds (the init T-pose is held here).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::finite_f64)]
     pub start: Option<f64>,
     /// End in seconds.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::finite_f64)]
     pub end: Option<f64>,
     /// A corrections file (`marker,frame,x,y`); re-tracks from the earliest corrected frame.
     #[arg(long)]
