@@ -1,52 +1,14 @@
 //! The command line as a user meets it: the README's first command, the take folder, and a
 //! clear error with the right exit code for every mistake worth expecting.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn monocap(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_monocap"))
-        .args(args)
-        .output()
-        .expect("run monocap")
-}
+use common::{monocap, render, sample, text};
+use std::path::Path;
 
 /// A JSON file of a take (report.json, manifest.json), parsed.
 fn json_file(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-fn sample() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/sample_walk.bvh")
-}
-
-/// Renders `seconds` of the bundled walk (Y4M only) into `dir`; `init` false drops the T-pose.
-fn render(dir: &Path, seconds: f64, extra: &[&str]) {
-    let s = seconds.to_string();
-    let clip = sample();
-    let mut args = vec![
-        "--quiet",
-        "synth",
-        clip.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--no-png",
-        "--start",
-        "0.2",
-        "--duration",
-        &s,
-    ];
-    args.extend_from_slice(extra);
-    let o = monocap(&args);
-    assert!(o.status.success(), "{}", text(&o));
 }
 
 #[test]

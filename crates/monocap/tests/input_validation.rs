@@ -1,83 +1,30 @@
 //! Bad input the reviewers found accepted, hanging or blamed on nothing: each must end at once
 //! with exit code 2 and a message naming the file (and place) or the flag.
 
+mod common;
+
+use common::sample;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
 
-/// Longest any of these runs may take; a run past it is a hang (`--duration 1e9` was one).
-const TIME_LIMIT: Duration = Duration::from_secs(120);
-
-/// Exit code and stdout + stderr of `monocap args`, killed (and failed) past [`TIME_LIMIT`].
+/// Exit code and stdout + stderr of `monocap args`.
 fn monocap(args: &[&str]) -> (i32, String) {
-    let dir = tempfile::tempdir().unwrap();
-    let (out, err) = (dir.path().join("out"), dir.path().join("err"));
-    let mut child = Command::new(env!("CARGO_BIN_EXE_monocap"))
-        .args(args)
-        .stdout(Stdio::from(std::fs::File::create(&out).unwrap()))
-        .stderr(Stdio::from(std::fs::File::create(&err).unwrap()))
-        .spawn()
-        .expect("run monocap");
-    let start = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if start.elapsed() > TIME_LIMIT {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("monocap {args:?} still running after {TIME_LIMIT:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    let text = format!(
-        "{}{}",
-        std::fs::read_to_string(&out).unwrap(),
-        std::fs::read_to_string(&err).unwrap()
-    );
-    (status.code().unwrap_or(-1), text)
+    let o = common::monocap(args);
+    (o.status.code().unwrap_or(-1), common::text(&o))
 }
 
 /// Runs `args`, which must fail as bad input with a message holding every one of `needles`.
 #[track_caller]
 fn refused(args: &[&str], needles: &[&str]) {
-    let (code, text) = monocap(args);
-    assert_eq!(code, 2, "monocap {args:?}: {text}");
-    for n in needles {
-        assert!(text.contains(n), "monocap {args:?}: no {n:?} in: {text}");
-    }
-}
-
-fn sample() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/sample_walk.bvh")
+    common::refused(&common::monocap(args), needles);
 }
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
-/// Renders 1.2 s of the bundled walk at 320x240 (Y4M only) into `dir`; returns the video.
+/// Renders 0.2 s of the bundled walk at 320x240 (Y4M only) into `dir`; returns the video.
 fn render(dir: &Path) -> PathBuf {
-    let clip = sample();
-    let args = [
-        "--quiet",
-        "synth",
-        s(&clip),
-        "--out",
-        s(dir),
-        "--no-png",
-        "--start",
-        "0.2",
-        "--duration",
-        "0.2",
-        "--width",
-        "320",
-        "--image-height",
-        "240",
-    ];
-    let (code, text) = monocap(&args);
-    assert_eq!(code, 0, "{text}");
-    dir.join("video.y4m")
+    common::render(dir, 0.2, &["--width", "320", "--image-height", "240"])
 }
 
 /// Synth arguments for a tiny render of the bundled walk into `out`, plus `extra`.

@@ -2,72 +2,21 @@
 //! a regular file, leaves a take that looks complete after failing, keeps a corrections file
 //! that does not fit the take, or re-uses tracks of another video.
 
+mod common;
+
+use common::{monocap, refused, text};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-
-/// The binary under test; `MONOCAP_TEST_BIN` runs these tests against another build (to see
-/// them fail on one without the checks).
-fn bin() -> PathBuf {
-    std::env::var_os("MONOCAP_TEST_BIN")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_BIN_EXE_monocap")))
-}
-
-fn monocap(args: &[&Path]) -> Output {
-    Command::new(bin())
-        .args(args)
-        .output()
-        .expect("run monocap")
-}
 
 fn p(s: &str) -> &Path {
     Path::new(s)
 }
 
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-/// Asserts exit code 2 with every one of `needles` in the message; returns the message.
-fn refused(o: &Output, needles: &[&str]) -> String {
-    let t = text(o);
-    assert_eq!(o.status.code(), Some(2), "{t}");
-    for n in needles {
-        assert!(t.contains(n), "missing {n:?} in:\n{t}");
-    }
-    t
-}
-
 /// Renders 1.5 s of the bundled walk at 320x240 (Y4M only) into `dir`; returns the video.
 fn render(dir: &Path, extra: &[&str]) -> PathBuf {
-    let clip = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/sample_walk.bvh");
-    let mut args: Vec<&Path> = [
-        "--quiet",
-        "synth",
-        clip.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--no-png",
-        "--start",
-        "0.2",
-        "--duration",
-        "1.5",
-        "--width",
-        "320",
-        "--image-height",
-        "240",
-    ]
-    .into_iter()
-    .map(p)
-    .collect();
-    args.extend(extra.iter().map(|s| p(s)));
-    let o = monocap(&args);
-    assert!(o.status.success(), "{}", text(&o));
-    dir.join("video.y4m")
+    let mut args = vec!["--width", "320", "--image-height", "240"];
+    args.extend_from_slice(extra);
+    common::render(dir, 1.5, &args)
 }
 
 /// Captures `video` into `take` with `extra` options, expecting a take (exit 0 or 3).
