@@ -272,16 +272,12 @@ fn marker_names_that_break_csv_and_non_utf8_marker_files_are_refused() {
     let comma = tmp.path().join("comma.toml");
     std::fs::write(&comma, &set).unwrap();
     let take = tmp.path().join("take");
-    refused(
-        &[
-            "--quiet",
-            "track",
-            s(&video),
-            "--out",
-            s(&take),
-            "--markers",
-            s(&comma),
-        ],
+    let track_with = |set: &Path, needles: &[&str]| {
+        let args = ["--quiet", "track", s(&video), "--out", s(&take)];
+        refused(&[&args[..], &["--markers", s(set)]].concat(), needles);
+    };
+    track_with(
+        &comma,
         &[
             &format!("marker set {}: marker #1", comma.display()),
             "\"l_hand,x\" contains ','",
@@ -291,16 +287,8 @@ fn marker_names_that_break_csv_and_non_utf8_marker_files_are_refused() {
     bytes.extend_from_slice(b"\xff\"\n");
     let bad = tmp.path().join("latin1.toml");
     std::fs::write(&bad, &bytes).unwrap();
-    refused(
-        &[
-            "--quiet",
-            "track",
-            s(&video),
-            "--out",
-            s(&take),
-            "--markers",
-            s(&bad),
-        ],
+    track_with(
+        &bad,
         &[&format!(
             "{}: the file is not UTF-8 text (invalid byte at offset 21)",
             bad.display()

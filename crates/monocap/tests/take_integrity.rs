@@ -19,6 +19,15 @@ fn render(dir: &Path, extra: &[&str]) -> PathBuf {
     common::render(dir, 1.5, &args)
 }
 
+/// A temporary folder holding a render (`r/video.y4m`) and its capture (`take`).
+fn captured() -> (tempfile::TempDir, PathBuf, PathBuf) {
+    let tmp = tempfile::tempdir().unwrap();
+    let video = render(&tmp.path().join("r"), &[]);
+    let take = tmp.path().join("take");
+    capture(&video, &take, &[]);
+    (tmp, video, take)
+}
+
 /// Captures `video` into `take` with `extra` options, expecting a take (exit 0 or 3).
 fn capture(video: &Path, take: &Path, extra: &[&str]) -> Output {
     let mut args = vec![p("--quiet"), p("capture"), video, p("--out"), take];
@@ -62,10 +71,7 @@ fn mkfifo(path: &Path) -> bool {
 
 #[test]
 fn apply_refuses_an_out_that_is_its_own_take() {
-    let tmp = tempfile::tempdir().unwrap();
-    let video = render(&tmp.path().join("r"), &[]);
-    let take = tmp.path().join("take");
-    capture(&video, &take, &[]);
+    let (tmp, _, take) = captured();
     // take.x is a character the take applies onto (its frames are the take's joints).
     let character = tmp.path().join("char.x");
     std::fs::copy(take.join("take.x"), &character).unwrap();
@@ -114,10 +120,7 @@ fn apply_refuses_an_out_that_is_its_own_take() {
 
 #[test]
 fn apply_refuses_to_replace_a_fifo_or_a_folder() {
-    let tmp = tempfile::tempdir().unwrap();
-    let video = render(&tmp.path().join("r"), &[]);
-    let take = tmp.path().join("take");
-    capture(&video, &take, &[]);
+    let (tmp, _, take) = captured();
     let apply = |out: &Path| {
         monocap(&[
             p("apply"),
@@ -148,10 +151,7 @@ fn apply_refuses_to_replace_a_fifo_or_a_folder() {
 
 #[test]
 fn capture_refuses_to_overwrite_its_own_input_or_a_non_regular_file() {
-    let tmp = tempfile::tempdir().unwrap();
-    let video = render(&tmp.path().join("r"), &[]);
-    let take = tmp.path().join("take");
-    capture(&video, &take, &[]);
+    let (tmp, video, take) = captured();
     // The video itself in the take folder, under a name the take writes.
     let inside = take.join("take.x");
     std::fs::copy(&video, &inside).unwrap();
@@ -221,39 +221,21 @@ fn a_failed_capture_leaves_no_take_and_no_mix() {
     // A marker set the skeleton cannot use (no l_hand) fails on the init frame, and a failed
     // --force run into an existing take leaves it exactly as it was.
     let set = tmp.path().join("wrist.toml");
-    let full12: Vec<String> = [
-        "l_wrist",
-        "r_hand",
-        "l_elbow",
-        "r_elbow",
-        "l_shoulder",
-        "r_shoulder",
-        "l_hip",
-        "r_hip",
-        "l_knee",
-        "r_knee",
-        "l_foot",
-        "r_foot",
-    ]
-    .iter()
-    .map(|n| format!("[[markers]]\nname = \"{n}\"\n"))
-    .collect();
-    let limbs = [
-        ("l_shoulder", "l_elbow"),
-        ("l_elbow", "l_wrist"),
-        ("r_shoulder", "r_elbow"),
-        ("r_elbow", "r_hand"),
-        ("l_hip", "l_knee"),
-        ("l_knee", "l_foot"),
-        ("r_hip", "r_knee"),
-        ("r_knee", "r_foot"),
-        ("l_shoulder", "r_shoulder"),
-        ("l_hip", "r_hip"),
-    ]
-    .iter()
-    .map(|(a, b)| format!("[[limbs]]\nparent = \"{a}\"\nchild = \"{b}\"\n"))
-    .collect::<String>();
-    std::fs::write(&set, format!("name = \"mine\"\n{}{limbs}", full12.concat())).unwrap();
+    // full12 with the left hand renamed.
+    let full12 = monocap_core::MarkerSet::full12();
+    let name = |m: usize| full12.markers[m].name.replace("l_hand", "l_wrist");
+    let markers: String = (0..full12.markers.len())
+        .map(|m| format!("[[markers]]\nname = \"{}\"\n", name(m)))
+        .collect();
+    let limbs: String = full12
+        .limbs
+        .iter()
+        .map(|l| {
+            let (a, b) = (name(l.parent), name(l.child));
+            format!("[[limbs]]\nparent = \"{a}\"\nchild = \"{b}\"\n")
+        })
+        .collect();
+    std::fs::write(&set, format!("name = \"mine\"\n{markers}{limbs}")).unwrap();
     let before = snapshot(&fresh);
     let o = monocap(&[
         p("capture"),
@@ -296,10 +278,7 @@ fn a_failed_capture_leaves_no_take_and_no_mix() {
 
 #[test]
 fn corrections_are_checked_before_the_take_keeps_them() {
-    let tmp = tempfile::tempdir().unwrap();
-    let video = render(&tmp.path().join("r"), &[]);
-    let take = tmp.path().join("take");
-    capture(&video, &take, &[]);
+    let (tmp, video, take) = captured();
     let before = snapshot(&take);
     let write = |name: &str, text: &[u8]| {
         let f = tmp.path().join(name);
