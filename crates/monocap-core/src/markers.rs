@@ -577,11 +577,12 @@ pub fn check_marker_name(name: &str) -> Result<(), String> {
     }
     if let Some(c) = name
         .chars()
-        .find(|c| matches!(c, ',' | '"' | '\'') || c.is_control())
+        .find(|c| matches!(c, ',' | '"' | '\'' | '#') || c.is_control())
     {
         return Err(format!(
             "the marker name {name:?} contains {c:?} (names go into CSV files: no commas, \
-             quotes or control characters)"
+             quotes, '#' (it starts a comment in corrections and sign fixes) or control \
+             characters)"
         ));
     }
     Ok(())
@@ -724,6 +725,7 @@ child = "a"
         };
         for (name, why) in [
             ("l_hand,x", "contains ','"),
+            ("hand#2", "contains '#'"),
             ("say \"hi\"", "contains '\"'"),
             ("two\nlines", "contains '\\n'"),
             ("tab\there", "contains '\\t'"),

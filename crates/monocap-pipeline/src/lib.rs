@@ -23,7 +23,7 @@ pub mod take;
 pub use report::{MarkerCounts, Report, StageTime};
 
 use monocap_core::MarkerSet;
-use monocap_track::{Correction, LabelConfig, TrackConfig, Tracks};
+use monocap_track::{LabelConfig, TrackConfig, Tracks};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -536,11 +536,6 @@ fn inputs(config: &CaptureConfig) -> Vec<(&'static str, &Path)> {
             .filter_map(|(w, p)| p.as_deref().map(|p| (*w, p))),
     );
     v
-}
-
-/// Reads a corrections file.
-pub fn read_corrections(path: &Path) -> Result<Vec<Correction>, CaptureError> {
-    monocap_track::read_corrections(path).map_err(input)
 }
 
 /// A decoded frame's image that goes back to the decoder when the tracker is done with it, so

@@ -101,9 +101,11 @@ pub struct Manifest {
     /// The input video's absolute path (symlinks resolved), to notice another video.
     #[serde(default)]
     pub video_path: Option<PathBuf>,
-    /// Its modification time (seconds since 1970), to notice a rewritten input.
+    /// Its modification time (nanoseconds since 1970), to notice a rewritten input. An integer:
+    /// serde_json reads some floats back a unit in the last place off, and a time compared as
+    /// seconds in f64 then differed from itself now and then.
     #[serde(default)]
-    pub video_modified_s: Option<f64>,
+    pub video_modified_ns: Option<u64>,
     /// The frames covered.
     pub window: Window,
     /// Every parameter of the run.
@@ -131,12 +133,15 @@ impl Manifest {
         markers: &MarkerSet,
         info: &VideoInfo,
     ) -> Option<String> {
+        // The resolved paths decide when both are known (the same relative path run from
+        // another folder is another file); the path as given only when one is not.
         let now = video.canonicalize().ok();
-        let was = self
-            .video_path
-            .clone()
-            .or_else(|| self.video.canonicalize().ok());
-        if self.video != video && (now.is_none() || was != now) {
+        let was = self.video_path.clone();
+        let other = match (&was, &now) {
+            (Some(a), Some(b)) => a != b,
+            _ => self.video != video,
+        };
+        if other {
             return Some(format!(
                 "the take was captured from {}, not {}",
                 self.video.display(),
@@ -151,7 +156,7 @@ impl Manifest {
                 self.video_bytes
             ));
         }
-        let modified = (self.video_modified_s, modified_s(video));
+        let modified = (self.video_modified_ns, modified_ns(video));
         if matches!(modified, (Some(a), Some(b)) if a != b) {
             return Some(format!(
                 "{} was modified after the take was captured",
@@ -171,7 +176,9 @@ impl Manifest {
         }
         let same_picture = p["width"].as_u64() == Some(u64::from(info.width))
             && p["height"].as_u64() == Some(u64::from(info.height))
-            && p["fps"].as_f64() == Some(info.fps.as_f64());
+            && p["fps"]
+                .as_f64()
+                .is_some_and(|f| (f - info.fps.as_f64()).abs() <= 1e-9 * f.abs());
         if !same_picture {
             return Some("the video's size or frame rate is not the take's".into());
         }
@@ -180,9 +187,9 @@ impl Manifest {
 }
 
 /// A file's modification time in seconds since 1970, when the system gives one.
-fn modified_s(path: &Path) -> Option<f64> {
+fn modified_ns(path: &Path) -> Option<u64> {
     let t = std::fs::metadata(path).ok()?.modified().ok()?;
-    Some(t.duration_since(std::time::UNIX_EPOCH).ok()?.as_secs_f64())
+    u64::try_from(t.duration_since(std::time::UNIX_EPOCH).ok()?.as_nanos()).ok()
 }
 
 /// Removes a file, if there is one.
@@ -212,8 +219,10 @@ pub const TAKE_FILES: [&str; 4] = ["manifest.json", "report.json", "tracks.csv",
 /// Every file a run writes into a take, report.json and manifest.json last (they are moved
 /// into place last, so a take with them is complete). A file of these the run did not write
 /// (take.bvh of a `monocap track` run, character.x without `--character`) is removed when the
-/// run commits, so a take never mixes two runs.
-pub const OUTPUT_FILES: [&str; 11] = [
+/// run commits, so a take never mixes two runs (init_annotated.png, which a run that cannot
+/// label its init frame leaves as a diagnostic, goes with the next run that can).
+pub const OUTPUT_FILES: [&str; 12] = [
+    "init_annotated.png",
     "tracks.csv",
     "preview.png",
     "joints.csv",
@@ -335,7 +344,9 @@ impl TakeDir {
         for name in ["manifest.json", "report.json"] {
             remove_if_present(&self.path(name)).map_err(|e| io(&self.path(name), e))?;
         }
-        for name in OUTPUT_FILES.iter().chain(&KEPT_FILES) {
+        // The kept files first and manifest.json last (OUTPUT_FILES ends with it): a crash
+        // part-way never leaves a manifest over files of another run.
+        for name in KEPT_FILES.iter().chain(&OUTPUT_FILES) {
             let (from, to) = (self.staged(name), self.path(name));
             if from.exists() {
                 monocap_core::fsutil::check_replaceable(&to).map_err(input)?;
@@ -459,7 +470,7 @@ impl TakeDir {
             video: c.video.clone(),
             video_bytes: std::fs::metadata(&c.video).map(|m| m.len()).unwrap_or(0),
             video_path: c.video.canonicalize().ok(),
-            video_modified_s: modified_s(&c.video),
+            video_modified_ns: modified_ns(&c.video),
             window: *window,
             parameters: serde_json::json!({
                 "markers": c.markers.name,
@@ -495,6 +506,58 @@ impl TakeDir {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_manifest_read_back_matches_its_own_video() {
+        // The modification time was kept as f64 seconds: serde_json read about one in eight
+        // back a unit in the last place off, and a --corrections re-run tracked from frame 0.
+        // NTSC's 30000/1001 fps is read back to within rounding too.
+        let tmp = tempfile::tempdir().unwrap();
+        let video = tmp.path().join("v.y4m");
+        std::fs::write(&video, b"frames").unwrap();
+        let info = VideoInfo {
+            width: 320,
+            height: 240,
+            fps: monocap_video::Rational {
+                num: 30000,
+                den: 1001,
+            },
+            frame_count: Some(1),
+            container: "Y4M".into(),
+            codec: "yuv444p".into(),
+            decoder: "built-in Y4M".into(),
+            rotation: 0,
+        };
+        let window = Window {
+            first: 0,
+            last: Some(1),
+        };
+        let set = MarkerSet::full12();
+        let file = std::fs::File::options().write(true).open(&video).unwrap();
+        for i in 0..64u64 {
+            let t = std::time::UNIX_EPOCH
+                + std::time::Duration::from_nanos(1_766_384_675_000_000_000 + i * 123_456_789);
+            file.set_modified(t).unwrap();
+            let m = Manifest {
+                monocap: "test".into(),
+                video: video.clone(),
+                video_bytes: 6,
+                video_path: video.canonicalize().ok(),
+                video_modified_ns: modified_ns(&video),
+                window,
+                parameters: serde_json::json!({
+                    "marker_names": set.markers.iter().map(|m| m.name.clone()).collect::<Vec<_>>(),
+                    "fps": info.fps.as_f64(),
+                    "width": info.width,
+                    "height": info.height,
+                }),
+            };
+            let back: Manifest =
+                serde_json::from_str(&serde_json::to_string_pretty(&m).unwrap()).unwrap();
+            assert_eq!(back.differs(&video, &window, &set, &info), None, "time {i}");
+        }
+        file.set_modified(std::time::SystemTime::now()).unwrap();
+    }
 
     #[test]
     fn a_run_that_does_not_commit_leaves_the_take_as_it_was() {

@@ -44,7 +44,10 @@ pub fn parse_correction_lines(text: &str, source: &str) -> Result<Vec<Correction
     for (i, raw) in text.lines().enumerate() {
         let ln = i + 1;
         let line = raw.split('#').next().unwrap_or("").trim();
-        if line.is_empty() || (out.is_empty() && line.replace(' ', "") == CORRECTIONS_HEADER) {
+        let header = line
+            .replace(' ', "")
+            .eq_ignore_ascii_case(CORRECTIONS_HEADER);
+        if line.is_empty() || (out.is_empty() && header) {
             continue;
         }
         let err = |message: String| parse_error(source, ln, message);
@@ -233,6 +236,9 @@ mod tests {
         let c = parse_corrections("\u{feff}marker,frame,x,y\r\nl_hand,3,1,2\r\n", "c.csv").unwrap();
         assert_eq!(c.len(), 1);
         assert_eq!(c[0].marker, "l_hand");
+        // A header as a spreadsheet may capitalise it, as the sign-fixes file allows.
+        let c = parse_corrections("Marker, Frame, X, Y\nl_hand,3,1,2\n", "c.csv").unwrap();
+        assert_eq!(c.len(), 1);
     }
 
     #[test]
