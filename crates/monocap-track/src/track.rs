@@ -743,9 +743,12 @@ impl Tracker {
                 t.behind = None;
                 self.lost_help[i] = None;
                 let b = &self.blobs[m.blob];
+                // A merged blob's slots are placed from its shape and can fall past the edge
+                // (a hand against the top of the frame: y −2.3); a reported point stays on it.
+                let (w, h) = (f64::from(image.width()), f64::from(image.height()));
                 self.out[i] = TrackPoint {
-                    x: m.pos[0],
-                    y: m.pos[1],
+                    x: m.pos[0].clamp(0.0, w - 1.0),
+                    y: m.pos[1].clamp(0.0, h - 1.0),
                     state: TrackState::Tracked,
                     radius_px: sizable(b, m.shared, image.width(), image.height())
                         .then(|| b.radius_px()),
@@ -766,7 +769,6 @@ impl Tracker {
                 self.tracks[i].behind = self.occluder(i, pred[i], &result);
             }
             if self.tracks[i].missed == 0 {
-                let prev = prev_out[i];
                 // The neighbour it moved with most rigidly (a hip rides with the other hip
                 // or the shoulder, not with a knee swinging 20 px about it); the parent on ties.
                 let best = self.neighbours[i]
@@ -781,6 +783,7 @@ impl Tracker {
                     })
                     .map(|((k, _), _)| *k);
                 // Where it stood relative to that neighbour when last seen.
+                let prev = prev_out[i];
                 self.tracks[i].carry =
                     best.map(|k| (k, [prev.x - prev_out[k].x, prev.y - prev_out[k].y]));
             }
@@ -853,13 +856,18 @@ impl Tracker {
                     }
                 }
                 // Reported where it vanished behind another marker while that one is seen near
-                // where the skeleton would carry it; the filter and the carry above stay as
-                // they are, so identities are decided as without it.
+                // where the skeleton would carry it. Its own filter and carry stay as they are,
+                // so its identity is decided as without it; a marker it carries follows the
+                // reported place (carried by the place before it, upper7's hidden markers were
+                // 14.5 px off in the `occlusion` walk instead of 12.8).
                 if let Some((k, off)) = self.tracks[i].behind {
                     let front = [self.out[k].x, self.out[k].y];
                     let apart = (front[0] - pos[0]).hypot(front[1] - pos[1]);
                     if result[k].is_some() && apart < BEHIND_RELEASE_RADII * self.radius {
-                        pos = [front[0] + off[0], front[1] + off[1]];
+                        pos = [
+                            (front[0] + off[0]).clamp(0.0, f64::from(w) - 1.0),
+                            (front[1] + off[1]).clamp(0.0, f64::from(h) - 1.0),
+                        ];
                         self.tracks[i].behind = Some((
                             k,
                             [off[0] * BEHIND_OFFSET_KEPT, off[1] * BEHIND_OFFSET_KEPT],

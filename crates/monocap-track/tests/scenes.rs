@@ -47,6 +47,9 @@ struct Report {
     /// the truth: how well a hidden marker is carried.
     unseen: usize,
     unseen_error: f64,
+    /// Points reported outside the image (a hidden marker's guess must stay in it: a correction
+    /// of it could not be given there).
+    outside: usize,
 }
 
 impl Report {
@@ -171,7 +174,12 @@ fn run_video(
     for f in &frames {
         out.push(tracker.step(f).to_vec());
     }
-    let rep = score(&out, &truths, r.marker_set(), r.camera().height);
+    let rep = score(
+        &out,
+        &truths,
+        r.marker_set(),
+        (r.config().width, r.config().height),
+    );
     let rep = Report {
         help: tracker.help_requests().len(),
         corrections: tracker
@@ -250,7 +258,7 @@ fn score(
     out: &[Vec<TrackPoint>],
     truths: &[FrameTruth],
     set: &monocap_core::MarkerSet,
-    _height: u32,
+    (width, height): (u32, u32),
 ) -> Report {
     let mut rep = Report {
         frames: out.len(),
@@ -263,6 +271,10 @@ fn score(
             rep.states[k] += 1;
             if p.state == TrackState::Lost {
                 rep.lost += 1;
+            }
+            let inside = |v: f64, n: u32| (0.0..=f64::from(n) - 1.0).contains(&v);
+            if !(inside(p.x, width) && inside(p.y, height)) {
+                rep.outside += 1;
             }
             let t = tr.markers[m];
             let own = (p.x - t.x).hypot(p.y - t.y);
@@ -422,6 +434,22 @@ fn a_hand_resting_against_the_hip_leaves_the_hip_tracked() {
         "walk to its end: {} visible marker-frames not tracked",
         rep.visible_untracked
     );
+}
+
+#[test]
+fn markers_leaving_the_frame_are_reported_inside_it() {
+    // A close camera: the walk's hands and feet leave a 320x240 frame. A hand that vanished
+    // next to another marker was reported where that one was plus its offset, past the edge
+    // (x 328.7 of 319), so its place could not be corrected.
+    let Some(rep) = run("walk", "full12", |c| {
+        c.width = 320;
+        c.height = 240;
+        c.camera.distance_m = Some(2.5);
+    }) else {
+        return;
+    };
+    assert!(rep.unseen > 0, "nothing left the frame");
+    assert_eq!(rep.outside, 0, "points outside the image");
 }
 
 #[test]
