@@ -237,15 +237,19 @@ fn a_failed_capture_leaves_no_take_and_no_mix() {
         .collect();
     std::fs::write(&set, format!("name = \"mine\"\n{markers}{limbs}")).unwrap();
     let before = snapshot(&fresh);
-    let o = monocap(&[
-        p("capture"),
-        &video,
-        p("--out"),
-        &fresh,
-        p("--force"),
-        p("--markers"),
-        &set,
-    ]);
+    let with_set = |cmd: &[&str]| {
+        let cmd: Vec<&Path> = cmd.iter().map(|c| p(c)).collect();
+        let args = [
+            &video,
+            p("--out"),
+            &fresh,
+            p("--force"),
+            p("--markers"),
+            &set,
+        ];
+        monocap(&[&cmd[..], &args[..]].concat())
+    };
+    let o = with_set(&["capture"]);
     let t = refused(&o, &["needs a marker called \"l_hand\"", "before tracking"]);
     assert!(!t.contains("captured"), "{t}");
     let after = snapshot(&fresh);
@@ -256,16 +260,7 @@ fn a_failed_capture_leaves_no_take_and_no_mix() {
     );
     // Tracking alone needs no skeleton; a track-only run replaces the whole take, so no
     // take.bvh of the earlier capture is left beside its new tracks.
-    let o = monocap(&[
-        p("--quiet"),
-        p("track"),
-        &video,
-        p("--out"),
-        &fresh,
-        p("--force"),
-        p("--markers"),
-        &set,
-    ]);
+    let o = with_set(&["--quiet", "track"]);
     assert!(matches!(o.status.code(), Some(0 | 3)), "{}", text(&o));
     let after = snapshot(&fresh);
     assert_eq!(
