@@ -288,7 +288,8 @@ pub fn capture(
         width: calibration.width,
         height: calibration.height,
     };
-    let corrections = take.corrections(config.corrections.as_deref(), &bounds)?;
+    let checked = take.corrections(config.corrections.as_deref(), &bounds)?;
+    let corrections = &checked.corrections;
     if !config.track_only {
         // The solver and the skeleton (and the character) on the init frame alone, so a marker
         // set they cannot use stops the run now, not after tracking.
@@ -356,9 +357,9 @@ pub fn capture(
             });
         let run = match (&previous, restart) {
             (Some(prev), Some(_)) => {
-                monocap_track::retrack(prev, frames, &calibration, &track_cfg, &corrections)
+                monocap_track::retrack(prev, frames, &calibration, &track_cfg, corrections)
             }
-            _ => monocap_track::track_all(frames, &calibration, &track_cfg, &corrections),
+            _ => monocap_track::track_all(frames, &calibration, &track_cfg, corrections),
         }
         .map_err(input)?;
         if let Some(e) = decode_error {
@@ -382,7 +383,7 @@ pub fn capture(
     if !corrections.is_empty() && bounds.frames != Some(tracks.frames.len()) {
         // The video's length was not known before tracking: check the frames again.
         bounds.frames = Some(tracks.frames.len());
-        take.corrections(config.corrections.as_deref(), &bounds)?;
+        checked.recheck(&bounds)?;
     }
 
     // Fill gaps.

@@ -112,6 +112,25 @@ pub struct Manifest {
     pub parameters: serde_json::Value,
 }
 
+/// A corrections file read and checked once; its lines stay for a second check against the
+/// take's length when the video did not tell it before tracking.
+#[derive(Debug, Default)]
+pub struct CheckedCorrections {
+    lines: Vec<correct::CorrectionLine>,
+    source: String,
+    /// The corrections, sorted by frame.
+    pub corrections: Vec<Correction>,
+}
+
+impl CheckedCorrections {
+    /// Checks the same lines again against `bounds` (the take's length now known).
+    pub fn recheck(&self, bounds: &CorrectionBounds) -> Result<(), CaptureError> {
+        correct::check_corrections(&self.lines, bounds, &self.source)
+            .map(|_| ())
+            .map_err(input)
+    }
+}
+
 /// What an earlier run of a take left to re-track from.
 #[derive(Debug)]
 pub enum Previous {
@@ -367,10 +386,16 @@ impl TakeDir {
         &self,
         given: Option<&Path>,
         bounds: &CorrectionBounds,
-    ) -> Result<Vec<Correction>, CaptureError> {
-        let read = |p: &Path| {
-            let lines = correct::read_correction_lines(p).map_err(input)?;
-            correct::check_corrections(&lines, bounds, &p.display().to_string()).map_err(input)
+    ) -> Result<CheckedCorrections, CaptureError> {
+        let read = |p: &Path, bytes: &[u8]| {
+            let source = p.display().to_string();
+            let lines = correct::correction_lines(bytes, &source).map_err(input)?;
+            let corrections = correct::check_corrections(&lines, bounds, &source).map_err(input)?;
+            Ok(CheckedCorrections {
+                lines,
+                source,
+                corrections,
+            })
         };
         Ok(self
             .kept_file(given, "corrections.csv", true, read)?
@@ -384,7 +409,7 @@ impl TakeDir {
         &self,
         given: Option<&Path>,
     ) -> Result<Vec<monocap_solve::signfix::SignFix>, CaptureError> {
-        match self.kept_file(given, "signs.csv", false, |p| {
+        match self.kept_file(given, "signs.csv", false, |p, _| {
             monocap_solve::signfix::read_sign_fixes(p).map_err(input)
         })? {
             Some(f) => Ok(f),
@@ -394,32 +419,32 @@ impl TakeDir {
 
     /// Keeps a copy of the sign-fixes file `given` as the take's signs.csv.
     pub fn keep_sign_fixes(&self, given: &Path) -> Result<(), CaptureError> {
-        self.kept_file(Some(given), "signs.csv", true, |_| Ok(()))
+        self.kept_file(Some(given), "signs.csv", true, |_, _| Ok(()))
             .map(|_| ())
     }
 
-    /// A user's file the take keeps a copy of as `name`: `given` is read (and, with `copy`,
-    /// copied in once it parses), else the kept copy from an earlier run is read; `None` when
-    /// neither exists.
+    /// A user's file the take keeps a copy of as `name`: `given` is read once and parsed by
+    /// `parse` (path and bytes), and with `copy` those same bytes are kept once they parse;
+    /// else the kept copy from an earlier run is read; `None` when neither exists.
     fn kept_file<T>(
         &self,
         given: Option<&Path>,
         name: &str,
         copy: bool,
-        read: impl Fn(&Path) -> Result<T, CaptureError>,
+        parse: impl Fn(&Path, &[u8]) -> Result<T, CaptureError>,
     ) -> Result<Option<T>, CaptureError> {
         let kept = self.path(name);
+        let read = |p: &Path| std::fs::read(p).map_err(|e| input(format!("{}: {e}", p.display())));
         match given {
             Some(p) => {
-                let value = read(p)?;
+                let bytes = read(p)?;
+                let value = parse(p, &bytes)?;
                 if copy && !monocap_core::fsutil::same_file(p, &kept) {
-                    let text =
-                        std::fs::read(p).map_err(|e| input(format!("{}: {e}", p.display())))?;
-                    self.write(name, &text)?;
+                    self.write(name, &bytes)?;
                 }
                 Ok(Some(value))
             }
-            None if kept.exists() => read(&kept).map(Some),
+            None if kept.exists() => parse(&kept, &read(&kept)?).map(Some),
             None => Ok(None),
         }
     }

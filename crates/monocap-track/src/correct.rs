@@ -92,12 +92,17 @@ pub fn read_correction_lines(path: &Path) -> Result<Vec<CorrectionLine>, TrackEr
         path: path.into(),
         source,
     })?;
-    let source = path.display().to_string();
-    let text = std::str::from_utf8(&bytes).map_err(|e| {
+    correction_lines(&bytes, &path.display().to_string())
+}
+
+/// A corrections file's lines from its bytes (`source` names it in errors); text that is not
+/// UTF-8 is refused with its line and byte.
+pub fn correction_lines(bytes: &[u8], source: &str) -> Result<Vec<CorrectionLine>, TrackError> {
+    let text = std::str::from_utf8(bytes).map_err(|e| {
         let at = e.valid_up_to();
         let line = 1 + bytes[..at].iter().filter(|b| **b == b'\n').count();
         parse_error(
-            &source,
+            source,
             line,
             format!(
                 "not UTF-8 text (byte 0x{:02x} at offset {at}); save the file as UTF-8",
@@ -105,7 +110,7 @@ pub fn read_correction_lines(path: &Path) -> Result<Vec<CorrectionLine>, TrackEr
             ),
         )
     })?;
-    parse_correction_lines(text, &source)
+    parse_correction_lines(text, source)
 }
 
 /// Reads a corrections file, sorted by frame.
