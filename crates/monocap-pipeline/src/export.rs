@@ -2,7 +2,7 @@
 
 use crate::report::{Report, StageTime};
 use crate::take::TakeDir;
-use crate::{CaptureConfig, CaptureError, GlbKeys, input, internal};
+use crate::{CaptureConfig, CaptureError, GlbKeys, input, internal, io_error};
 use monocap_core::MarkerSet;
 use monocap_solve::signfix::{self, SignFix};
 use monocap_solve::size::SizeCueOutcome;
@@ -72,7 +72,7 @@ pub fn solve_and_export(
     report.stage_times.push(StageTime::new("keys", t));
 
     let t = Instant::now();
-    let io = |what: &str, e: &dyn std::fmt::Display| internal(format!("{what}: {e}"));
+    let io = |what: &str, e: &dyn std::fmt::Display| io_error(format!("{what}: {e}"));
     solution
         .write_angles_csv(&take.staged("angles.csv"))
         .map_err(|e| io("angles.csv", &e))?;
@@ -91,7 +91,7 @@ pub fn solve_and_export(
             ..monocap_xfile::TakeOptions::default()
         },
     )
-    .map_err(|e| io("take.x", &e))?;
+    .map_err(|e| internal(format!("take.x: {e}")))?;
     take.write("take.x", x.as_bytes())?;
     let glb_options = if keyed_glb.method.is_cubic() {
         monocap_gltf::GlbOptions {

@@ -168,17 +168,23 @@ pub enum CaptureError {
         /// The report that was written.
         report: Box<Report>,
     },
-    /// A failure inside monocap (a bug, or the disk).
+    /// A file of the take could not be written or moved into place (a full disk, no write
+    /// permission): the message names the file.
+    #[error("{0}")]
+    Io(String),
+    /// A failure inside monocap (a bug).
     #[error("{0}")]
     Internal(String),
 }
 
 impl CaptureError {
-    /// The process exit code for this error: 2 bad input, 3 needs correction, 70 internal.
+    /// The process exit code for this error: 2 bad input, 3 needs correction, 74 a file that
+    /// could not be written (sysexits' EX_IOERR), 70 internal (EX_SOFTWARE).
     pub fn exit_code(&self) -> u8 {
         match self {
             CaptureError::Input(_) => 2,
             CaptureError::NeedsCorrection { .. } => 3,
+            CaptureError::Io(_) => 74,
             CaptureError::Internal(_) => 70,
         }
     }
@@ -190,6 +196,10 @@ fn input(e: impl std::fmt::Display) -> CaptureError {
 
 fn internal(e: impl std::fmt::Display) -> CaptureError {
     CaptureError::Internal(e.to_string())
+}
+
+fn io_error(e: impl std::fmt::Display) -> CaptureError {
+    CaptureError::Io(e.to_string())
 }
 
 /// Decoded frames queued ahead of the tracker: enough to ride out a slow frame, few enough
@@ -453,6 +463,7 @@ pub fn capture(
         (Err(w), Err(s)) => {
             return Err(match s {
                 CaptureError::Input(m) => CaptureError::Input(format!("{m}; also: {w}")),
+                CaptureError::Io(m) => CaptureError::Io(format!("{m}; also: {w}")),
                 other => CaptureError::Internal(format!("{other}; also: {w}")),
             });
         }

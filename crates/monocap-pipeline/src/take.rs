@@ -1,7 +1,7 @@
 //! The take folder: safe writes, the window of the video a take covers, the manifest that lets
 //! it be re-run, and the corrections it keeps.
 
-use crate::{CaptureConfig, CaptureError, input, internal};
+use crate::{CaptureConfig, CaptureError, input, internal, io_error};
 use monocap_core::MarkerSet;
 use monocap_track::correct::{self, CorrectionBounds};
 use monocap_track::{Correction, Tracks};
@@ -308,7 +308,7 @@ impl TakeDir {
         }
         let created = !dir.exists();
         std::fs::create_dir_all(dir).map_err(|e| {
-            input(format!(
+            io_error(format!(
                 "{}: cannot create the take folder: {e}",
                 dir.display()
             ))
@@ -318,7 +318,7 @@ impl TakeDir {
         let _ = std::fs::remove_dir_all(&staging);
         let _ = std::fs::remove_file(&staging);
         std::fs::create_dir(&staging).map_err(|e| {
-            input(format!(
+            io_error(format!(
                 "{}: cannot create the staging folder: {e}",
                 staging.display()
             ))
@@ -345,7 +345,7 @@ impl TakeDir {
     pub fn write(&self, name: &str, bytes: &[u8]) -> Result<(), CaptureError> {
         let p = self.staged(name);
         monocap_core::fsutil::write_atomic(&p, bytes)
-            .map_err(|e| internal(format!("{}: cannot write: {e}", self.path(name).display())))
+            .map_err(|e| io_error(format!("{}: cannot write: {e}", self.path(name).display())))
     }
 
     /// Writes a value as pretty JSON.
@@ -359,7 +359,7 @@ impl TakeDir {
     /// run wrote replaces its old one and every output it did not write is removed, report.json
     /// and manifest.json last. Kept files this run did not replace stay.
     pub fn commit(&mut self) -> Result<(), CaptureError> {
-        let io = |p: &Path, e: std::io::Error| internal(format!("{}: {e}", p.display()));
+        let io = |p: &Path, e: std::io::Error| io_error(format!("{}: {e}", p.display()));
         for name in ["manifest.json", "report.json"] {
             remove_if_present(&self.path(name)).map_err(|e| io(&self.path(name), e))?;
         }

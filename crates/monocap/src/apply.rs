@@ -111,7 +111,7 @@ pub fn run(a: ApplyArgs, quiet: bool) -> Result<(), Failure> {
     };
     let out = monocap_xfile::apply_with(&character, &motion, &map, &name, &options)
         .map_err(Failure::input)?;
-    out.write(&a.out).map_err(Failure::input)?;
+    out.write(&a.out).map_err(Failure::io)?;
     if !quiet {
         println!(
             "applied {} frames onto {} (map: {}) as animation set {:?} → {}",

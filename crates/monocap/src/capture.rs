@@ -213,6 +213,7 @@ pub fn failure(e: CaptureError) -> Failure {
     Failure {
         code: e.exit_code(),
         message: e.to_string(),
+        json: false,
     }
 }
 
@@ -285,6 +286,12 @@ pub fn config(a: &CaptureArgs) -> Result<CaptureConfig, Failure> {
 
 /// Runs `monocap capture`.
 pub fn run(a: CaptureArgs, quiet: bool) -> Result<(), Failure> {
+    let format = a.log_format;
+    run_in_format(a, quiet).map_err(|f| f.in_format(format))
+}
+
+/// The run itself; its failure is printed in the run's log format.
+fn run_in_format(a: CaptureArgs, quiet: bool) -> Result<(), Failure> {
     let cfg = config(&a)?;
     let mut progress = CliProgress::new(a.log_format, quiet);
     let result = monocap_pipeline::capture(&cfg, &mut progress);

@@ -33,6 +33,7 @@ pub fn run(a: DemoArgs, quiet: bool) -> Result<(), Failure> {
     let internal = |e: String| Failure {
         message: e,
         code: crate::EXIT_INTERNAL,
+        json: false,
     };
     let motion = monocap_bvh::parse(SAMPLE_BVH, "assets/sample_walk.bvh")
         .map_err(|e| internal(e.to_string()))?;
@@ -63,7 +64,10 @@ pub fn run(a: DemoArgs, quiet: bool) -> Result<(), Failure> {
         },
         &mut |done, _| bar.set_position(done as u64),
     )
-    .map_err(|e| internal(e.to_string()))?;
+    .map_err(|e| match e {
+        SynthError::Io { .. } => Failure::io(e),
+        e => internal(e.to_string()),
+    })?;
     bar.finish_and_clear();
 
     let mut cc = CaptureConfig::new(render_dir.join("video.y4m"), take_dir.clone());

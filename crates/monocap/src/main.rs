@@ -14,6 +14,9 @@ use std::process::ExitCode;
 
 /// Exit code for input the user can fix (a bad file, an unknown option value).
 pub const EXIT_BAD_INPUT: u8 = 2;
+/// Exit code for an output that could not be written (a full disk, no permission): sysexits'
+/// EX_IOERR, so a script can tell it from bad input and from a bug.
+pub const EXIT_IO: u8 = 74;
 /// Exit code for a failure inside monocap itself.
 pub const EXIT_INTERNAL: u8 = 70;
 
@@ -50,6 +53,8 @@ pub struct Failure {
     pub message: String,
     /// The process exit code.
     pub code: u8,
+    /// Print it as a JSON event (`--log-format json`) instead of a line of text.
+    pub json: bool,
 }
 
 impl Failure {
@@ -58,6 +63,24 @@ impl Failure {
         Failure {
             message: message.to_string(),
             code: EXIT_BAD_INPUT,
+            json: false,
+        }
+    }
+
+    /// An output that could not be written.
+    pub fn io(message: impl std::fmt::Display) -> Self {
+        Failure {
+            message: message.to_string(),
+            code: EXIT_IO,
+            json: false,
+        }
+    }
+
+    /// The same failure, printed as `format` asks.
+    pub fn in_format(self, format: capture::LogFormat) -> Self {
+        Failure {
+            json: format == capture::LogFormat::Json,
+            ..self
         }
     }
 }
@@ -113,7 +136,14 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
-            eprintln!("monocap: error: {}", f.message);
+            if f.json {
+                // One event per line, as the progress events are, so a log reader gets it too.
+                let event =
+                    serde_json::json!({"event": "error", "code": f.code, "message": f.message});
+                eprintln!("{event}");
+            } else {
+                eprintln!("monocap: error: {}", f.message);
+            }
             ExitCode::from(f.code)
         }
     }

@@ -342,7 +342,10 @@ pub fn run(a: SynthArgs, quiet: bool) -> Result<(), Failure> {
     let summary = write_render(&renderer, &a.out, &opts, &mut |done, _| {
         bar.set_position(done as u64)
     })
-    .map_err(|e| Failure::input(e.to_string()))?;
+    .map_err(|e| match e {
+        SynthError::Io { .. } => Failure::io(e),
+        e => Failure::input(e),
+    })?;
     bar.finish_and_clear();
     if !quiet {
         println!(

@@ -40,6 +40,12 @@ const SHOWN_REQUESTS: usize = 20;
 
 /// Runs `monocap track`.
 pub fn run(a: TrackArgs, quiet: bool) -> Result<(), Failure> {
+    let format = a.log_format;
+    run_in_format(a, quiet).map_err(|f| f.in_format(format))
+}
+
+/// The run itself; its failure is printed in the run's log format.
+fn run_in_format(a: TrackArgs, quiet: bool) -> Result<(), Failure> {
     let mut c = CaptureConfig::new(a.video.clone(), a.out.clone());
     c.markers = crate::synth::load_marker_set(&a.markers)?;
     c.start_s = a.start;
@@ -77,7 +83,11 @@ pub fn run(a: TrackArgs, quiet: bool) -> Result<(), Failure> {
         }
     }
     match err {
-        Some(message) => Err(Failure { message, code: 3 }),
+        Some(message) => Err(Failure {
+            message,
+            code: 3,
+            json: false,
+        }),
         None => Ok(()),
     }
 }

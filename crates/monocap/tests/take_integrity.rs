@@ -408,3 +408,69 @@ fn corrections_for_another_video_track_it_from_frame_zero() {
         serde_json::from_str(&std::fs::read_to_string(take.join("report.json")).unwrap()).unwrap();
     assert_eq!(report["tracked_from_frame"], 40);
 }
+
+/// The JSON events among `o`'s stderr lines.
+fn events(o: &Output) -> Vec<serde_json::Value> {
+    String::from_utf8_lossy(&o.stderr)
+        .lines()
+        .filter_map(|l| serde_json::from_str(l).ok())
+        .collect()
+}
+
+#[test]
+fn a_take_folder_that_cannot_be_made_is_an_io_error_and_json_logs_get_errors_as_events() {
+    let tmp = tempfile::tempdir().unwrap();
+    let video = render(&tmp.path().join("r"), &[]);
+    // sysfs refuses a new folder at its top, even to root (file permissions would not).
+    let out = p("/sys/monocap-test-take");
+    let o = monocap(&[p("--quiet"), p("track"), &video, p("--out"), out]);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(74), "{t}");
+    assert!(
+        t.contains("/sys/monocap-test-take") && t.contains("cannot create the take folder"),
+        "{t}"
+    );
+    // With --log-format json the error is an event like the progress, not a line of text.
+    for cmd in ["track", "capture"] {
+        let o = monocap(&[
+            p(cmd),
+            &video,
+            p("--out"),
+            out,
+            p("--log-format"),
+            p("json"),
+        ]);
+        let ev = events(&o);
+        let err = ev.iter().find(|e| e["event"] == "error");
+        assert!(
+            err.is_some_and(|e| e["code"] == 74
+                && e["message"]
+                    .as_str()
+                    .is_some_and(|m| m.contains("/sys/monocap-test-take"))),
+            "{cmd}: {}",
+            text(&o)
+        );
+        assert!(!text(&o).contains("monocap: error:"), "{}", text(&o));
+    }
+    // Bad input too, with its own code.
+    let missing = tmp.path().join("missing.y4m");
+    let take = tmp.path().join("take");
+    let o = monocap(&[
+        p("capture"),
+        &missing,
+        p("--out"),
+        &take,
+        p("--log-format"),
+        p("json"),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(
+        events(&o).iter().any(|e| e["event"] == "error"
+            && e["code"] == 2
+            && e["message"]
+                .as_str()
+                .is_some_and(|m| m.contains("missing.y4m"))),
+        "{}",
+        text(&o)
+    );
+}
