@@ -82,11 +82,62 @@ pub fn window(
 /// ([`STAGING_DIR`]) and [`TakeDir::commit`] moves the files into place only once everything
 /// succeeded; a run that fails (or panics) removes its staging folder on drop, so the take
 /// keeps the earlier run's files untouched and a new folder is left empty or removed.
+///
+/// While it lives it holds an OS lock on the take's [`LOCK_FILE`], so a second run into the
+/// same folder is refused instead of mixing its files with this one's (the OS drops the lock
+/// when the process ends, however it ends), and it is listed for
+/// [`clean_up_after_interrupt`].
 pub struct TakeDir {
     dir: PathBuf,
     staging: PathBuf,
     created: bool,
     committed: bool,
+    /// The open lock file; `None` only after drop has released it.
+    lock: Option<std::fs::File>,
+    /// This take's entry in [`LIVE`].
+    id: u64,
+}
+
+/// The lock file a run holds in its take folder while it writes (removed when it ends).
+pub const LOCK_FILE: &str = ".monocap-lock";
+
+/// What an interrupted run must remove: a live take's staging folder, its lock file, and the
+/// take folder when the run created it.
+struct Live {
+    id: u64,
+    staging: PathBuf,
+    lock: PathBuf,
+    created: Option<PathBuf>,
+}
+
+/// The takes being written in this process. A commit holds this lock while it moves files, so
+/// an interrupt waits for a commit to finish rather than cut it in half.
+static LIVE: std::sync::Mutex<Vec<Live>> = std::sync::Mutex::new(Vec::new());
+
+/// Ids for [`LIVE`]'s entries.
+static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+fn live() -> std::sync::MutexGuard<'static, Vec<Live>> {
+    // A panic elsewhere while holding it leaves the list as it was: still usable.
+    LIVE.lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// Removes what every take being written in this process has left (staging folder, lock
+/// file, a take folder the run created and nothing else fills): for a Ctrl-C handler, which
+/// then ends the process, so the takes stay as they were before the run. Takes that have
+/// committed are no longer listed.
+pub fn clean_up_after_interrupt() {
+    let mut live = live();
+    for l in live.drain(..) {
+        let _ = std::fs::remove_dir_all(&l.staging);
+        let _ = std::fs::remove_file(&l.lock);
+        if let Some(dir) = &l.created {
+            let _ = std::fs::remove_dir(dir);
+        }
+    }
+    // Held until the process exits: a run cannot start a commit after this.
+    std::mem::forget(live);
 }
 
 /// The manifest: what a take was made from, so it can be re-run and checked.
@@ -211,6 +262,33 @@ fn modified_ns(path: &Path) -> Option<u64> {
     u64::try_from(t.duration_since(std::time::UNIX_EPOCH).ok()?.as_nanos()).ok()
 }
 
+/// Opens and locks the take folder's [`LOCK_FILE`], refusing a folder another run is writing.
+fn lock_take(dir: &Path) -> Result<std::fs::File, CaptureError> {
+    let path = dir.join(LOCK_FILE);
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| {
+            io_error(format!(
+                "{}: cannot create the lock file: {e}",
+                path.display()
+            ))
+        })?;
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => Err(input(format!(
+            "{}: another monocap run is writing this take (it holds {}); wait for it to end, or choose another --out",
+            dir.display(),
+            path.display()
+        ))),
+        Err(std::fs::TryLockError::Error(e)) => {
+            Err(io_error(format!("{}: cannot lock: {e}", path.display())))
+        }
+    }
+}
+
 /// Removes a file, if there is one.
 fn remove_if_present(path: &Path) -> std::io::Result<()> {
     match std::fs::remove_file(path) {
@@ -223,11 +301,16 @@ impl Drop for TakeDir {
     /// A run that did not commit leaves nothing of its own: the staging folder goes, and so
     /// does a take folder this run created, if nothing else is in it.
     fn drop(&mut self) {
+        live().retain(|l| l.id != self.id);
         if !self.committed {
             let _ = std::fs::remove_dir_all(&self.staging);
-            if self.created {
-                let _ = std::fs::remove_dir(&self.dir);
-            }
+        }
+        // The lock file goes before the lock is released, so no other run can lock the file
+        // and then see it vanish.
+        let _ = std::fs::remove_file(self.dir.join(LOCK_FILE));
+        self.lock = None;
+        if !self.committed && self.created {
+            let _ = std::fs::remove_dir(&self.dir);
         }
     }
 }
@@ -313,22 +396,35 @@ impl TakeDir {
                 dir.display()
             ))
         })?;
+        let lock = lock_take(dir)?;
         let staging = dir.join(STAGING_DIR);
-        // What an interrupted run left.
-        let _ = std::fs::remove_dir_all(&staging);
-        let _ = std::fs::remove_file(&staging);
-        std::fs::create_dir(&staging).map_err(|e| {
-            io_error(format!(
-                "{}: cannot create the staging folder: {e}",
-                staging.display()
-            ))
-        })?;
-        Ok(TakeDir {
+        let id = NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        // Listed before the staging folder exists, so an interrupt from here on removes it.
+        live().push(Live {
+            id,
+            staging: staging.clone(),
+            lock: dir.join(LOCK_FILE),
+            created: created.then(|| dir.to_path_buf()),
+        });
+        // From here on, drop undoes what this run did.
+        let take = TakeDir {
             dir: dir.to_path_buf(),
             staging,
             created,
             committed: false,
-        })
+            lock: Some(lock),
+            id,
+        };
+        // What an interrupted run left (no other run is writing: the lock says so).
+        let _ = std::fs::remove_dir_all(&take.staging);
+        let _ = std::fs::remove_file(&take.staging);
+        std::fs::create_dir(&take.staging).map_err(|e| {
+            io_error(format!(
+                "{}: cannot create the staging folder: {e}",
+                take.staging.display()
+            ))
+        })?;
+        Ok(take)
     }
 
     /// The path of a file in the take as it is (an earlier run's, until this run commits).
@@ -359,6 +455,8 @@ impl TakeDir {
     /// run wrote replaces its old one and every output it did not write is removed, report.json
     /// and manifest.json last. Kept files this run did not replace stay.
     pub fn commit(&mut self) -> Result<(), CaptureError> {
+        // An interrupt waits until the files are in place (see LIVE).
+        let mut live = live();
         let io = |p: &Path, e: std::io::Error| io_error(format!("{}: {e}", p.display()));
         for name in ["manifest.json", "report.json"] {
             remove_if_present(&self.path(name)).map_err(|e| io(&self.path(name), e))?;
@@ -376,6 +474,9 @@ impl TakeDir {
         }
         self.committed = true;
         let _ = std::fs::remove_dir_all(&self.staging);
+        // Committed: an interrupt now leaves the take as it is, lock file aside (an unlocked
+        // lock file is harmless: the next run locks it).
+        live.retain(|l| l.id != self.id);
         Ok(())
     }
 

@@ -123,8 +123,19 @@ pub fn positive_f64(s: &str) -> Result<f64, String> {
     Ok(v)
 }
 
+/// Exit code after Ctrl-C (128 + SIGINT, as shells report it).
+pub const EXIT_INTERRUPTED: i32 = 130;
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Ctrl-C (or SIGTERM) mid-run: the take being written goes back to how it was (the
+    // staging folder, the lock file and a folder the run created are removed), then exit.
+    // Without a handler the process died with its staging folder left in the take.
+    let _ = ctrlc::set_handler(|| {
+        monocap_pipeline::take::clean_up_after_interrupt();
+        eprintln!("monocap: interrupted; the take folder is as it was before the run");
+        std::process::exit(EXIT_INTERRUPTED);
+    });
     let result = match cli.command {
         Command::Synth(args) => synth::run(args, cli.quiet),
         Command::Capture(args) => capture::run(args, cli.quiet),

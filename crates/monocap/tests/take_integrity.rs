@@ -474,3 +474,92 @@ fn a_take_folder_that_cannot_be_made_is_an_io_error_and_json_logs_get_errors_as_
         text(&o)
     );
 }
+
+/// Starts `monocap --quiet capture VIDEO --out TAKE extra…` without waiting for it.
+fn spawn_capture(video: &Path, take: &Path, extra: &[&str]) -> std::process::Child {
+    Command::new(common::bin())
+        .args([p("--quiet"), p("capture"), video, p("--out"), take])
+        .args(extra)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run monocap")
+}
+
+/// Waits (at most 20 s) until `path` exists.
+fn wait_for(path: &Path) -> bool {
+    let start = std::time::Instant::now();
+    while !path.exists() {
+        if start.elapsed() > std::time::Duration::from_secs(20) {
+            return false;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    true
+}
+
+/// Sends SIGINT (what Ctrl-C sends) to `child` and returns its exit code and stderr.
+fn interrupt(child: std::process::Child) -> (Option<i32>, String) {
+    let pid = child.id().to_string();
+    assert!(
+        Command::new("kill")
+            .args(["-INT", &pid])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let o = child.wait_with_output().unwrap();
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn a_run_into_a_take_being_written_is_refused_and_ctrl_c_leaves_the_take_as_it_was() {
+    let (tmp, video, take) = captured();
+    let before = snapshot(&take);
+    // A run reading a FIFO waits for its first bytes with the take locked and staged, as a
+    // long capture is mid-way.
+    let fifo = tmp.path().join("live.y4m");
+    if !mkfifo(&fifo) {
+        eprintln!("skipped: no mkfifo here");
+        return;
+    }
+    let child = spawn_capture(&fifo, &take, &["--force"]);
+    assert!(
+        wait_for(&take.join(".monocap-staging")),
+        "the run did not start"
+    );
+    // Another run into the same folder is refused before it touches anything.
+    let o = monocap(&[
+        p("--quiet"),
+        p("track"),
+        &video,
+        p("--out"),
+        &take,
+        p("--force"),
+    ]);
+    refused(
+        &o,
+        &["another monocap run is writing this take", ".monocap-lock"],
+    );
+    // Ctrl-C: exit 130, the take exactly as before (no staging folder, no lock file).
+    let (code, err) = interrupt(child);
+    assert_eq!(code, Some(130), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    assert_eq!(snapshot(&take), before);
+    // A take folder the interrupted run created is removed.
+    let fresh = tmp.path().join("fresh");
+    let child = spawn_capture(&fifo, &fresh, &[]);
+    assert!(
+        wait_for(&fresh.join(".monocap-staging")),
+        "the run did not start"
+    );
+    let (code, err) = interrupt(child);
+    assert_eq!(code, Some(130), "{err}");
+    assert!(!fresh.exists(), "{:?}", snapshot(&fresh));
+    // And the interrupted take captures as usual afterwards.
+    capture(&video, &take, &["--force"]);
+}
