@@ -238,6 +238,9 @@ pub fn capture(
     let t = Instant::now();
     let mut source = monocap_video::open(&config.video).map_err(input)?;
     let info = source.info().clone();
+    for n in &info.notes {
+        progress.note(&format!("{}: {n}", config.video.display()));
+    }
     let fps = info.fps.as_f64();
     if fps <= 0.0 {
         return Err(input(format!(
@@ -413,6 +416,11 @@ pub fn capture(
         })
         .collect();
     let mut report = Report::new(&config.video, &info, &window, &tracks, filled, help);
+    if !info.notes.is_empty() {
+        report
+            .stages
+            .insert("video".into(), serde_json::json!({ "notes": info.notes }));
+    }
     report.stage_times = times;
     report.tracked_from_frame = restart.unwrap_or(0);
 

@@ -653,6 +653,7 @@ mod tests {
             codec: "yuv444p".into(),
             decoder: "built-in Y4M".into(),
             rotation: 0,
+            notes: Vec::new(),
         };
         let window = Window {
             first: 0,

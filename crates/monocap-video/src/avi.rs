@@ -245,6 +245,7 @@ impl AviReader {
                 _ => "built-in AVI".into(),
             },
             rotation: 0,
+            notes: Vec::new(),
         };
         Ok(AviOpen::Reader(Box::new(AviReader {
             path,

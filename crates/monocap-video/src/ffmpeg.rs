@@ -5,6 +5,7 @@
 //! errors; when ffmpeg dies, its stdout closes and the reader sees the end instead of hanging.
 
 use crate::VideoError;
+use crate::field::FieldOrder;
 use crate::source::{Frame, FrameSource, Rational, VideoInfo};
 use crate::y4m::partial_name;
 use monocap_core::RgbImage;
@@ -129,6 +130,20 @@ pub struct ProbeInfo {
     pub rotation: u32,
     /// Whether any video stream exists.
     pub has_video: bool,
+}
+
+/// A note on an interlaced stream (ffprobe's `field_order`): ffmpeg delivers its frames woven,
+/// as they are.
+fn interlace_note(field_order: &str) -> Option<String> {
+    let order = match field_order {
+        "tt" | "tb" => FieldOrder::TopFirst,
+        "bb" | "bt" => FieldOrder::BottomFirst,
+        _ => return None,
+    };
+    Some(format!(
+        "interlaced ({}): frames are read woven, two fields half a frame apart, so a fast marker looks combed; to capture it at one instant per field, deinterlace first, e.g. ffmpeg -i IN -vf bwdif=mode=send_field -c:v ffv1 OUT.mkv (twice the frame rate)",
+        order.describe()
+    ))
 }
 
 fn parse_rate(s: &str) -> Option<Rational> {
@@ -282,6 +297,7 @@ impl FfmpegReader {
             codec,
             decoder: format!("ffmpeg ({})", ffmpeg.display()),
             rotation: p.rotation,
+            notes: interlace_note(&p.field_order).into_iter().collect(),
         };
         let mut r = Self {
             path: path.to_path_buf(),

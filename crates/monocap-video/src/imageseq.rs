@@ -278,6 +278,7 @@ impl ImageSequence {
             codec: kind,
             decoder: "built-in (image crate)".into(),
             rotation: 0,
+            notes: Vec::new(),
         };
         Ok(Self {
             path,

@@ -30,6 +30,8 @@ pub struct InspectReport {
     pub rotation: u32,
     /// Result of decoding every frame, when asked for.
     pub decoded: Option<DecodeSummary>,
+    /// What the reader noticed without decoding ([`crate::VideoInfo::notes`]).
+    pub notes: Vec<String>,
 }
 
 impl std::fmt::Display for InspectReport {
@@ -53,6 +55,9 @@ impl std::fmt::Display for InspectReport {
         match self.duration_s {
             Some(d) => writeln!(f, "duration:    {d:.3} s")?,
             None => writeln!(f, "duration:    unknown")?,
+        }
+        for n in &self.notes {
+            writeln!(f, "note:        {n}")?;
         }
         write!(f, "decoder:     {}", self.decoder)?;
         if let Some(d) = &self.decoded {
@@ -103,5 +108,6 @@ pub fn inspect_with(
         decoder: info.decoder,
         rotation: info.rotation,
         decoded,
+        notes: info.notes,
     })
 }

@@ -26,6 +26,7 @@
 pub mod avi;
 pub mod error;
 pub mod ffmpeg;
+pub mod field;
 pub mod imageseq;
 pub mod inspect;
 pub mod mjpeg;

@@ -647,6 +647,7 @@ impl Mp4Reader {
             codec: codec_name,
             decoder: decoder.into(),
             rotation,
+            notes: Vec::new(),
         };
         let mut r = Mp4Reader {
             path,

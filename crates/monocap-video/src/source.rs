@@ -73,6 +73,9 @@ pub struct VideoInfo {
     pub decoder: String,
     /// Clockwise rotation in degrees that was applied to the decoded pictures (0, 90, 180, 270).
     pub rotation: u32,
+    /// What a person should know about the stream, found without decoding it all: an
+    /// incomplete last frame, interlacing. `inspect` prints them; a capture reports them.
+    pub notes: Vec<String>,
 }
 
 impl VideoInfo {
@@ -229,6 +232,7 @@ mod tests {
             codec: String::new(),
             decoder: String::new(),
             rotation: 0,
+            notes: Vec::new(),
         };
         // time_s = index / fps exactly, no accumulated drift.
         assert!((info.time_of(30000) - 1001.0).abs() < 1e-9);

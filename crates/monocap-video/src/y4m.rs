@@ -4,8 +4,13 @@
 //! `444alpha` (alpha ignored) and mono are read; limited-range BT.601 unless the header carries
 //! `XCOLORRANGE=FULL`. Siting only moves where chroma samples sit between luma samples; with
 //! replication upsampling (ffmpeg's default rgb24 path) it does not change the output.
+//! Interlaced streams (`It`, `Ib`) have each frame rebuilt from its first field
+//! ([`crate::field`]). Opening walks the `FRAME` lines once, so the frame count and seeking are
+//! exact whatever the frame headers hold, and an incomplete last frame is noted
+//! ([`VideoInfo::notes`]) before any decoding.
 
 use crate::VideoError;
+use crate::field::{FieldOrder, keep_first_field};
 use crate::source::{Frame, FrameSource, Rational, VideoInfo};
 use crate::yuv::{Chroma, Matrix, Planes, rgb_to_planes};
 use monocap_core::RgbImage;
@@ -44,6 +49,11 @@ pub struct Y4mHeader {
     pub alpha: bool,
     /// `XCOLORRANGE=FULL` was present.
     pub full_range: bool,
+    /// `It` / `Ib`: woven from two fields, this one taken first (`None`: progressive,
+    /// unknown, or mixed).
+    pub field_order: Option<FieldOrder>,
+    /// `Im`: each frame says in its own header whether it is interlaced (read as progressive).
+    pub mixed_interlace: bool,
     /// Length of the header line including its newline.
     pub len: u64,
 }
@@ -79,6 +89,7 @@ pub fn parse_header(path: &Path, line: &[u8]) -> Result<Y4mHeader, VideoError> {
     let mut fps = Rational::new(25, 1);
     let mut colorspace = "420jpeg".to_string();
     let mut full_range = false;
+    let (mut field_order, mut mixed_interlace) = (None, false);
     let mut offset = Y4M_MAGIC.len() as u64;
     for tok in text[Y4M_MAGIC.len()..].split(' ') {
         let off = offset;
@@ -107,7 +118,15 @@ pub fn parse_header(path: &Path, line: &[u8]) -> Result<Y4mHeader, VideoError> {
                     full_range = r.eq_ignore_ascii_case("FULL");
                 }
             }
-            // Interlacing, pixel aspect and unknown tags do not change how pixels are read.
+            "I" => {
+                field_order = match val {
+                    "t" => Some(FieldOrder::TopFirst),
+                    "b" => Some(FieldOrder::BottomFirst),
+                    _ => None,
+                };
+                mixed_interlace = val == "m";
+            }
+            // Pixel aspect and unknown tags do not change how pixels are read.
             _ => {}
         }
     }
@@ -144,6 +163,8 @@ pub fn parse_header(path: &Path, line: &[u8]) -> Result<Y4mHeader, VideoError> {
         colorspace,
         alpha,
         full_range,
+        field_order,
+        mixed_interlace,
         len: line.len() as u64 + 1,
     })
 }
@@ -180,6 +201,53 @@ fn read_line(r: &mut impl BufRead, max: u64, buf: &mut Vec<u8>) -> std::io::Resu
     Ok(Some(complete))
 }
 
+/// Walks the `FRAME` headers from the end of the stream header: where each frame starts, and
+/// notes on how the walk ended short of a clean end of file (an incomplete last frame, a
+/// damaged frame header). Frame headers may differ in length (per-frame parameters), so the
+/// offsets are read, not computed. One small read per frame: 0.1 s for an hour of PAL.
+fn index_frames(
+    path: &Path,
+    header: &Y4mHeader,
+    file_len: u64,
+) -> Result<(Vec<u64>, Vec<String>), VideoError> {
+    let mut file = File::open(path).map_err(|e| VideoError::io(path, "open", e))?;
+    let picture = header.frame_bytes();
+    let (mut offsets, mut notes) = (Vec::new(), Vec::new());
+    let mut pos = header.len;
+    let mut head = vec![0u8; MAX_FRAME_HEADER_LEN as usize];
+    while pos < file_len {
+        let index = offsets.len();
+        // The frame is counted even when broken, so a reader reaches it and names the problem.
+        offsets.push(pos);
+        file.seek(SeekFrom::Start(pos))
+            .map_err(|e| VideoError::io(path, format!("seek to frame {index}"), e))?;
+        let want = (file_len - pos).min(MAX_FRAME_HEADER_LEN) as usize;
+        file.read_exact(&mut head[..want])
+            .map_err(|e| VideoError::io(path, format!("read frame {index}"), e))?;
+        let Some(nl) = head[..want].iter().position(|&b| b == b'\n') else {
+            notes.push(format!(
+                "frame {index} (byte {pos}) has no complete FRAME header: the frames before it are read, and reading stops with an error there"
+            ));
+            return Ok((offsets, notes));
+        };
+        if !head[..want].starts_with(b"FRAME") {
+            notes.push(format!(
+                "frame {index} (byte {pos}) does not start with FRAME: the frames before it are read, and reading stops with an error there"
+            ));
+            return Ok((offsets, notes));
+        }
+        pos += nl as u64 + 1 + picture;
+    }
+    if pos > file_len {
+        let got = picture - (pos - file_len);
+        notes.push(format!(
+            "frame {} is incomplete (the file ends {got} of its {picture} bytes in): the frames before it are read, and reading stops with an error there; re-export the video, or end the window before it (--end)",
+            offsets.len() - 1
+        ));
+    }
+    Ok((offsets, notes))
+}
+
 /// Streams frames from a Y4M file.
 pub struct Y4mReader {
     path: PathBuf,
@@ -187,8 +255,8 @@ pub struct Y4mReader {
     header: Y4mHeader,
     info: VideoInfo,
     next_index: u64,
-    /// Length of the first `FRAME` line, used to compute frame offsets for seeking.
-    frame_header_len: Option<u64>,
+    /// Where each frame's `FRAME` line starts (the last may be incomplete), for seeking.
+    offsets: Vec<u64>,
     file_len: u64,
     buf: Vec<u8>,
     line: Vec<u8>,
@@ -221,29 +289,25 @@ impl Y4mReader {
             }
         }
         let header = parse_header(&path, &line)?;
-        // Peek at the first frame header to learn its length (usually 6: "FRAME\n").
-        let mut frame_header_len = None;
-        let buffered = reader
-            .fill_buf()
-            .map_err(|e| VideoError::io(&path, "read", e))?;
-        if let Some(pos) = buffered
-            .iter()
-            .take(MAX_FRAME_HEADER_LEN as usize)
-            .position(|&b| b == b'\n')
-        {
-            frame_header_len = Some(pos as u64 + 1);
+        let (offsets, mut notes) = index_frames(&path, &header, file_len)?;
+        if let Some(order) = header.field_order {
+            notes.push(format!(
+                "interlaced ({}): each frame is rebuilt from its first field, the other field's rows interpolated, so a moving marker is one blob at one instant (at half the vertical detail)",
+                order.describe()
+            ));
+        } else if header.mixed_interlace {
+            notes.push(
+                "mixed interlacing (Im): frames are read as progressive; a moving marker in an interlaced frame looks combed"
+                    .into(),
+            );
         }
-        // An incomplete last frame is counted, so a reader asked for every frame reaches it
-        // and reports it (`TruncatedFrame`) instead of stopping silently before it.
-        let frame_count = frame_header_len.map(|fh| {
-            let body = file_len.saturating_sub(header.len);
-            body.div_ceil(fh + header.frame_bytes())
-        });
         let info = VideoInfo {
             width: header.width,
             height: header.height,
             fps: header.fps,
-            frame_count,
+            // An incomplete last frame is counted, so a reader asked for every frame reaches
+            // it and reports it (`TruncatedFrame`) instead of stopping silently before it.
+            frame_count: Some(offsets.len() as u64),
             container: "Y4M".into(),
             codec: format!(
                 "raw YUV C{}{}",
@@ -252,6 +316,7 @@ impl Y4mReader {
             ),
             decoder: "built-in Y4M".into(),
             rotation: 0,
+            notes,
         };
         let frame_len = header.frame_bytes() as usize;
         Ok(Self {
@@ -260,7 +325,7 @@ impl Y4mReader {
             header,
             info,
             next_index: 0,
-            frame_header_len,
+            offsets,
             file_len,
             buf: vec![0; frame_len],
             line,
@@ -359,8 +424,12 @@ impl FrameSource for Y4mReader {
             index,
             message,
         };
-        let image = planes.to_rgb_reusing(reuse).map_err(corrupt)?;
-        let luma = planes.luma().map_err(corrupt)?;
+        let mut image = planes.to_rgb_reusing(reuse).map_err(corrupt)?;
+        let mut luma = planes.luma().map_err(corrupt)?;
+        if let Some(order) = self.header.field_order {
+            keep_first_field(&mut image, order);
+            keep_first_field(&mut luma, order);
+        }
         self.next_index += 1;
         Ok(Some(Frame {
             index,
@@ -371,14 +440,7 @@ impl FrameSource for Y4mReader {
     }
 
     fn seek(&mut self, index: u64) -> Result<(), VideoError> {
-        let count = self.info.frame_count.unwrap_or(0);
-        let Some(fh) = self.frame_header_len else {
-            return Err(VideoError::SeekOutOfRange {
-                path: self.path.clone(),
-                index,
-                count: 0,
-            });
-        };
+        let count = self.offsets.len() as u64;
         if index > count {
             return Err(VideoError::SeekOutOfRange {
                 path: self.path.clone(),
@@ -386,10 +448,12 @@ impl FrameSource for Y4mReader {
                 count,
             });
         }
-        // Every frame header of a file written by common tools is the bare "FRAME\n", so frame
-        // offsets are linear; read_raw still checks each header it lands on.
-        let pos = self.header.len + index * (fh + self.header.frame_bytes());
-        let pos = pos.min(self.file_len);
+        // Index `count` is the end: the next read finds no frame.
+        let pos = self
+            .offsets
+            .get(index as usize)
+            .copied()
+            .unwrap_or(self.file_len);
         self.reader
             .seek(SeekFrom::Start(pos))
             .map_err(|e| VideoError::io(&self.path, format!("seek to frame {index}"), e))?;

@@ -330,6 +330,87 @@ fn truncated_file_delivers_earlier_frames_then_reports_the_index() {
             .contains("frame 3 is incomplete (94 of 384 bytes)"),
         "{e}"
     );
+    // Opening says so already (`inspect` without decoding prints it), and counts the frame.
+    let src = open(&cut).unwrap();
+    assert_eq!(src.info().frame_count, Some(4));
+    assert!(
+        src.info()
+            .notes
+            .iter()
+            .any(|n| n.contains("frame 3 is incomplete (the file ends 94 of its 384 bytes in)")),
+        "{:?}",
+        src.info().notes
+    );
+    assert!(open(&path).unwrap().info().notes.is_empty());
+}
+
+#[test]
+fn frame_headers_of_different_lengths_are_counted_and_seeked_exactly() {
+    // Per-frame parameters make some FRAME lines longer: the count computed from the first
+    // header's length had a frame that did not exist, and seeking landed mid-frame.
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (4u32, 2u32);
+    let mut bytes = format!("YUV4MPEG2 W{w} H{h} F25:1 C444\n").into_bytes();
+    for f in 0..6u8 {
+        let head: &[u8] = if f % 2 == 1 {
+            b"FRAME Ip XYSCSS=444\n"
+        } else {
+            b"FRAME\n"
+        };
+        bytes.extend_from_slice(head);
+        bytes.extend(std::iter::repeat_n(16 + 30 * f, (w * h) as usize));
+        bytes.extend(std::iter::repeat_n(128, 2 * (w * h) as usize));
+    }
+    let path = write(dir.path(), "v.y4m", &bytes);
+    let mut src = open(&path).unwrap();
+    assert_eq!(src.info().frame_count, Some(6));
+    assert!(src.info().notes.is_empty(), "{:?}", src.info().notes);
+    let level = |f: monocap_video::Frame| f.image.as_bytes()[0];
+    let streamed: Vec<u8> = std::iter::from_fn(|| src.next_frame().unwrap())
+        .map(level)
+        .collect();
+    assert_eq!(streamed.len(), 6);
+    for i in [5u64, 0, 3, 4] {
+        src.seek(i).unwrap();
+        let f = src.next_frame().unwrap().unwrap();
+        assert_eq!((f.index, level(f)), (i, streamed[i as usize]));
+    }
+    src.seek(6).unwrap();
+    assert!(src.next_frame().unwrap().is_none());
+}
+
+#[test]
+fn an_interlaced_frame_is_rebuilt_from_its_first_field() {
+    // Woven fields of a moving marker: the first field has it at the left, the second at the
+    // right. Read, every row shows the first field's picture.
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (8u32, 6u32);
+    for (tag, first_row) in [("It", 0u32), ("Ib", 1)] {
+        let mut bytes = format!("YUV4MPEG2 W{w} H{h} F25:1 {tag} C444\n").into_bytes();
+        bytes.extend_from_slice(b"FRAME\n");
+        for y in 0..h {
+            let first = y % 2 == first_row;
+            for x in 0..w {
+                let bright = if first { x < 2 } else { x >= 6 };
+                bytes.push(if bright { 235 } else { 16 });
+            }
+        }
+        bytes.extend(std::iter::repeat_n(128, 2 * (w * h) as usize));
+        let path = write(dir.path(), &format!("{tag}.y4m"), &bytes);
+        let mut src = open(&path).unwrap();
+        let notes = src.info().notes.join("; ");
+        assert!(notes.contains("interlaced"), "{tag}: {notes}");
+        let f = src.next_frame().unwrap().unwrap();
+        let luma = f.luma.unwrap();
+        for y in 0..h as usize {
+            let row: Vec<u8> = (0..w as usize)
+                .map(|x| f.image.as_bytes()[(y * w as usize + x) * 3])
+                .collect();
+            assert!(row[0] > 200 && row[1] > 200, "{tag} row {y}: {row:?}");
+            assert!(row[6] < 40 && row[7] < 40, "{tag} row {y}: {row:?}");
+            assert!(luma.as_bytes()[y * w as usize] > 200, "{tag} row {y}");
+        }
+    }
 }
 
 #[test]
@@ -347,6 +428,13 @@ fn corrupt_frame_marker_mid_stream_reports_its_index() {
     bytes[header + 2 * frame..header + 2 * frame + 5].copy_from_slice(b"XXXXX");
     let bad = write(dir.path(), "bad.y4m", &bytes);
     let mut src = open(&bad).unwrap();
+    // Counted up to the damaged frame, which a reader reaches and names.
+    assert_eq!(src.info().frame_count, Some(3));
+    let notes = src.info().notes.join("; ");
+    assert!(
+        notes.contains("frame 2 (byte ") && notes.contains("does not start with FRAME"),
+        "{notes}"
+    );
     assert_eq!(src.next_frame().unwrap().unwrap().index, 0);
     assert_eq!(src.next_frame().unwrap().unwrap().index, 1);
     let e = src.next_frame().unwrap_err();

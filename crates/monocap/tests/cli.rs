@@ -461,3 +461,86 @@ fn a_signs_file_flips_a_limb_and_the_take_keeps_it() {
         );
     }
 }
+
+/// Weaves a 50 fps Y4M (4:4:4, bare `FRAME` lines, as `synth` writes) into 25 fps interlaced
+/// frames: frame k's even rows from frame 2k (the first field), its odd rows from 2k + 1.
+/// `tag` is the interlace tag written: `t` (what the weave is) or `p` (mislabelled).
+fn weave(y4m: &[u8], tag: char) -> Vec<u8> {
+    let nl = y4m.iter().position(|&b| b == b'\n').unwrap();
+    let header = std::str::from_utf8(&y4m[..nl]).unwrap();
+    let num = |c: char| -> usize {
+        header
+            .split(' ')
+            .find_map(|t| t.strip_prefix(c)?.parse().ok())
+            .unwrap()
+    };
+    let (w, h) = (num('W'), num('H'));
+    let fields: Vec<String> = header
+        .split(' ')
+        .map(|t| match t.chars().next() {
+            Some('F') => "F25:1".to_string(),
+            Some('I') => format!("I{tag}"),
+            _ => t.to_string(),
+        })
+        .collect();
+    let mut out = format!("{}\n", fields.join(" ")).into_bytes();
+    let frame = 6 + 3 * w * h;
+    let frames: Vec<&[u8]> = y4m[nl + 1..].chunks(frame).map(|f| &f[6..]).collect();
+    for pair in frames.chunks_exact(2) {
+        out.extend_from_slice(b"FRAME\n");
+        for row in 0..3 * h {
+            let from = pair[row % h % 2];
+            out.extend_from_slice(&from[row * w..(row + 1) * w]);
+        }
+    }
+    out
+}
+
+#[test]
+fn an_interlaced_video_is_tracked_at_its_first_fields_instants() {
+    let tmp = tempfile::tempdir().unwrap();
+    let r = tmp.path().join("r");
+    let video = render(
+        &r,
+        1.6,
+        &["--fps", "50", "--width", "360", "--image-height", "288"],
+    );
+    let bytes = std::fs::read(&video).unwrap();
+    let mut rmse = Vec::new();
+    for tag in ['t', 'p'] {
+        let woven = tmp.path().join(format!("woven_{tag}.y4m"));
+        std::fs::write(&woven, weave(&bytes, tag)).unwrap();
+        let take = tmp.path().join(format!("take_{tag}"));
+        let o = monocap(&[
+            "--quiet",
+            "capture",
+            woven.to_str().unwrap(),
+            "--out",
+            take.to_str().unwrap(),
+        ]);
+        assert!(matches!(o.status.code(), Some(0 | 3)), "{}", text(&o));
+        let tracks = monocap_track::io::read_tracks_csv(&take.join("tracks.csv")).unwrap();
+        let truth = monocap_pipeline::evaluate::read_truth_tracks(
+            &r.join("gt_tracks.csv"),
+            &tracks.markers,
+        )
+        .unwrap();
+        // The first field's instants: the 50 fps truth's even frames.
+        let first: Vec<_> = truth.into_iter().step_by(2).collect();
+        let score = monocap_pipeline::evaluate::score_tracks(&tracks, &first);
+        assert!(score.compared > 500, "{tag}: {score:?}");
+        rmse.push(score.rmse_px);
+        let report = json_file(&take.join("report.json"));
+        let notes = report["stages"]["video"]["notes"].to_string();
+        assert_eq!(
+            notes.contains("interlaced (top field first)"),
+            tag == 't',
+            "{notes}"
+        );
+    }
+    // Rebuilt from the first field, as close as a progressive render tracks; read woven (the
+    // same frames labelled progressive), the combed blobs are several times further off.
+    eprintln!("tracking RMSE px, rebuilt from the first field / read woven: {rmse:?}");
+    assert!(rmse[0] < 0.5, "{rmse:?}");
+    assert!(rmse[1] > 2.0 * rmse[0], "{rmse:?}");
+}

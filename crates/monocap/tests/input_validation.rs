@@ -68,6 +68,13 @@ fn a_truncated_y4m_is_refused_by_capture_track_and_inspect() {
         &needles,
     );
     refused(&["--quiet", "inspect", "--decode-all", s(&cut)], &needles);
+    // Plain inspect, which decodes nothing, says so too.
+    let (code, text) = monocap(&["inspect", s(&cut)]);
+    assert_eq!(code, 0, "{text}");
+    assert!(
+        text.contains("note:") && text.contains("frame 20 is incomplete"),
+        "{text}"
+    );
     // The whole file still captures.
     let (code, text) = monocap(&["--quiet", "track", s(&video), "--out", s(&take)]);
     assert_eq!(code, 0, "{text}");

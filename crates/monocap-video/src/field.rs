@@ -1,0 +1,99 @@
+//! Interlaced pictures: a frame woven from two fields taken half a frame apart is rebuilt from
+//! the field taken first, the other field's rows interpolated from it.
+//!
+//! A marker moving 10 px between the fields of a woven frame comes out as two combs of 1-px
+//! rows, which connected-component labelling sees as a row of thin blobs or none at all. One
+//! field, line-doubled by interpolation, gives every marker one solid blob at one instant, at
+//! half the vertical detail: the simplest deinterlacer that never mixes two instants
+//! (ffmpeg's `bwdif` and `yadif` keep more detail where nothing moves, and blend where
+//! something does).
+
+use monocap_core::image::Image;
+
+/// Which field of a woven frame was taken first.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FieldOrder {
+    /// The even rows (0, 2, …) first: Y4M `It`, ffmpeg `tt`/`tb`.
+    TopFirst,
+    /// The odd rows (1, 3, …) first: Y4M `Ib`, ffmpeg `bb`/`bt`, PAL DV.
+    BottomFirst,
+}
+
+impl FieldOrder {
+    /// How a note names it.
+    pub fn describe(self) -> &'static str {
+        match self {
+            FieldOrder::TopFirst => "top field first",
+            FieldOrder::BottomFirst => "bottom field first",
+        }
+    }
+}
+
+/// Rebuilds `image` from its first field: the other field's rows become the mean of the rows
+/// above and below (the one neighbour at the picture's edge).
+pub fn keep_first_field<const C: usize>(image: &mut Image<C>, order: FieldOrder) {
+    let (w, h) = (image.width() as usize, image.height() as usize);
+    if h < 2 {
+        return;
+    }
+    let row = w * C;
+    let data = image.as_bytes_mut();
+    let first_replaced = match order {
+        FieldOrder::TopFirst => 1,
+        FieldOrder::BottomFirst => 0,
+    };
+    for y in (first_replaced..h).step_by(2) {
+        let (above, below) = (y.checked_sub(1), (y + 1 < h).then_some(y + 1));
+        match (above, below) {
+            (Some(a), Some(b)) => {
+                for x in 0..row {
+                    let m =
+                        (u16::from(data[a * row + x]) + u16::from(data[b * row + x])).div_ceil(2);
+                    data[y * row + x] = m as u8;
+                }
+            }
+            (Some(n), None) | (None, Some(n)) => data.copy_within(n * row..(n + 1) * row, y * row),
+            (None, None) => {}
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use monocap_core::LumaImage;
+
+    /// A picture whose even rows hold `even` and odd rows `odd`.
+    fn woven(w: u32, h: u32, even: u8, odd: u8) -> LumaImage {
+        let data = (0..h)
+            .flat_map(|y| std::iter::repeat_n(if y % 2 == 0 { even } else { odd }, w as usize))
+            .collect();
+        LumaImage::from_vec(w, h, data).unwrap()
+    }
+
+    #[test]
+    fn the_second_field_is_replaced_by_the_first_one_interpolated() {
+        let mut top = woven(3, 5, 200, 10);
+        keep_first_field(&mut top, FieldOrder::TopFirst);
+        assert!(
+            top.as_bytes().iter().all(|&v| v == 200),
+            "{:?}",
+            top.as_bytes()
+        );
+        let mut bottom = woven(3, 5, 200, 10);
+        keep_first_field(&mut bottom, FieldOrder::BottomFirst);
+        assert!(
+            bottom.as_bytes().iter().all(|&v| v == 10),
+            "{:?}",
+            bottom.as_bytes()
+        );
+    }
+
+    #[test]
+    fn replaced_rows_are_the_mean_of_their_neighbours() {
+        let mut img = LumaImage::from_vec(1, 4, vec![0, 99, 100, 99]).unwrap();
+        keep_first_field(&mut img, FieldOrder::TopFirst);
+        // Row 1 between 0 and 100; row 3 at the bottom edge copies row 2.
+        assert_eq!(img.as_bytes(), &[0, 50, 100, 100]);
+    }
+}
