@@ -5,8 +5,9 @@
 //! `XCOLORRANGE=FULL`. Siting only moves where chroma samples sit between luma samples; with
 //! replication upsampling (ffmpeg's default rgb24 path) it does not change the output.
 //! Interlaced streams (`It`, `Ib`) have each frame rebuilt from its first field
-//! ([`crate::field`]). Opening walks the `FRAME` lines once, so the frame count and seeking are
-//! exact whatever the frame headers hold, and an incomplete last frame is noted
+//! ([`crate::field`]). Opening finds where every frame starts (from the file's length when
+//! every frame header is the bare `FRAME`, else by walking the headers), so the frame count
+//! and seeking are exact whatever the headers hold, and an incomplete last frame is noted
 //! ([`VideoInfo::notes`]) before any decoding.
 
 use crate::VideoError;
@@ -201,10 +202,12 @@ fn read_line(r: &mut impl BufRead, max: u64, buf: &mut Vec<u8>) -> std::io::Resu
     Ok(Some(complete))
 }
 
-/// Walks the `FRAME` headers from the end of the stream header: where each frame starts, and
-/// notes on how the walk ended short of a clean end of file (an incomplete last frame, a
-/// damaged frame header). Frame headers may differ in length (per-frame parameters), so the
-/// offsets are read, not computed. One small read per frame: 0.1 s for an hour of PAL.
+/// Where each frame's `FRAME` line starts, and notes on how the file ends short of a clean end
+/// (an incomplete last frame, a damaged frame header). The usual file (every frame header the
+/// bare `FRAME\n`, as ffmpeg writes it) is recognised from its length and two headers, with
+/// no walk. Otherwise the headers are walked, since per-frame parameters make their lengths
+/// differ: one small read per frame, which is quick from the page cache or an SSD but a seek
+/// per frame on a spinning disk, so it is kept for the files that need it.
 fn index_frames(
     path: &Path,
     header: &Y4mHeader,
@@ -212,9 +215,29 @@ fn index_frames(
 ) -> Result<(Vec<u64>, Vec<String>), VideoError> {
     let mut file = File::open(path).map_err(|e| VideoError::io(path, "open", e))?;
     let picture = header.frame_bytes();
+    let mut head = vec![0u8; MAX_FRAME_HEADER_LEN as usize];
+    let body = file_len.saturating_sub(header.len);
+    let stride = b"FRAME\n".len() as u64 + picture;
+    if body > 0 && body.is_multiple_of(stride) {
+        let n = body / stride;
+        let is_bare = |file: &mut File, head: &mut [u8], pos: u64| -> std::io::Result<bool> {
+            file.seek(SeekFrom::Start(pos))?;
+            file.read_exact(&mut head[..6])?;
+            Ok(&head[..6] == b"FRAME\n")
+        };
+        let last = header.len + (n - 1) * stride;
+        let linear = is_bare(&mut file, &mut head, header.len)
+            .and_then(|first| Ok(first && is_bare(&mut file, &mut head, last)?))
+            .map_err(|e| VideoError::io(path, "read frame headers", e))?;
+        if linear {
+            return Ok((
+                (0..n).map(|i| header.len + i * stride).collect(),
+                Vec::new(),
+            ));
+        }
+    }
     let (mut offsets, mut notes) = (Vec::new(), Vec::new());
     let mut pos = header.len;
-    let mut head = vec![0u8; MAX_FRAME_HEADER_LEN as usize];
     while pos < file_len {
         let index = offsets.len();
         // The frame is counted even when broken, so a reader reaches it and names the problem.

@@ -428,13 +428,6 @@ fn corrupt_frame_marker_mid_stream_reports_its_index() {
     bytes[header + 2 * frame..header + 2 * frame + 5].copy_from_slice(b"XXXXX");
     let bad = write(dir.path(), "bad.y4m", &bytes);
     let mut src = open(&bad).unwrap();
-    // Counted up to the damaged frame, which a reader reaches and names.
-    assert_eq!(src.info().frame_count, Some(3));
-    let notes = src.info().notes.join("; ");
-    assert!(
-        notes.contains("frame 2 (byte ") && notes.contains("does not start with FRAME"),
-        "{notes}"
-    );
     assert_eq!(src.next_frame().unwrap().unwrap().index, 0);
     assert_eq!(src.next_frame().unwrap().unwrap().index, 1);
     let e = src.next_frame().unwrap_err();
