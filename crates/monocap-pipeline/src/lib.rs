@@ -215,8 +215,11 @@ pub fn capture(
     take::check_inputs(&config.out, &inputs(config))?;
     let mut take = take::TakeDir::prepare(
         &config.out,
-        config.force,
-        config.corrections.is_some() || config.signs.is_some(),
+        take::Replace {
+            force: config.force,
+            correcting: config.corrections.is_some() || config.signs.is_some(),
+            track_only: config.track_only,
+        },
     )?;
     // Sign fixes are read before the long stages, so a bad line stops the run at once.
     let sign_fixes = take.sign_fixes(config.signs.as_deref())?;
@@ -311,6 +314,29 @@ pub fn capture(
     let previous = match take.previous_tracks(&config.video, &window, &config.markers, &info)? {
         take::Previous::Tracks(t) => Some(t),
         take::Previous::Other(why) => {
+            // The take's own corrections and sign fixes belong to the video it was made from:
+            // applied to another one they pinned its markers and limbs at that video's places.
+            let kept: Vec<&str> = [
+                (
+                    "corrections.csv",
+                    config.corrections.is_none() && !corrections.is_empty(),
+                ),
+                (
+                    "signs.csv",
+                    config.signs.is_none() && !sign_fixes.is_empty(),
+                ),
+            ]
+            .into_iter()
+            .filter_map(|(name, kept)| kept.then_some(name))
+            .collect();
+            if !kept.is_empty() {
+                return Err(input(format!(
+                    "{}: {why}, and its {} belong to that take; move {} out of the folder to capture into it, or choose another --out",
+                    config.out.display(),
+                    kept.join(" and "),
+                    if kept.len() == 1 { "it" } else { "them" }
+                )));
+            }
             if !corrections.is_empty() {
                 progress.note(&format!(
                     "{}: {why}; tracking from frame 0 rather than from the first correction",

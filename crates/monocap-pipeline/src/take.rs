@@ -98,6 +98,17 @@ pub struct TakeDir {
     id: u64,
 }
 
+/// What a run may do to a take folder that already holds a take.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Replace {
+    /// `--force`: replace the take (its kept files stay).
+    pub force: bool,
+    /// A re-run with corrections or sign fixes, which needs no `--force`.
+    pub correcting: bool,
+    /// The run writes tracks only (`monocap track`).
+    pub track_only: bool,
+}
+
 /// The lock file a run holds in its take folder while it writes (removed when it ends).
 pub const LOCK_FILE: &str = ".monocap-lock";
 
@@ -372,14 +383,23 @@ pub fn check_inputs(dir: &Path, inputs: &[(&str, &Path)]) -> Result<(), CaptureE
 }
 
 impl TakeDir {
-    /// Creates the folder, refusing to overwrite an existing take unless `force` or a
-    /// re-run with corrections or sign fixes (`correcting`) is asked for, and refusing a
-    /// take file's name that is not a regular file (a folder, a FIFO).
-    pub fn prepare(dir: &Path, force: bool, correcting: bool) -> Result<TakeDir, CaptureError> {
+    /// Creates the folder, refusing to overwrite an existing take unless `--force` or a
+    /// re-run with corrections or sign fixes is asked for (`replace`), refusing to turn a full
+    /// take into tracks only without `--force`, and refusing a take file's name that is not a
+    /// regular file (a folder, a FIFO).
+    pub fn prepare(dir: &Path, replace: Replace) -> Result<TakeDir, CaptureError> {
         let existing = TAKE_FILES.iter().any(|f| dir.join(f).exists());
-        if existing && !force && !correcting {
+        if existing && !replace.force && !replace.correcting {
             return Err(input(format!(
                 "{} already holds a take; pass --force to overwrite it (its corrections.csv and signs.csv are kept), or --corrections FILE or --signs FILE to re-run with them",
+                dir.display()
+            )));
+        }
+        // A track-only run commits no animation, and the commit removes what a run did not
+        // write: a correction re-run with `monocap track` took a full take's exports with it.
+        if replace.track_only && !replace.force && dir.join("take.bvh").exists() {
+            return Err(input(format!(
+                "{} holds a full take (take.bvh and the other exports); `monocap track` writes tracks only and would remove them: re-run it with `monocap capture` (with the same --corrections), or pass --force to keep only the tracks",
                 dir.display()
             )));
         }
@@ -691,7 +711,7 @@ mod tests {
         let tmp = tempfile::tempdir().unwrap();
         let dir = tmp.path().join("take");
         // Into a new folder: nothing is left.
-        let t = TakeDir::prepare(&dir, false, false).unwrap();
+        let t = TakeDir::prepare(&dir, Replace::default()).unwrap();
         t.write("tracks.csv", b"new").unwrap();
         drop(t);
         assert!(!dir.exists());
@@ -700,11 +720,25 @@ mod tests {
         for f in ["tracks.csv", "take.bvh", "corrections.csv"] {
             std::fs::write(dir.join(f), b"old").unwrap();
         }
-        let t = TakeDir::prepare(&dir, true, false).unwrap();
+        let t = TakeDir::prepare(
+            &dir,
+            Replace {
+                force: true,
+                ..Replace::default()
+            },
+        )
+        .unwrap();
         t.write("tracks.csv", b"new").unwrap();
         drop(t);
         assert_eq!(std::fs::read(dir.join("tracks.csv")).unwrap(), b"old");
-        let mut t = TakeDir::prepare(&dir, true, false).unwrap();
+        let mut t = TakeDir::prepare(
+            &dir,
+            Replace {
+                force: true,
+                ..Replace::default()
+            },
+        )
+        .unwrap();
         t.write("tracks.csv", b"new").unwrap();
         t.commit().unwrap();
         assert_eq!(std::fs::read(dir.join("tracks.csv")).unwrap(), b"new");

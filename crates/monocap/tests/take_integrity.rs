@@ -407,6 +407,43 @@ fn corrections_for_another_video_track_it_from_frame_zero() {
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(take.join("report.json")).unwrap()).unwrap();
     assert_eq!(report["tracked_from_frame"], 40);
+
+    // --force with video a over this take of video b: its kept corrections.csv is b's, and was
+    // applied to a. Refused now, the take untouched.
+    let before = snapshot(&take);
+    let o = monocap(&[p("capture"), a.as_path(), p("--out"), &take, p("--force")]);
+    refused(
+        &o,
+        &[
+            "the take was captured from",
+            "its corrections.csv belong to that take",
+            "move it out",
+        ],
+    );
+    assert_eq!(snapshot(&take), before);
+
+    // `monocap track --corrections` on this full take removed its exports (the commit drops
+    // what a run did not write). Refused without --force; with it, the take is tracks only.
+    let track = |extra: &[&str]| {
+        let mut args = vec![
+            p("track"),
+            b.as_path(),
+            p("--out"),
+            &take,
+            p("--corrections"),
+            &corr,
+        ];
+        args.extend(extra.iter().map(|s| p(s)));
+        monocap(&args)
+    };
+    refused(
+        &track(&[]),
+        &["holds a full take", "monocap capture", "--force"],
+    );
+    assert_eq!(snapshot(&take), before);
+    let o = track(&["--force"]);
+    assert!(matches!(o.status.code(), Some(0 | 3)), "{}", text(&o));
+    assert!(!take.join("take.bvh").exists() && take.join("tracks.csv").exists());
 }
 
 /// The JSON events among `o`'s stderr lines.
