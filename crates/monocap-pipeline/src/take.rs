@@ -158,7 +158,7 @@ pub struct Manifest {
     pub monocap: String,
     /// The input video as given.
     pub video: PathBuf,
-    /// Its size in bytes, to notice a changed input.
+    /// Its size in bytes (an image sequence: its frames' total), to notice a changed input.
     pub video_bytes: u64,
     /// The input video's absolute path (symlinks resolved), to notice another video.
     #[serde(default)]
@@ -229,7 +229,7 @@ impl Manifest {
                 video.display()
             ));
         }
-        let bytes = std::fs::metadata(video).map(|m| m.len()).unwrap_or(0);
+        let (bytes, modified_now) = fingerprint(video);
         if self.video_bytes != bytes {
             return Some(format!(
                 "{} is {bytes} bytes, the take's video was {}",
@@ -237,7 +237,7 @@ impl Manifest {
                 self.video_bytes
             ));
         }
-        let modified = (self.video_modified_ns, modified_ns(video));
+        let modified = (self.video_modified_ns, modified_now);
         if matches!(modified, (Some(a), Some(b)) if a != b) {
             return Some(format!(
                 "{} was modified after the take was captured",
@@ -265,6 +265,24 @@ impl Manifest {
         }
         None
     }
+}
+
+/// What tells a re-run that its video changed: a file's size and modification time, or for an
+/// image sequence (a folder or a `frame_%05d.png` pattern) its frames' total size and latest
+/// modification (the folder's own entry does not change when a frame is rewritten in place,
+/// and a pattern is no file at all: re-rendered frames went unnoticed).
+fn fingerprint(video: &Path) -> (u64, Option<u64>) {
+    if video.is_file() {
+        let bytes = std::fs::metadata(video).map(|m| m.len()).unwrap_or(0);
+        return (bytes, modified_ns(video));
+    }
+    let files = monocap_video::ImageSequence::frame_files(video).unwrap_or_default();
+    let bytes = files
+        .iter()
+        .filter_map(|f| std::fs::metadata(f).ok())
+        .map(|m| m.len())
+        .sum();
+    (bytes, files.iter().filter_map(|f| modified_ns(f)).max())
 }
 
 /// A file's modification time in seconds since 1970, when the system gives one.
@@ -611,12 +629,13 @@ impl TakeDir {
         info: &VideoInfo,
         window: &Window,
     ) -> Result<(), CaptureError> {
+        let (video_bytes, video_modified_ns) = fingerprint(&c.video);
         let manifest = Manifest {
             monocap: env!("CARGO_PKG_VERSION").to_string(),
             video: c.video.clone(),
-            video_bytes: std::fs::metadata(&c.video).map(|m| m.len()).unwrap_or(0),
+            video_bytes,
             video_path: c.video.canonicalize().ok(),
-            video_modified_ns: modified_ns(&c.video),
+            video_modified_ns,
             window: *window,
             parameters: serde_json::json!({
                 "markers": c.markers.name,

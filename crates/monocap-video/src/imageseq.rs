@@ -228,16 +228,22 @@ fn check_pattern_continues(pattern: &Path, pat: &str, next: u64) -> Result<(), V
 }
 
 impl ImageSequence {
+    /// The image files a folder, a printf pattern or a single image file stands for, in frame
+    /// order (what [`ImageSequence::open`] reads), without reading any of them.
+    pub fn frame_files(path: &Path) -> Result<Vec<PathBuf>, VideoError> {
+        if path.is_dir() {
+            Self::list_folder(path)
+        } else if !path.exists() && crate::sniff::is_pattern(path) {
+            Self::list_pattern(path)
+        } else {
+            Ok(vec![path.to_path_buf()])
+        }
+    }
+
     /// Opens a folder, a printf pattern, or a single image file.
     pub fn open(path: impl AsRef<Path>, fps: Rational) -> Result<Self, VideoError> {
         let path = path.as_ref().to_path_buf();
-        let files = if path.is_dir() {
-            Self::list_folder(&path)?
-        } else if !path.exists() && crate::sniff::is_pattern(&path) {
-            Self::list_pattern(&path)?
-        } else {
-            vec![path.clone()]
-        };
+        let files = Self::frame_files(&path)?;
         let Some(first) = files.first() else {
             return Err(VideoError::NoImages {
                 detail: if path.is_dir() {

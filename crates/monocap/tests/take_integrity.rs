@@ -600,3 +600,63 @@ fn a_run_into_a_take_being_written_is_refused_and_ctrl_c_leaves_the_take_as_it_w
     // And the interrupted take captures as usual afterwards.
     capture(&video, &take, &["--force"]);
 }
+
+#[test]
+fn a_re_rendered_image_sequence_is_noticed_as_another_video() {
+    // The manifest kept the folder's or the pattern's own size and time, which do not change
+    // when a frame is rewritten: a correction re-run re-used tracks of the old frames.
+    let tmp = tempfile::tempdir().unwrap();
+    let r = tmp.path().join("r");
+    let o = monocap(&[
+        p("--quiet"),
+        p("synth"),
+        &common::sample(),
+        p("--out"),
+        &r,
+        p("--start"),
+        p("0.2"),
+        p("--duration"),
+        p("1.5"),
+        p("--width"),
+        p("320"),
+        p("--image-height"),
+        p("240"),
+        p("--no-y4m"),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let corr = tmp.path().join("c.csv");
+    std::fs::write(&corr, "r_hand,40,100,120\n").unwrap();
+    for (name, video) in [
+        ("pattern", r.join("frames/frame_%05d.png")),
+        ("folder", r.join("frames")),
+    ] {
+        let take = tmp.path().join(name);
+        capture(&video, &take, &[]);
+        let rerun = || {
+            let o = monocap(&[
+                p("capture"),
+                &video,
+                p("--out"),
+                &take,
+                p("--corrections"),
+                &corr,
+            ]);
+            assert!(matches!(o.status.code(), Some(0 | 3)), "{}", text(&o));
+            text(&o)
+        };
+        // The same frames: tracked again from the correction on.
+        assert!(!rerun().contains("tracking from frame 0"), "{name}");
+        // One frame rewritten in place (another frame's picture): from frame 0.
+        let frame = r.join("frames/frame_00050.png");
+        let original = std::fs::read(&frame).unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        std::fs::write(
+            &frame,
+            std::fs::read(r.join("frames/frame_00010.png")).unwrap(),
+        )
+        .unwrap();
+        let t = rerun();
+        assert!(t.contains("tracking from frame 0"), "{name}: {t}");
+        std::fs::write(&frame, original).unwrap();
+    }
+}
