@@ -15,6 +15,9 @@ const EXTENSIONS: &[&str] = &["png", "jpg", "jpeg", "bmp", "tif", "tiff"];
 const PATTERN_START_TRIES: u64 = 5;
 /// Upper bound on frames enumerated from a pattern, so a runaway scan cannot hang.
 const MAX_PATTERN_FRAMES: u64 = 10_000_000;
+/// Largest step between frame numbers taken as a sequence's numbering (an export of every
+/// other, or every tenth, frame); a larger first gap is a hole.
+const MAX_NUMBER_STEP: u64 = 10;
 
 /// Streams frames from numbered or sorted image files.
 pub struct ImageSequence {
@@ -99,9 +102,11 @@ fn split_number(name: &str) -> Option<Numbered<'_>> {
 /// Keeps a folder's numbered sequence: when more than half of the images share one naming
 /// pattern (`frame_%05d.png`, the same text around the number), the files that do not match
 /// it are ignored (a stray `zzz_extra.png` or `cover.png` is not a frame), and a number
-/// missing from the run, or given twice, is an error naming it. Without such a majority (no
-/// numbers, or several patterns side by side) every image is kept in natural order.
-fn numbered_run(dir: &Path, files: Vec<PathBuf>) -> Result<Vec<PathBuf>, VideoError> {
+/// missing from the run, or given twice, is an error naming it. The run's step is its first
+/// two numbers' difference (up to [`MAX_NUMBER_STEP`]: frames exported every other one are
+/// numbered 0, 2, 4, …), returned with the files. Without such a majority (no numbers, or
+/// several patterns side by side) every image is kept in natural order, step 1.
+fn numbered_run(dir: &Path, files: Vec<PathBuf>) -> Result<(Vec<PathBuf>, u64), VideoError> {
     let names: Vec<String> = files
         .iter()
         .map(|p| {
@@ -120,10 +125,10 @@ fn numbered_run(dir: &Path, files: Vec<PathBuf>) -> Result<Vec<PathBuf>, VideoEr
         .map(|k| (k, count(k)))
         .max_by_key(|&(_, c)| c)
     else {
-        return Ok(files);
+        return Ok((files, 1));
     };
     if members < 2 || 2 * members <= files.len() {
-        return Ok(files);
+        return Ok((files, 1));
     }
     let mut run: Vec<(&Numbered<'_>, &PathBuf)> = split
         .iter()
@@ -131,10 +136,17 @@ fn numbered_run(dir: &Path, files: Vec<PathBuf>) -> Result<Vec<PathBuf>, VideoEr
         .filter_map(|(s, f)| s.as_ref().filter(|s| same(s, best)).map(|s| (s, f)))
         .collect();
     run.sort_by_key(|(s, _)| s.number);
+    let step = match run.as_slice() {
+        [a, b, ..] if (2..=u128::from(MAX_NUMBER_STEP)).contains(&(b.0.number - a.0.number)) => {
+            b.0.number - a.0.number
+        }
+        _ => 1,
+    };
     for (i, pair) in run.windows(2).enumerate() {
-        check_step(dir, pair[0].0, pair[1].0, i + 1)?;
+        check_step(dir, pair[0].0, pair[1].0, i + 1, step)?;
     }
-    Ok(run.into_iter().map(|(_, f)| f.clone()).collect())
+    let files = run.into_iter().map(|(_, f)| f.clone()).collect();
+    Ok((files, step as u64))
 }
 
 /// The file name `n` would have next to `like`.
@@ -142,12 +154,14 @@ fn numbered_name(like: &Numbered<'_>, n: u128) -> String {
     format!("{}{n:0w$}{}", like.prefix, like.suffix, w = like.digits)
 }
 
-/// Checks that `b` follows `a` directly in a run; `index` is `b`'s place in the video.
+/// Checks that `b` follows `a` directly in a run numbered every `step`; `index` is `b`'s
+/// place in the video.
 fn check_step(
     dir: &Path,
     a: &Numbered<'_>,
     b: &Numbered<'_>,
     index: usize,
+    step: u128,
 ) -> Result<(), VideoError> {
     let error = |message: String| VideoError::Sequence {
         path: dir.to_path_buf(),
@@ -161,7 +175,15 @@ fn check_step(
             a.number
         )));
     }
-    let missing = a.number.saturating_add(1);
+    let missing = a.number.saturating_add(step);
+    if b.number != missing && step > 1 {
+        return Err(error(format!(
+            "{} does not follow {}: the sequence is numbered every {step} (its first two numbers), so frame {index} should be {}",
+            numbered_name(b, b.number),
+            numbered_name(a, a.number),
+            numbered_name(a, missing)
+        )));
+    }
     if b.number != missing {
         let also = if b.number - a.number > 2 {
             format!(" (numbers {missing} to {} are all missing)", b.number - 1)
@@ -231,19 +253,24 @@ impl ImageSequence {
     /// The image files a folder, a printf pattern or a single image file stands for, in frame
     /// order (what [`ImageSequence::open`] reads), without reading any of them.
     pub fn frame_files(path: &Path) -> Result<Vec<PathBuf>, VideoError> {
+        Ok(Self::frame_files_stepped(path)?.0)
+    }
+
+    /// The frame files and the step of their numbering (1 unless numbered every k).
+    fn frame_files_stepped(path: &Path) -> Result<(Vec<PathBuf>, u64), VideoError> {
         if path.is_dir() {
             Self::list_folder(path)
         } else if !path.exists() && crate::sniff::is_pattern(path) {
             Self::list_pattern(path)
         } else {
-            Ok(vec![path.to_path_buf()])
+            Ok((vec![path.to_path_buf()], 1))
         }
     }
 
     /// Opens a folder, a printf pattern, or a single image file.
     pub fn open(path: impl AsRef<Path>, fps: Rational) -> Result<Self, VideoError> {
         let path = path.as_ref().to_path_buf();
-        let files = Self::frame_files(&path)?;
+        let (files, step) = Self::frame_files_stepped(&path)?;
         let Some(first) = files.first() else {
             return Err(VideoError::NoImages {
                 detail: if path.is_dir() {
@@ -284,7 +311,13 @@ impl ImageSequence {
             codec: kind,
             decoder: "built-in (image crate)".into(),
             rotation: 0,
-            notes: Vec::new(),
+            notes: if step > 1 {
+                vec![format!(
+                    "numbered every {step}: each image is read as the next frame, at {fps} fps"
+                )]
+            } else {
+                Vec::new()
+            },
         };
         Ok(Self {
             path,
@@ -294,7 +327,7 @@ impl ImageSequence {
         })
     }
 
-    fn list_folder(dir: &Path) -> Result<Vec<PathBuf>, VideoError> {
+    fn list_folder(dir: &Path) -> Result<(Vec<PathBuf>, u64), VideoError> {
         let entries = std::fs::read_dir(dir).map_err(|e| VideoError::io(dir, "list folder", e))?;
         let mut files = Vec::new();
         for entry in entries {
@@ -314,30 +347,36 @@ impl ImageSequence {
         numbered_run(dir, files)
     }
 
-    fn list_pattern(pattern: &Path) -> Result<Vec<PathBuf>, VideoError> {
+    /// A pattern's files from its first number (0 to 4) at the step its first two numbers
+    /// set (up to [`MAX_NUMBER_STEP`]), and the step.
+    fn list_pattern(pattern: &Path) -> Result<(Vec<PathBuf>, u64), VideoError> {
         let pat = pattern.to_string_lossy().into_owned();
-        let start = (0..PATTERN_START_TRIES).find(|&n| {
+        let exists = |n: u64| {
             expand_pattern(&pat, n)
                 .map(|p| Path::new(&p).is_file())
                 .unwrap_or(false)
-        });
+        };
+        let Some(start) = (0..PATTERN_START_TRIES).find(|&n| exists(n)) else {
+            return Ok((Vec::new(), 1));
+        };
+        let step = (1..=MAX_NUMBER_STEP)
+            .find(|&k| exists(start + k))
+            .unwrap_or(1);
         let mut files = Vec::new();
-        if let Some(start) = start {
-            let mut n = start;
-            while n - start < MAX_PATTERN_FRAMES {
-                let Some(p) = expand_pattern(&pat, n) else {
-                    break;
-                };
-                let p = PathBuf::from(p);
-                if !p.is_file() {
-                    break;
-                }
-                files.push(p);
-                n += 1;
+        let mut n = start;
+        while (n - start) / step < MAX_PATTERN_FRAMES {
+            let Some(p) = expand_pattern(&pat, n) else {
+                break;
+            };
+            let p = PathBuf::from(p);
+            if !p.is_file() {
+                break;
             }
-            check_pattern_continues(pattern, &pat, n)?;
+            files.push(p);
+            n += step;
         }
-        Ok(files)
+        check_pattern_continues(pattern, &pat, n)?;
+        Ok((files, step))
     }
 
     /// The files in frame order.

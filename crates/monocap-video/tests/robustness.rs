@@ -307,6 +307,45 @@ fn image_folder_with_a_missing_number_is_refused_naming_it() {
 }
 
 #[test]
+fn a_sequence_numbered_every_other_frame_is_read_whole() {
+    // An export of every second frame (0, 2, 4, …) was refused as missing frame 1.
+    let dir = tempfile::tempdir().unwrap();
+    for i in (0..10u8).map(|i| 2 * i) {
+        png(&dir.path().join(format!("frame_{i:05}.png")), i);
+    }
+    for path in [dir.path().to_path_buf(), dir.path().join("frame_%05d.png")] {
+        let mut src = monocap_video::open(&path).unwrap();
+        assert_eq!(src.info().frame_count, Some(10), "{}", path.display());
+        let notes = src.info().notes.join("; ");
+        assert!(notes.contains("numbered every 2"), "{notes}");
+        let mut n = 0;
+        while src.next_frame().unwrap().is_some() {
+            n += 1;
+        }
+        assert_eq!(n, 10);
+    }
+    // A number off the step is a hole, named as one.
+    png(&dir.path().join("frame_00005.png"), 5);
+    let text = monocap_video::open(dir.path()).err().unwrap().to_string();
+    assert!(
+        text.contains("frame_00005.png does not follow frame_00004.png")
+            && text.contains("numbered every 2"),
+        "{text}"
+    );
+    // The pattern stops at the first number missing at its step, and names the hole.
+    std::fs::remove_file(dir.path().join("frame_00005.png")).unwrap();
+    std::fs::remove_file(dir.path().join("frame_00008.png")).unwrap();
+    let text = monocap_video::open(dir.path().join("frame_%05d.png"))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        text.contains("frame_00008.png is missing, but the sequence goes on (number 10 exists)"),
+        "{text}"
+    );
+}
+
+#[test]
 fn image_folder_ignores_files_outside_its_naming_pattern() {
     let dir = tempfile::tempdir().unwrap();
     for i in 0..6u8 {
