@@ -927,13 +927,28 @@ fn walk_boxes(
         }
         let (size, header, kind) = read_box_header(file, pos, end)?;
         let name = box_name(&kind);
+        let left = end - pos;
+        if header == 16 && left < 16 {
+            // Size field 1: a 64-bit size follows, and it is cut off (read_box_header's
+            // u64::MAX stands for it; "claims 18446744073709551615 bytes" said nothing).
+            let whose = if parent.is_none() {
+                "the file has"
+            } else {
+                "there are"
+            };
+            return Some((
+                pos,
+                format!(
+                    "box {name} has a 64-bit size (its size field is 1), but {whose} {left} bytes from here{inside}, too few for its 16-byte header"
+                ),
+            ));
+        }
         if size < header {
             return Some((
                 pos,
                 format!("box {name} claims {size} bytes, less than its own {header}-byte header"),
             ));
         }
-        let left = end - pos;
         if size > left {
             let why = if parent.is_none() {
                 format!(

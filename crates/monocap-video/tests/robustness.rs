@@ -262,6 +262,17 @@ fn mp4_structure_errors_name_the_box_its_offset_and_the_sizes() {
         message.contains("claims 3 bytes, less than its own 8-byte header"),
         "{message}"
     );
+
+    // Size 1 (a 64-bit size follows) with the file ending before the 64-bit size.
+    let mut large = good[..mdat_at + 12].to_vec();
+    large[mdat_at..mdat_at + 4].copy_from_slice(&1u32.to_be_bytes());
+    let (offset, message) = bad_header(&large, "large.mp4");
+    assert_eq!(offset, mdat_at as u64, "{message}");
+    assert_eq!(
+        message,
+        "box 'mdat' has a 64-bit size (its size field is 1), but the file has 12 bytes from \
+         here, too few for its 16-byte header"
+    );
 }
 
 /// Saves a 4x4 PNG whose colour encodes `i`.
