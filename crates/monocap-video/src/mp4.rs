@@ -931,15 +931,15 @@ fn walk_boxes(
         if header == 16 && left < 16 {
             // Size field 1: a 64-bit size follows, and it is cut off (read_box_header's
             // u64::MAX stands for it; "claims 18446744073709551615 bytes" said nothing).
-            let whose = if parent.is_none() {
-                "the file has"
+            let room = if parent.is_none() {
+                format!("the file has {left} bytes from here")
             } else {
-                "there are"
+                format!("only {left} bytes are left{inside}")
             };
             return Some((
                 pos,
                 format!(
-                    "box {name} has a 64-bit size (its size field is 1), but {whose} {left} bytes from here{inside}, too few for its 16-byte header"
+                    "box {name} has a 64-bit size (its size field is 1), but {room}, too few for its 16-byte header"
                 ),
             ));
         }
