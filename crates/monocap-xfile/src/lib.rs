@@ -60,7 +60,7 @@ mod writer;
 pub use apply::{ApplyOptions, JointMap, apply, apply_with};
 pub use error::{Location, XError};
 pub use io::{MAX_FILE_BYTES, write_text_atomically};
-pub use take::{TakeOptions, take_tree, write_take};
+pub use take::{TakeOptions, identifier, take_tree, write_take};
 pub use text::MAX_DEPTH;
 pub use tree::{
     Child, DataObject, Dim, Encoding, Header, Item, Restriction, Template, TemplateMember, Value,

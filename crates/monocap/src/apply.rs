@@ -113,12 +113,19 @@ pub fn run(a: ApplyArgs, quiet: bool) -> Result<(), Failure> {
         .map_err(Failure::input)?;
     out.write(&a.out).map_err(Failure::io)?;
     if !quiet {
+        // The set is named as the file has it: a .x name is an identifier, so "walk fast"
+        // was written as walk_fast while this line said "walk fast".
+        let set = monocap_xfile::identifier(&name);
+        let given = if set == name {
+            String::new()
+        } else {
+            format!(" (from {name:?}: a .x name has only letters, digits, _ and -)")
+        };
         println!(
-            "applied {} frames onto {} (map: {}) as animation set {:?} → {}",
+            "applied {} frames onto {} (map: {}) as animation set {set}{given} → {}",
             motion.frames.len(),
             a.character.display(),
             map.name,
-            name,
             a.out.display()
         );
     }

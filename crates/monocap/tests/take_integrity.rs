@@ -116,6 +116,27 @@ fn apply_refuses_an_out_that_is_its_own_take() {
     let out = tmp.path().join("out.x");
     let o = apply(&take, &out);
     assert!(o.status.success(), "{}", text(&o));
+    // A name that is not a .x identifier is written as one, and the summary names that.
+    let o = monocap(&[
+        p("apply"),
+        &take,
+        p("--character"),
+        &character,
+        p("--out"),
+        &out,
+        p("--force"),
+        p("--name"),
+        p("walk \"fast\" 2"),
+    ]);
+    let t = text(&o);
+    assert!(o.status.success(), "{t}");
+    assert!(t.contains("as animation set walk__fast__2 (from "), "{t}");
+    let x = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        x.contains("AnimationSet walk__fast__2 {"),
+        "{}",
+        &x[..x.len().min(400)]
+    );
 }
 
 #[test]
