@@ -312,9 +312,9 @@ fn lock_take(dir: &Path) -> Result<std::fs::File, CaptureError> {
             dir.display(),
             path.display()
         ))),
-        Err(std::fs::TryLockError::Error(e)) => {
-            Err(io_error(format!("{}: cannot lock: {e}", path.display())))
-        }
+        // A file system without locks (some network mounts) runs unlocked, as runs did before
+        // there was a lock, rather than refuse every capture there.
+        Err(std::fs::TryLockError::Error(_)) => Ok(file),
     }
 }
 
