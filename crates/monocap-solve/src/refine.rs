@@ -1,8 +1,9 @@
-//! Joint refinement of the reconstruction: every marker's depth along its pixel's ray, over
-//! the whole take (in overlapping windows of [`WINDOW_FRAMES`]), by Levenberg–Marquardt on limb
-//! lengths, smooth depths, standing feet that stay put, depth offsets held where the
-//! limb-by-limb solve put them (the spine's lean, the hip line), each marker's depth near that
-//! solve's, and the init frame's root depth.
+//! Joint refinement of the reconstruction: every marker's depth along its pixel's ray, and
+//! where the tracker did not see a marker its place in the image too, over the whole take (in
+//! overlapping windows of [`WINDOW_FRAMES`]), by Levenberg–Marquardt on limb lengths, smooth
+//! depths, standing feet that stay put, depth offsets held where the limb-by-limb solve put
+//! them (the spine's lean, the hip line), each marker's depth near that solve's, and the init
+//! frame's root depth.
 //!
 //! The reconstruction before it places each child from its parent, limb by limb down the tree,
 //! and the root from the thighs' depth bounds alone: each limb's error lands on everything
@@ -14,12 +15,16 @@
 //! than the distance between a limb's two solutions wherever the sign matters (within a few
 //! degrees of the image plane a limb may cross it).
 //!
+//! A hidden marker's pixel is the tracker's guess, often 5–10 px off over a long gap: held on
+//! that ray, its limbs could only keep their lengths by pulling on their seen neighbours. Free
+//! to move in the image ([`GUESS_SIGMA_PX`]), it goes where its limbs' lengths put it.
+//!
 //! Written by hand: the problem is a least-squares one with a band structure in time (each
 //! term couples at most three consecutive frames), which a banded Cholesky solves in time and
 //! memory linear in the take's length; no maintained Rust crate offers banded sparse
 //! least-squares.
 
-use monocap_core::glam::DVec3;
+use monocap_core::glam::{DVec2, DVec3};
 
 /// Spread (m) of a limb's marker-to-marker length about its init value: the solve's own
 /// lengths are exact, the markers' 0.2–0.5 px noise and the skin move them by millimetres.
@@ -50,11 +55,17 @@ pub const HIP_LINE_SIGMA_M: f64 = 0.01;
 /// 48.7 / 62.1 / 59.2; at 1 m, before the hip line was held, walk2 and the hop were 15 and 8 mm
 /// worse as legs with a wrong sign dragged the rest).
 pub const DEPTH_PRIOR_SIGMA_M: f64 = 0.1;
-/// Weight of a term whose marker was not measured in that frame (its ray is the tracker's
-/// guess): through the real tracker (one render, before the tracker split touching markers by
-/// colour) the occlusion scene's hidden arm otherwise pulled its neighbours: MPJPE 87.7 mm at
-/// full weight, 83.2 mm at this one.
-pub const UNSEEN_WEIGHT: f64 = 0.01;
+/// Spread (px) of an unseen marker's place in the image about the tracker's guess. Through
+/// the tracker, MPJPE on the occlusion walk / over the 24 other views of it (`examples/views`,
+/// mean / median), sixteenth sitting: held on the guessed ray, its terms at a hundredth of the
+/// weight, 57.8 / 89.9 / 76.0 mm; free at 3 px 54.4 / 88.0 / 72.7, at 5 px 53.8 / 88.0 / 73.3,
+/// at 8 px 54.2 / 88.5 / 73.8.
+pub const GUESS_SIGMA_PX: f64 = 5.0;
+/// Spread (px per frame²) of the second difference of an unseen marker's shift from its guess:
+/// the shift grows from and returns to zero at the gap's ends, smoothly (at 3 px 54.0 / 87.8 /
+/// 73.8 mm, unbounded 53.9 / 88.2 / 73.4; at 0.3 px, about as rigid as the guess, 56.4 on the
+/// occlusion walk).
+pub const SHIFT_ACCEL_SIGMA_PX: f64 = 10.0;
 /// Levenberg–Marquardt iterations at most (ten: 32.9 / 46.6 / 62.4 / 60.6, for twice the
 /// time).
 pub const ITERATIONS: usize = 5;
@@ -92,7 +103,7 @@ pub struct Problem<'a> {
     /// Rays per frame per marker, scaled to z = −1 (so a depth `d` puts the marker at
     /// `ray · d`).
     pub rays: &'a [Vec<DVec3>],
-    /// Per frame per marker: measured by the tracker (else its ray is a guess).
+    /// Per frame per marker: measured by the tracker (else its ray is a guess, free to move).
     pub measured: &'a [Vec<bool>],
     /// The rigid limbs.
     pub segments: &'a [Segment],
@@ -107,6 +118,9 @@ pub struct Problem<'a> {
     /// limb-by-limb solve's, which sets the scale). It weighs only in the window that holds
     /// that frame; the others keep their scale through the depth prior.
     pub anchor: Option<(usize, usize, f64)>,
+    /// Focal length (px): the rays' x and y are pixels over it, which sets how far an unseen
+    /// marker's ray may move.
+    pub focal: f64,
 }
 
 /// A symmetric positive-definite band matrix (the lower band, row by row) and its solver.
@@ -219,41 +233,136 @@ impl Normal {
     }
 }
 
-/// The cost of the depths `depth` (frames `t0..` of the take) against `start`, the depths
-/// before refinement, and with `want` its normal equations.
+/// Where a window's unknowns sit in the vector the normal equations solve for: frame by
+/// frame, each marker's depth, then the image shifts of the markers unseen in that frame.
+struct Layout {
+    /// First variable of each frame, and one past the last.
+    frame: Vec<usize>,
+    /// Per frame per marker: the index of its shift's first coordinate, if it has one.
+    shift: Vec<Vec<Option<usize>>>,
+    /// Variables in all.
+    len: usize,
+    /// The band's half-width: a term couples at most three consecutive frames.
+    bw: usize,
+}
+
+impl Layout {
+    fn new(p: &Problem<'_>, t0: usize, n: usize, nm: usize) -> Layout {
+        let mut frame = Vec::with_capacity(n + 1);
+        let mut shift = Vec::with_capacity(n);
+        let mut at = 0;
+        for t in 0..n {
+            frame.push(at);
+            at += nm;
+            shift.push(
+                (0..nm)
+                    .map(|m| {
+                        (!p.measured[t0 + t][m]).then(|| {
+                            at += 2;
+                            at - 2
+                        })
+                    })
+                    .collect(),
+            );
+        }
+        frame.push(at);
+        let bw = (0..n)
+            .map(|t| frame[(t + 3).min(n)] - frame[t])
+            .max()
+            .unwrap_or(1)
+            - 1;
+        Layout {
+            frame,
+            shift,
+            len: at,
+            bw,
+        }
+    }
+
+    fn depth(&self, t: usize, m: usize) -> usize {
+        self.frame[t] + m
+    }
+}
+
+/// A window's unknowns: each marker's depth along its ray and its image shift (zero for a
+/// seen marker).
+#[derive(Clone)]
+struct State {
+    depth: Vec<Vec<f64>>,
+    shift: Vec<Vec<DVec2>>,
+}
+
+impl State {
+    /// The marker's ray with its shift, scaled to z = −1.
+    fn ray(&self, p: &Problem<'_>, t0: usize, t: usize, m: usize) -> DVec3 {
+        p.rays[t0 + t][m] + self.shift[t][m].extend(0.0)
+    }
+
+    /// The marker's position and, per variable, its derivative.
+    fn point(
+        &self,
+        p: &Problem<'_>,
+        lay: &Layout,
+        t0: usize,
+        t: usize,
+        m: usize,
+    ) -> (DVec3, [(usize, DVec3); 3], usize) {
+        let r = self.ray(p, t0, t, m);
+        let d = self.depth[t][m];
+        let mut jac = [(lay.depth(t, m), r), (0, DVec3::ZERO), (0, DVec3::ZERO)];
+        let mut k = 1;
+        if let Some(i) = lay.shift[t][m] {
+            jac[1] = (i, DVec3::new(d, 0.0, 0.0));
+            jac[2] = (i + 1, DVec3::new(0.0, d, 0.0));
+            k = 3;
+        }
+        (r * d, jac, k)
+    }
+}
+
+/// The cost of `state` (frames `t0..` of the take) against `start`, the state before
+/// refinement, and with `want` its normal equations.
 fn linearise(
     p: &Problem<'_>,
     t0: usize,
-    depth: &[Vec<f64>],
-    start: &[Vec<f64>],
+    lay: &Layout,
+    state: &State,
+    start: &State,
     want: bool,
 ) -> Normal {
+    let depth = &state.depth;
     let n = depth.len();
     let nm = depth[0].len();
-    let idx = |t: usize, m: usize| t * nm + m;
     let mut out = Normal {
         cost: 0.0,
-        h: want.then(|| Band::new(n * nm, 2 * nm)),
-        g: if want { vec![0.0; n * nm] } else { Vec::new() },
+        h: want.then(|| Band::new(lay.len, lay.bw)),
+        g: if want { vec![0.0; lay.len] } else { Vec::new() },
     };
-    let rays = |t: usize, m: usize| p.rays[t0 + t][m];
-    let seen = |t: usize, m: usize| p.measured[t0 + t][m];
-    let weight = |ok: bool| if ok { 1.0 } else { UNSEEN_WEIGHT };
+    let point = |t: usize, m: usize| state.point(p, lay, t0, t, m);
+    let mut jac: Vec<(usize, f64)> = Vec::with_capacity(8);
+    let w_guess = (p.focal / GUESS_SIGMA_PX).powi(2);
     for t in 0..n {
         for m in 0..nm {
             let w = 1.0 / DEPTH_PRIOR_SIGMA_M.powi(2);
-            out.term(w, depth[t][m] - start[t][m], &[(idx(t, m), 1.0)]);
+            out.term(
+                w,
+                depth[t][m] - start.depth[t][m],
+                &[(lay.depth(t, m), 1.0)],
+            );
         }
         for s in p.segments {
-            let (rp, rc) = (rays(t, s.parent), rays(t, s.child));
-            let v = rc * depth[t][s.child] - rp * depth[t][s.parent];
+            let (pp, jp, kp) = point(t, s.parent);
+            let (pc, jc, kc) = point(t, s.child);
+            let v = pc - pp;
             let l = v.length();
             if l < 1e-9 {
                 continue;
             }
             let u = v / l;
-            let w = weight(seen(t, s.parent) && seen(t, s.child)) / LENGTH_SIGMA_M.powi(2);
-            let jac = [(idx(t, s.child), u.dot(rc)), (idx(t, s.parent), -u.dot(rp))];
+            let w = 1.0 / LENGTH_SIGMA_M.powi(2);
+            jac.clear();
+            jac.extend(jc[..kc].iter().map(|&(i, d)| (i, u.dot(d))));
+            jac.extend(jp[..kp].iter().map(|&(i, d)| (i, -u.dot(d))));
             out.term(w, l - s.len, &jac);
         }
         for lin in p.linear {
@@ -263,8 +372,17 @@ fn linearise(
                 .map(|&(m, c)| c * depth[t][m])
                 .sum::<f64>()
                 - lin.target[t0 + t];
-            let jac: Vec<(usize, f64)> = lin.coeffs.iter().map(|&(m, c)| (idx(t, m), c)).collect();
+            jac.clear();
+            jac.extend(lin.coeffs.iter().map(|&(m, c)| (lay.depth(t, m), c)));
             out.term(1.0 / lin.sigma.powi(2), r, &jac);
+        }
+        // An unseen marker's shift: near the tracker's guess.
+        for m in 0..nm {
+            if let Some(i) = lay.shift[t][m] {
+                let s = state.shift[t][m];
+                out.term(w_guess, s.x, &[(i, 1.0)]);
+                out.term(w_guess, s.y, &[(i + 1, 1.0)]);
+            }
         }
     }
     // A marker's acceleration in depth (its rays have z = −1, so it is the second difference
@@ -275,28 +393,53 @@ fn linearise(
     let sigma_a = ACCEL_SIGMA_M_S2 / (p.fps * p.fps);
     for t in 1..n.saturating_sub(1) {
         for m in 0..nm {
-            let ok = seen(t - 1, m) && seen(t, m) && seen(t + 1, m);
-            let w = weight(ok) / (sigma_a * sigma_a);
+            let w = 1.0 / (sigma_a * sigma_a);
             let a = depth[t - 1][m] - 2.0 * depth[t][m] + depth[t + 1][m];
             let jac = [
-                (idx(t - 1, m), 1.0),
-                (idx(t, m), -2.0),
-                (idx(t + 1, m), 1.0),
+                (lay.depth(t - 1, m), 1.0),
+                (lay.depth(t, m), -2.0),
+                (lay.depth(t + 1, m), 1.0),
             ];
             out.term(w, a, &jac);
         }
     }
-    // A standing foot's step is linear in the depths: one residual per coordinate.
+    // An unseen marker's shift changes smoothly, from and back to zero where it is seen.
+    let w_shift = (p.focal / SHIFT_ACCEL_SIGMA_PX).powi(2);
+    for t in 1..n.saturating_sub(1) {
+        for m in 0..nm {
+            let ks = [t - 1, t, t + 1].map(|k| lay.shift[k][m]);
+            if ks.iter().all(Option::is_none) {
+                continue;
+            }
+            for c in 0..2 {
+                let sh = |k: usize| state.shift[k][m][c];
+                let a = sh(t - 1) - 2.0 * sh(t) + sh(t + 1);
+                jac.clear();
+                for (i, coef) in ks.iter().zip([1.0, -2.0, 1.0]) {
+                    if let Some(i) = i {
+                        jac.push((i + c, coef));
+                    }
+                }
+                out.term(w_shift, a, &jac);
+            }
+        }
+    }
+    // A standing foot's step.
     for &(m, stand) in p.feet {
         for t in 0..n.saturating_sub(1) {
             if !(stand[t0 + t] && stand[t0 + t + 1]) {
                 continue;
             }
-            let w = weight(seen(t, m) && seen(t + 1, m)) / STAND_SIGMA_M.powi(2);
-            let (r0, r1) = (rays(t, m), rays(t + 1, m));
-            let d = r1 * depth[t + 1][m] - r0 * depth[t][m];
+            let w = 1.0 / STAND_SIGMA_M.powi(2);
+            let (p0, j0, k0) = point(t, m);
+            let (p1, j1, k1) = point(t + 1, m);
+            let d = p1 - p0;
             for c in 0..3 {
-                out.term(w, d[c], &[(idx(t + 1, m), r1[c]), (idx(t, m), -r0[c])]);
+                jac.clear();
+                jac.extend(j1[..k1].iter().map(|&(i, dv)| (i, dv[c])));
+                jac.extend(j0[..k0].iter().map(|&(i, dv)| (i, -dv[c])));
+                jac.retain(|&(_, v)| v != 0.0);
+                out.term(w, d[c], &jac);
             }
         }
     }
@@ -305,17 +448,22 @@ fn linearise(
     {
         // Far stronger than any other term: the window's scale hangs on it.
         let w = 1e4 / LENGTH_SIGMA_M.powi(2);
-        out.term(w, depth[ta - t0][root] - z, &[(idx(ta - t0, root), 1.0)]);
+        out.term(
+            w,
+            depth[ta - t0][root] - z,
+            &[(lay.depth(ta - t0, root), 1.0)],
+        );
     }
     out
 }
 
-/// Levenberg–Marquardt on the frames `t0..t0 + depth.len()`, in place; returns the cost.
-fn refine_window(p: &Problem<'_>, t0: usize, depth: &mut [Vec<f64>]) -> f64 {
-    let n = depth.len();
-    let nm = depth[0].len();
-    let start = depth.to_vec();
-    let mut cur = linearise(p, t0, depth, &start, true);
+/// Levenberg–Marquardt on the frames `t0..t0 + state.depth.len()`, in place; returns the cost.
+fn refine_window(p: &Problem<'_>, t0: usize, state: &mut State) -> f64 {
+    let n = state.depth.len();
+    let nm = state.depth[0].len();
+    let lay = Layout::new(p, t0, n, nm);
+    let start = state.clone();
+    let mut cur = linearise(p, t0, &lay, state, &start, true);
     let mut mu = 1e-4;
     for it in 0..ITERATIONS {
         let Some(h) = cur.h.take() else {
@@ -331,14 +479,17 @@ fn refine_window(p: &Problem<'_>, t0: usize, depth: &mut [Vec<f64>]) -> f64 {
             }
             let mut step = cur.g.clone();
             if damped.solve(&mut step) {
-                let trial: Vec<Vec<f64>> = (0..n)
-                    .map(|t| {
-                        (0..nm)
-                            .map(|m| (depth[t][m] - step[t * nm + m]).max(1e-3))
-                            .collect()
-                    })
-                    .collect();
-                let c = linearise(p, t0, &trial, &start, false).cost;
+                let mut trial = state.clone();
+                for t in 0..n {
+                    for m in 0..nm {
+                        let d = &mut trial.depth[t][m];
+                        *d = (*d - step[lay.depth(t, m)]).max(1e-3);
+                        if let Some(i) = lay.shift[t][m] {
+                            trial.shift[t][m] -= DVec2::new(step[i], step[i + 1]);
+                        }
+                    }
+                }
+                let c = linearise(p, t0, &lay, &trial, &start, false).cost;
                 if c < cur.cost {
                     next = Some((trial, c));
                     break;
@@ -350,31 +501,35 @@ fn refine_window(p: &Problem<'_>, t0: usize, depth: &mut [Vec<f64>]) -> f64 {
             break;
         };
         let settled = cur.cost - c < 1e-6 * cur.cost;
-        for (d, tr) in depth.iter_mut().zip(trial) {
-            *d = tr;
-        }
+        *state = trial;
         mu = (mu * 0.3).max(1e-9);
         if settled || it + 1 == ITERATIONS {
             cur.cost = c;
             break;
         }
-        cur = linearise(p, t0, depth, &start, true);
+        cur = linearise(p, t0, &lay, state, &start, true);
     }
     cur.cost
 }
 
 /// Refines `depth[t][m]` (each marker's distance along −z, every frame of the take) in place,
-/// in overlapping windows of [`WINDOW_FRAMES`].
-pub fn refine(p: &Problem<'_>, depth: &mut [Vec<f64>]) {
+/// in overlapping windows of [`WINDOW_FRAMES`], and returns each marker's image shift (added
+/// to its ray; zero where the marker was seen).
+pub fn refine(p: &Problem<'_>, depth: &mut [Vec<f64>]) -> Vec<Vec<DVec2>> {
     let n = depth.len();
-    if n == 0 || depth[0].is_empty() {
-        return;
+    let nm = depth.first().map_or(0, Vec::len);
+    let mut shift = vec![vec![DVec2::ZERO; nm]; n];
+    if n == 0 || nm == 0 {
+        return shift;
     }
     let original = depth.to_vec();
     let mut start = 0;
     loop {
         let end = (start + WINDOW_FRAMES).min(n);
-        let mut win = original[start..end].to_vec();
+        let mut win = State {
+            depth: original[start..end].to_vec(),
+            shift: vec![vec![DVec2::ZERO; nm]; end - start],
+        };
         refine_window(p, start, &mut win);
         let keep_from = if start == 0 {
             0
@@ -387,13 +542,15 @@ pub fn refine(p: &Problem<'_>, depth: &mut [Vec<f64>]) {
             end - WINDOW_OVERLAP / 2
         };
         for t in keep_from..keep_to {
-            depth[t].clone_from(&win[t - start]);
+            depth[t].clone_from(&win.depth[t - start]);
+            shift[t].clone_from(&win.shift[t - start]);
         }
         if end == n {
             break;
         }
         start = end - WINDOW_OVERLAP;
     }
+    shift
 }
 
 #[cfg(test)]
@@ -504,6 +661,7 @@ mod tests {
             linear: &[],
             fps: 25.0,
             anchor: Some((0, 0, 4.0)),
+            focal: 1000.0,
         })
     }
 
@@ -516,6 +674,67 @@ mod tests {
         let after = max_err(&d, &truth);
         assert!(before > 0.035, "{before}");
         assert!(after < 0.005, "depth error {before:.3} m → {after:.3} m");
+    }
+
+    #[test]
+    fn an_unseen_marker_moves_off_a_wrong_guess_to_where_its_limbs_put_it() {
+        // An arm held still at 4 m, bent in the image plane; the elbow is hidden in frames
+        // 4..12 and the tracker's guess there is 8 px (at a 1000 px focal length) outside the
+        // bend, 3.2 cm at the arm's depth, where neither limb can keep its length.
+        let (n, focal) = (16, 1000.0);
+        let shoulder = DVec3::new(0.0, 0.3, -4.0);
+        let elbow = DVec3::new(0.2, 0.05, -4.0);
+        let wrist = DVec3::new(0.0, -0.2, -4.0);
+        let pts = [shoulder, elbow, wrist];
+        let hidden = 4..12;
+        let rays: Vec<Vec<DVec3>> = (0..n)
+            .map(|t| {
+                let mut r: Vec<DVec3> = pts.iter().map(|p| *p / -p.z).collect();
+                if hidden.contains(&t) {
+                    r[1].x += 8.0 / focal;
+                }
+                r
+            })
+            .collect();
+        let measured: Vec<Vec<bool>> = (0..n)
+            .map(|t| vec![true, !hidden.contains(&t), true])
+            .collect();
+        let segs = [0, 1].map(|k| Segment {
+            parent: k,
+            child: k + 1,
+            len: (pts[k + 1] - pts[k]).length(),
+        });
+        let problem = Problem {
+            rays: &rays,
+            measured: &measured,
+            segments: &segs,
+            feet: &[],
+            linear: &[],
+            fps: 25.0,
+            anchor: Some((0, 0, 4.0)),
+            focal,
+        };
+        let mut depth = vec![vec![4.0; 3]; n];
+        let shift = refine(&problem, &mut depth);
+        // The arm's shape: the elbow from the shoulder (the arm as a whole may drift a few
+        // centimetres in depth, where only frame 0 is anchored).
+        let placed = |t: usize, m: usize| (rays[t][m] + shift[t][m].extend(0.0)) * depth[t][m];
+        let before = (rays[8][1] * 4.0 - elbow).length();
+        let worst = (0..n)
+            .map(|t| ((placed(t, 1) - placed(t, 0)) - (elbow - shoulder)).length())
+            .fold(0.0, f64::max);
+        assert!(before > 0.03, "{before}");
+        assert!(
+            worst < 0.006,
+            "elbow {before:.3} m off on the guess, {worst:.3} m refined"
+        );
+        for t in (0..n).filter(|t| !hidden.contains(t)) {
+            assert_eq!(
+                shift[t][1],
+                DVec2::ZERO,
+                "frame {t}: a seen marker stays on its ray"
+            );
+        }
     }
 
     #[test]
@@ -536,7 +755,12 @@ mod tests {
         let mut whole = est.clone();
         on_standing_leg(&rays, &segs, |p| {
             refine(p, &mut windowed);
-            refine_window(p, 0, &mut whole);
+            let mut one = State {
+                shift: vec![vec![DVec2::ZERO; 3]; n],
+                depth: whole.clone(),
+            };
+            refine_window(p, 0, &mut one);
+            whole = one.depth;
         });
         let gap = max_err(&windowed, &whole);
         assert!(gap < 1e-3, "windows against one piece: {gap} m");

@@ -626,6 +626,7 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
             torso.as_ref(),
             tracks.fps,
             (init, root),
+            intr.focal,
         );
     }
 
@@ -1478,7 +1479,8 @@ fn symmetric_line(
 /// Refines the reconstruction `joints` jointly over the take ([`refine`]) and puts the root
 /// depth `z0` where it ended: the rigid limbs (the spine is not: its shoulders keep the depth
 /// offset from the hips that the lean gave them), each marker's smoothness, the standing feet
-/// of `feet`, and the root's depth at the init frame.
+/// of `feet`, and the root's depth at the init frame. A marker unseen in a frame may move off
+/// the tracker's guess in the image (by pixels of the focal length `focal`).
 #[allow(clippy::too_many_arguments)]
 fn refine_joints(
     joints: &mut [Vec<DVec3>],
@@ -1491,6 +1493,7 @@ fn refine_joints(
     torso: Option<&Torso>,
     fps: f64,
     (init, root): (usize, usize),
+    focal: f64,
 ) {
     let segments: Vec<refine::Segment> = limbs
         .iter()
@@ -1536,12 +1539,13 @@ fn refine_joints(
         linear: &linear,
         fps,
         anchor: Some((init, root, z0[init])),
+        focal,
     };
     let mut depth = depths(joints);
-    refine::refine(&problem, &mut depth);
+    let shift = refine::refine(&problem, &mut depth);
     for (t, d) in depth.iter().enumerate() {
         for (m, &dm) in d.iter().enumerate() {
-            joints[t][m] = rays[t][m] * dm;
+            joints[t][m] = (rays[t][m] + shift[t][m].extend(0.0)) * dm;
         }
         z0[t] = d[root];
     }
