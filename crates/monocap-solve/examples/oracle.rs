@@ -3,9 +3,10 @@
 //! person reviewing the low-confidence runs would (flip each listed sign run that is mostly
 //! wrong, one action each, re-solving after every flip), on synthetic tracks, and prints the
 //! three rows: `cargo run --release -p monocap-solve --example oracle -- [SCENE...]
-//! [--seeds 8] [--noise 0.2] [--only 1,3] [--tracked]` (`--only` forces only those solver limbs, as the
+//! [--seeds 8] [--noise 0.2] [--only 1,3] [--tracked] [--view YAW,START]` (`--only` forces only those solver limbs, as the
 //! debug example numbers them; `--tracked` solves the real tracker's tracks of one render instead of
-//! synthetic ones; default scenes: walk, walk2, hop, arms, occlusion).
+//! synthetic ones; `--view` films the scenes from the camera yaw YAW° with the motion from
+//! START s, as `examples/views` does; default scenes: walk, walk2, hop, arms, occlusion).
 #[path = "../tests/common/mod.rs"]
 mod common;
 
@@ -26,6 +27,10 @@ fn main() {
         value("--seeds").and_then(|v| v.parse().ok()).unwrap_or(8)
     };
     let noise: f64 = value("--noise").and_then(|v| v.parse().ok()).unwrap_or(0.2);
+    let view: Option<(f64, f64)> = value("--view").and_then(|v| {
+        let (y, s) = v.split_once(',')?;
+        Some((y.trim().parse().ok()?, s.trim().parse().ok()?))
+    });
     let only: Option<Vec<usize>> =
         value("--only").map(|v| v.split(',').filter_map(|x| x.trim().parse().ok()).collect());
     let mut named = Vec::new();
@@ -55,7 +60,14 @@ fn main() {
     );
     println!("|---|---|---|---|---|---|---|---|");
     for name in &named {
-        let Some(sc) = common::scene(name, "full12", None) else {
+        let sc = match view {
+            Some((yaw, start)) => common::scene_with(name, "full12", |c| {
+                c.camera.yaw_deg = yaw;
+                c.start_s = start;
+            }),
+            None => common::scene(name, "full12", None),
+        };
+        let Some(sc) = sc else {
             return;
         };
         let from = common::init_frames(&sc);
