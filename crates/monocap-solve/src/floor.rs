@@ -223,22 +223,40 @@ pub fn flights(feet: &[Foot], floor: &Floor, joints: &[Vec<DVec3>], fps: f64) ->
 
 /// Fits the floor to the standing feet of a reconstruction (`joints[t][m]`): least squares with
 /// the slopes held near level (a ridge term), then twice more without the points farther than
-/// three robust sigmas (or 2 cm) from the median residual. `None` with too few standing frames.
-pub fn fit_floor(feet: &[Foot], joints: &[Vec<DVec3>]) -> Option<Floor> {
+/// three robust sigmas (or 2 cm) from the median residual. Only the frames where foot `k`'s
+/// chain was seen (`seen[k][t]`: the root and every marker down to the foot measured) count,
+/// unless they are too few, when every standing frame does. `None` with too few standing
+/// frames.
+///
+/// A stance placed through a hidden marker rests on the tracker's guess: on the tracked
+/// occlusion walk two of its eight stances were placed 23 and 80 cm near, the fit tilted to
+/// take them, and the left foot, seen throughout, ended 76 mm off (BENCHMARKS.md, sixteenth
+/// sitting).
+pub fn fit_floor(feet: &[Foot], joints: &[Vec<DVec3>], seen: &[Vec<bool>]) -> Option<Floor> {
+    fit_stances(feet, joints, |k, t| seen[k][t]).or_else(|| fit_stances(feet, joints, |_, _| true))
+}
+
+/// [`fit_floor`] on the standing frames where `usable(foot, frame)`.
+fn fit_stances(
+    feet: &[Foot],
+    joints: &[Vec<DVec3>],
+    usable: impl Fn(usize, usize) -> bool,
+) -> Option<Floor> {
     // One point per stance (a run of standing frames of one foot, at its mean position): a
     // long stand, such as the init pose, must not outvote the steps that show the floor's
     // slope, and its frames are not independent anyway.
     let mut pts: Vec<DVec3> = Vec::new();
     let mut frames = 0;
-    for f in feet {
+    for (k, f) in feet.iter().enumerate() {
+        let stands = |t: usize| f.contact[t] && usable(k, t);
         let mut t = 0;
         while t < f.contact.len() {
-            if !f.contact[t] {
+            if !stands(t) {
                 t += 1;
                 continue;
             }
             let start = t;
-            while t < f.contact.len() && f.contact[t] {
+            while t < f.contact.len() && stands(t) {
                 t += 1;
             }
             if t - start >= MIN_STANCE_FRAMES {
@@ -360,7 +378,8 @@ mod tests {
                 contact,
             })
             .collect();
-        let f = fit_floor(&feet, &joints).expect("enough contacts");
+        let all_seen = vec![vec![true; n]; 2];
+        let f = fit_floor(&feet, &joints, &all_seen).expect("enough contacts");
         // Per frame, the init stand's 200 foot-frames would outvote the 190 of the steps and
         // put the floor near its height; per stance it is two points among 34, and the steps
         // set the floor (the pitch shrunk ~5 % by the ridge).
@@ -381,7 +400,50 @@ mod tests {
                 contact: (0..n).map(|t| t % 3 == 0).collect(),
             })
             .collect();
-        assert!(fit_floor(&few, &joints).is_none());
+        assert!(fit_floor(&few, &joints, &all_seen).is_none());
+    }
+
+    #[test]
+    fn stances_placed_through_hidden_markers_do_not_tilt_the_floor() {
+        // A level floor at −0.8 m; eight stances of 6 frames, walking from 8.4 m to 6.6 m. The
+        // two nearest were placed through a hidden marker 4 and 6 cm high: among so few
+        // points they tilt an unmasked fit, which the robust pass cannot tell from a slope.
+        let (n, per) = (48, 6);
+        let mut joints = vec![vec![DVec3::ZERO; 2]; n];
+        let mut contact = [vec![false; n], vec![false; n]];
+        let mut seen = vec![vec![true; n]; 2];
+        for s in 0..8 {
+            let foot = s % 2;
+            let z = -8.4 + 0.25 * s as f64;
+            let lift = match s {
+                6 => 0.04,
+                7 => 0.06,
+                _ => 0.0,
+            };
+            for t in s * per..(s + 1) * per {
+                joints[t][foot] = DVec3::new(0.1 - 0.2 * foot as f64, -0.8 + lift, z);
+                contact[foot][t] = true;
+                seen[foot][t] = lift == 0.0;
+            }
+        }
+        let feet: Vec<Foot> = contact
+            .into_iter()
+            .enumerate()
+            .map(|(marker, contact)| Foot {
+                marker,
+                chain: vec![],
+                contact,
+            })
+            .collect();
+        let at_near_end = |f: &Floor| f.a + f.b * -6.6;
+        let masked = fit_floor(&feet, &joints, &seen).expect("six seen stances");
+        assert!((at_near_end(&masked) + 0.8).abs() < 0.003, "{masked:?}");
+        let all = vec![vec![true; n]; 2];
+        let unmasked = fit_floor(&feet, &joints, &all).expect("eight stances");
+        assert!((at_near_end(&unmasked) + 0.8).abs() > 0.01, "{unmasked:?}");
+        // Nothing seen: every stance counts, as if all were.
+        let none = vec![vec![false; n]; 2];
+        assert_eq!(fit_floor(&feet, &joints, &none), Some(unmasked));
     }
 
     #[test]

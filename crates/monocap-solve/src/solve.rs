@@ -238,6 +238,17 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         .iter()
         .map(|f| f.iter().map(|s| s.is_measured()).collect())
         .collect();
+    // Per foot per frame: its chain seen, the root and every marker down to the foot (the
+    // floor is fitted to those frames' stances).
+    let chain_seen: Vec<Vec<bool>> = feet
+        .iter()
+        .map(|f| {
+            measured_m
+                .iter()
+                .map(|row| row[root] && f.chain.iter().all(|&i| row[limbs[i].child]))
+                .collect()
+        })
+        .collect();
     let index = BodyIndex::new(&limbs, set);
     let groups = make_groups(&limbs);
     let forced = forced_bits(config, &limbs, n)?;
@@ -283,7 +294,7 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
             .filter(|_| config.floor_contact && !intr.ortho)
         {
             floor::mark_contacts(&mut feet, &rays, depth, &measured_m, tracks.fps);
-            floor::fit_floor(&feet, &joints)
+            floor::fit_floor(&feet, &joints, &chain_seen)
         } else {
             None
         };
