@@ -327,6 +327,20 @@ fn fit_stances(
 mod tests {
     use super::*;
 
+    /// Feet numbered as their markers, standing where `contact` says (no chains: the fit does
+    /// not read them).
+    fn feet_standing(contact: impl IntoIterator<Item = Vec<bool>>) -> Vec<Foot> {
+        contact
+            .into_iter()
+            .enumerate()
+            .map(|(marker, contact)| Foot {
+                marker,
+                chain: vec![],
+                contact,
+            })
+            .collect()
+    }
+
     #[test]
     fn floor_fit_counts_stances_ignores_lifted_ones_and_finds_the_pitch() {
         // A floor tilted by the camera's pitch. Two feet: a 100-frame init stand at 3 m that
@@ -369,15 +383,7 @@ mod tests {
                 c[t] = stands;
             }
         }
-        let feet: Vec<Foot> = contact
-            .into_iter()
-            .enumerate()
-            .map(|(marker, contact)| Foot {
-                marker,
-                chain: vec![],
-                contact,
-            })
-            .collect();
+        let feet = feet_standing(contact);
         let all_seen = vec![vec![true; n]; 2];
         let f = fit_floor(&feet, &joints, &all_seen).expect("enough contacts");
         // Per frame, the init stand's 200 foot-frames would outvote the 190 of the steps and
@@ -393,13 +399,7 @@ mod tests {
         }
         assert!((f.height(joints[10][0]) - 0.06).abs() < 0.015, "{f:?}");
         // Too few standing frames, or only stances of one or two frames: no floor.
-        let few: Vec<Foot> = (0..2)
-            .map(|marker| Foot {
-                marker,
-                chain: vec![],
-                contact: (0..n).map(|t| t % 3 == 0).collect(),
-            })
-            .collect();
+        let few = feet_standing((0..2).map(|_| (0..n).map(|t| t % 3 == 0).collect()));
         assert!(fit_floor(&few, &joints, &all_seen).is_none());
     }
 
@@ -426,15 +426,7 @@ mod tests {
                 seen[foot][t] = lift == 0.0;
             }
         }
-        let feet: Vec<Foot> = contact
-            .into_iter()
-            .enumerate()
-            .map(|(marker, contact)| Foot {
-                marker,
-                chain: vec![],
-                contact,
-            })
-            .collect();
+        let feet = feet_standing(contact);
         let at_near_end = |f: &Floor| f.a + f.b * -6.6;
         let masked = fit_floor(&feet, &joints, &seen).expect("six seen stances");
         assert!((at_near_end(&masked) + 0.8).abs() < 0.003, "{masked:?}");
