@@ -1,6 +1,7 @@
 //! The depth-sign runs a take lists come with the lines that flip them: pasted into a
 //! sign-fixes file and re-run, each listed run takes the other sign, and the take keeps the
-//! file (the three-quarter `occlusion` walk, whose far arm the solve is unsure of).
+//! file (the three-quarter `occlusion` walk, whose far arm and stepping legs the solve is
+//! unsure of in places).
 
 use monocap_pipeline::{CaptureConfig, CaptureError, NoProgress, Report, capture};
 use monocap_synth::Renderer;
@@ -74,12 +75,19 @@ fn the_listed_sign_runs_flip_with_their_own_lines() {
         assert_eq!(fixes.last().unwrap().last_frame, b, "{run}");
         assert!(fixes.iter().all(|f| f.limb == run["name"]), "{run}");
     }
-    // The longest sign run of a forearm, flipped by pasting its lines.
+    // The longest sign run of a limb of the arms or legs (not a link between the body's trees,
+    // such as hip to shoulder, whose sign only says how the torso leans), flipped by pasting
+    // its lines.
     let chosen = sign_runs
         .iter()
-        .filter(|r| r["name"].as_str().unwrap().ends_with("_hand"))
+        .filter(|r| {
+            let name = r["name"].as_str().unwrap();
+            ["_hand", "_elbow", "_knee", "_foot"]
+                .iter()
+                .any(|end| name.ends_with(end))
+        })
         .max_by_key(|r| r["last_frame"].as_u64().unwrap() - r["first_frame"].as_u64().unwrap())
-        .expect("a forearm sign run");
+        .unwrap_or_else(|| panic!("no arm or leg among the sign runs: {sign_runs:#?}"));
     let child = chosen["name"]
         .as_str()
         .unwrap()
@@ -110,7 +118,9 @@ fn the_listed_sign_runs_flip_with_their_own_lines() {
     // can lean the same way, and where they are close the refinement's smooth depths keep the
     // flipped frames near their neighbours; so the test is that every such frame moves toward
     // the other side, and most by more than 10°. The left forearm's run over frames 62–99 of
-    // the occlusion walk: 30 of 34 by more than 10°, the other four by 3–10°.)
+    // the occlusion walk: 30 of 34 by more than 10°, the other four by 3–10°; since the floor
+    // is fitted to seen stances that run is no longer listed, and the left thigh's over
+    // frames 30–43 is chosen: 14 of 14 by more than 10°.)
     let mut swung = 0;
     let mut toward = 0;
     let mut out_of_plane = 0;
