@@ -252,6 +252,34 @@ pub fn capture(
         )));
     }
     let window = take::window(&config.video, &info, config.start_s, config.end_s)?;
+    // Whether the take was made from other input, decided before the take's kept files are
+    // checked against this video: they belong to the video they were made for (applied to
+    // another one they pinned its markers and limbs at that video's places), and judged
+    // against this one a line past its end was reported instead of whose file it is.
+    let previous = take.previous_tracks(&config.video, &window, &config.markers, &info)?;
+    if let take::Previous::Other(why) = &previous {
+        let kept: Vec<&str> = [
+            (
+                "corrections.csv",
+                config.corrections.is_none() && take.keeps_corrections(),
+            ),
+            (
+                "signs.csv",
+                config.signs.is_none() && !sign_fixes.is_empty(),
+            ),
+        ]
+        .into_iter()
+        .filter_map(|(name, kept)| kept.then_some(name))
+        .collect();
+        if !kept.is_empty() {
+            return Err(input(format!(
+                "{}: {why}, and its {} belong to that take; move {} out of the folder to capture into it, or choose another --out",
+                config.out.display(),
+                kept.join(" and "),
+                if kept.len() == 1 { "it" } else { "them" }
+            )));
+        }
+    }
     if window.first > 0 {
         source.seek(window.first).map_err(input)?;
     }
@@ -311,32 +339,9 @@ pub fn capture(
         // set they cannot use stops the run now, not after tracking.
         export::check_solvable(config, &calibration, fps, character.as_ref())?;
     }
-    let previous = match take.previous_tracks(&config.video, &window, &config.markers, &info)? {
+    let previous = match previous {
         take::Previous::Tracks(t) => Some(t),
         take::Previous::Other(why) => {
-            // The take's own corrections and sign fixes belong to the video it was made from:
-            // applied to another one they pinned its markers and limbs at that video's places.
-            let kept: Vec<&str> = [
-                (
-                    "corrections.csv",
-                    config.corrections.is_none() && !corrections.is_empty(),
-                ),
-                (
-                    "signs.csv",
-                    config.signs.is_none() && !sign_fixes.is_empty(),
-                ),
-            ]
-            .into_iter()
-            .filter_map(|(name, kept)| kept.then_some(name))
-            .collect();
-            if !kept.is_empty() {
-                return Err(input(format!(
-                    "{}: {why}, and its {} belong to that take; move {} out of the folder to capture into it, or choose another --out",
-                    config.out.display(),
-                    kept.join(" and "),
-                    if kept.len() == 1 { "it" } else { "them" }
-                )));
-            }
             if !corrections.is_empty() {
                 progress.note(&format!(
                     "{}: {why}; tracking from frame 0 rather than from the first correction",

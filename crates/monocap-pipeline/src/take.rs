@@ -541,6 +541,16 @@ impl TakeDir {
             .unwrap_or_default())
     }
 
+    /// Whether the take keeps a corrections.csv with a correction in it (one that cannot be
+    /// read or parsed counts: it is the take's file whatever it says).
+    pub fn keeps_corrections(&self) -> bool {
+        let kept = self.path("corrections.csv");
+        match std::fs::read(&kept) {
+            Ok(bytes) => correct::correction_lines(&bytes, "").map_or(true, |l| !l.is_empty()),
+            Err(_) => kept.exists(),
+        }
+    }
+
     /// The sign fixes to apply: a given file, else the take's signs.csv from an earlier run.
     /// A given file is kept only once the solve has used it ([`TakeDir::keep_sign_fixes`]):
     /// a limb it names may turn out not to exist.

@@ -442,6 +442,24 @@ fn corrections_for_another_video_track_it_from_frame_zero() {
         ],
     );
     assert_eq!(snapshot(&take), before);
+    // The same when the kept file would not even fit video a (a frame past its end): whose
+    // file it is comes first, not its line judged against the wrong video.
+    let kept = take.join("corrections.csv");
+    let own = std::fs::read(&kept).unwrap();
+    std::fs::write(&kept, "r_hand,40,100,120\nr_hand,9999,1,1\n").unwrap();
+    let unfit = snapshot(&take);
+    let o = monocap(&[p("capture"), a.as_path(), p("--out"), &take, p("--force")]);
+    refused(
+        &o,
+        &[
+            "the take was captured from",
+            "its corrections.csv belong to that take",
+        ],
+    );
+    assert!(!text(&o).contains("9999"), "{}", text(&o));
+    assert_eq!(snapshot(&take), unfit);
+    std::fs::write(&kept, own).unwrap();
+    assert_eq!(snapshot(&take), before);
 
     // `monocap track --corrections` on this full take removed its exports (the commit drops
     // what a run did not write). Refused without --force; with it, the take is tracks only.
