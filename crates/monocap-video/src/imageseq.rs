@@ -200,51 +200,78 @@ fn check_step(
     Ok(())
 }
 
-/// After a pattern's run stopped at the missing number `next`, checks that no later number
-/// exists in the folder (a hole in the sequence, which would drop the rest silently).
-fn check_pattern_continues(pattern: &Path, pat: &str, next: u64) -> Result<(), VideoError> {
-    let Some(missing) = expand_pattern(pat, next).filter(|p| !Path::new(p).is_file()) else {
-        return Ok(()); // the run stopped at its length limit, not at a hole
-    };
-    let Some(name) = pattern
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-    else {
-        return Ok(());
-    };
-    let Some(i) = name.rfind('%') else {
-        return Ok(());
-    };
+/// The numbers of the files in a printf pattern's folder that its name matches (any number
+/// of digits), or `None` where the pattern or the folder cannot be read that way.
+fn pattern_numbers(pattern: &Path) -> Option<Vec<u64>> {
+    let name = pattern.file_name()?.to_string_lossy().into_owned();
+    let i = name.rfind('%')?;
     let rest = &name[i + 1..];
-    let Some(d) = rest.find('d') else {
-        return Ok(());
-    };
+    let d = rest.find('d')?;
     let (prefix, suffix) = (&name[..i], &rest[d + 1..]);
     let dir = match pattern.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    let Ok(entries) = std::fs::read_dir(dir) else {
+    let entries = std::fs::read_dir(dir).ok()?;
+    Some(
+        entries
+            .flatten()
+            .filter_map(|e| {
+                let n = e.file_name().to_string_lossy().into_owned();
+                let digits = n.strip_prefix(prefix)?.strip_suffix(suffix)?;
+                let ok = !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit());
+                ok.then(|| digits.parse::<u64>().ok()).flatten()
+            })
+            .collect(),
+    )
+}
+
+/// After a pattern's run from `start` at `step` stopped at the missing number `next`, checks
+/// that the folder has no number the run passed over (off its step) and none after it (a
+/// hole): either would be dropped silently.
+fn check_pattern_run(
+    pattern: &Path,
+    pat: &str,
+    (start, step): (u64, u64),
+    next: u64,
+) -> Result<(), VideoError> {
+    let Some(numbers) = pattern_numbers(pattern) else {
         return Ok(());
     };
-    let later = entries
-        .flatten()
-        .filter_map(|e| {
-            let n = e.file_name().to_string_lossy().into_owned();
-            let digits = n.strip_prefix(prefix)?.strip_suffix(suffix)?;
-            let ok = !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit());
-            ok.then(|| digits.parse::<u64>().ok()).flatten()
-        })
-        .filter(|&n| n > next)
+    let error = |message: String| VideoError::Sequence {
+        path: pattern.to_path_buf(),
+        message,
+    };
+    // File names only: the error's path is the pattern, which names the folder.
+    let name = |n: u64| {
+        expand_pattern(pat, n)
+            .and_then(|p| Some(Path::new(&p).file_name()?.to_string_lossy().into_owned()))
+            .unwrap_or_else(|| n.to_string())
+    };
+    let off_step = numbers
+        .iter()
+        .copied()
+        .filter(|&n| n > start && n < next && (n - start) % step != 0)
         .min();
-    match later {
-        Some(n) => Err(VideoError::Sequence {
-            path: pattern.to_path_buf(),
-            message: format!(
-                "{missing} is missing, but the sequence goes on (number {n} exists): \
-                 the frames after the hole would be dropped"
-            ),
-        }),
+    if let Some(n) = off_step {
+        let before = start + (n - start) / step * step;
+        return Err(error(format!(
+            "{} does not follow {}: the sequence is numbered every {step} (its first two numbers), so frame {} should be {}",
+            name(n),
+            name(before),
+            (before - start) / step + 1,
+            name(before + step)
+        )));
+    }
+    if expand_pattern(pat, next).is_none_or(|p| Path::new(&p).is_file()) {
+        return Ok(()); // the run stopped at its length limit, not at a hole
+    }
+    match numbers.into_iter().filter(|&n| n > next).min() {
+        Some(n) => Err(error(format!(
+            "{} is missing, but the sequence goes on (number {n} exists): \
+             the frames after the hole would be dropped",
+            name(next)
+        ))),
         None => Ok(()),
     }
 }
@@ -375,7 +402,7 @@ impl ImageSequence {
             files.push(p);
             n += step;
         }
-        check_pattern_continues(pattern, &pat, n)?;
+        check_pattern_run(pattern, &pat, (start, step), n)?;
         Ok((files, step))
     }
 

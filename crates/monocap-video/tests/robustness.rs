@@ -335,14 +335,18 @@ fn a_sequence_numbered_every_other_frame_is_read_whole() {
         }
         assert_eq!(n, 10);
     }
-    // A number off the step is a hole, named as one.
+    // A number off the step is a hole, named as one, by a folder and by a pattern (which
+    // passed over it silently).
     png(&dir.path().join("frame_00005.png"), 5);
-    let text = monocap_video::open(dir.path()).err().unwrap().to_string();
-    assert!(
-        text.contains("frame_00005.png does not follow frame_00004.png")
-            && text.contains("numbered every 2"),
-        "{text}"
-    );
+    for path in [dir.path().to_path_buf(), dir.path().join("frame_%05d.png")] {
+        let text = monocap_video::open(&path).err().unwrap().to_string();
+        assert!(
+            text.contains("frame_00005.png does not follow frame_00004.png")
+                && text.contains("numbered every 2")
+                && text.contains("so frame 3 should be"),
+            "{text}"
+        );
+    }
     // The pattern stops at the first number missing at its step, and names the hole.
     std::fs::remove_file(dir.path().join("frame_00005.png")).unwrap();
     std::fs::remove_file(dir.path().join("frame_00008.png")).unwrap();
