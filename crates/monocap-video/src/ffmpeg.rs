@@ -5,7 +5,7 @@
 //! errors; when ffmpeg dies, its stdout closes and the reader sees the end instead of hanging.
 
 use crate::VideoError;
-use crate::field::FieldOrder;
+use crate::field::{FieldOrder, keep_first_field};
 use crate::source::{Frame, FrameSource, Rational, VideoInfo};
 use crate::y4m::partial_name;
 use monocap_core::RgbImage;
@@ -132,20 +132,6 @@ pub struct ProbeInfo {
     pub has_video: bool,
 }
 
-/// A note on an interlaced stream (ffprobe's `field_order`): ffmpeg delivers its frames woven,
-/// as they are.
-fn interlace_note(field_order: &str) -> Option<String> {
-    let order = match field_order {
-        "tt" | "tb" => FieldOrder::TopFirst,
-        "bb" | "bt" => FieldOrder::BottomFirst,
-        _ => return None,
-    };
-    Some(format!(
-        "interlaced ({}): frames are read woven, two fields half a frame apart, so a fast marker looks combed; to capture it at one instant per field, deinterlace first, e.g. ffmpeg -i IN -vf bwdif=mode=send_field -c:v ffv1 OUT.mkv (twice the frame rate)",
-        order.describe()
-    ))
-}
-
 fn parse_rate(s: &str) -> Option<Rational> {
     let (n, d) = s.split_once('/')?;
     let (n, d): (u32, u32) = (n.trim().parse().ok()?, d.trim().parse().ok()?);
@@ -260,6 +246,9 @@ pub struct FfmpegReader {
     next_index: u64,
     frame_len: usize,
     ended: bool,
+    /// An interlaced stream's first field, which each frame is rebuilt from (ffmpeg delivers
+    /// the fields woven, and a moving marker combed).
+    field_order: Option<FieldOrder>,
 }
 
 impl FfmpegReader {
@@ -288,6 +277,7 @@ impl FfmpegReader {
         } else {
             format!("{} {} {}", p.codec_name, p.profile, p.pix_fmt)
         };
+        let field_order = FieldOrder::from_ffprobe(&p.field_order);
         let info = VideoInfo {
             width: w,
             height: h,
@@ -297,7 +287,10 @@ impl FfmpegReader {
             codec,
             decoder: format!("ffmpeg ({})", ffmpeg.display()),
             rotation: p.rotation,
-            notes: interlace_note(&p.field_order).into_iter().collect(),
+            notes: field_order
+                .map(FieldOrder::rebuilt_note)
+                .into_iter()
+                .collect(),
         };
         let mut r = Self {
             path: path.to_path_buf(),
@@ -307,6 +300,7 @@ impl FfmpegReader {
             next_index: 0,
             frame_len: w as usize * h as usize * 3,
             ended: false,
+            field_order,
         };
         r.start()?;
         Ok(r)
@@ -422,13 +416,17 @@ impl FrameSource for FfmpegReader {
         }
         let index = self.next_index;
         self.next_index += 1;
-        let image = RgbImage::from_vec(self.info.width, self.info.height, buf).map_err(|e| {
-            VideoError::CorruptFrame {
-                path: self.path.clone(),
-                index,
-                message: e.to_string(),
-            }
-        })?;
+        let mut image =
+            RgbImage::from_vec(self.info.width, self.info.height, buf).map_err(|e| {
+                VideoError::CorruptFrame {
+                    path: self.path.clone(),
+                    index,
+                    message: e.to_string(),
+                }
+            })?;
+        if let Some(order) = self.field_order {
+            keep_first_field(&mut image, order);
+        }
         Ok(Some(Frame {
             index,
             time_s: self.info.time_of(index),

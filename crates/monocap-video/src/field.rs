@@ -27,6 +27,26 @@ impl FieldOrder {
             FieldOrder::BottomFirst => "bottom field first",
         }
     }
+
+    /// The order ffprobe's `field_order` names (`tt`, `tb`, `bb`, `bt`), or `None` for a
+    /// progressive or unknown stream. The first letter decides: the header's comment reads
+    /// `tb` as "top coded first, bottom displayed first", but ffmpeg's own Y4M demuxer reads
+    /// `It` (top field first) as `tb` and its muxer writes `tb` back as `It`.
+    pub fn from_ffprobe(field_order: &str) -> Option<FieldOrder> {
+        match field_order {
+            "tt" | "tb" => Some(FieldOrder::TopFirst),
+            "bb" | "bt" => Some(FieldOrder::BottomFirst),
+            _ => None,
+        }
+    }
+
+    /// The note a reader gives when it rebuilds every frame from this first field.
+    pub fn rebuilt_note(self) -> String {
+        format!(
+            "interlaced ({}): each frame is rebuilt from its first field, the other field's rows interpolated, so a moving marker is one blob at one instant (at half the vertical detail)",
+            self.describe()
+        )
+    }
 }
 
 /// Rebuilds `image` from its first field: the other field's rows become the mean of the rows

@@ -314,10 +314,7 @@ impl Y4mReader {
         let header = parse_header(&path, &line)?;
         let (offsets, mut notes) = index_frames(&path, &header, file_len)?;
         if let Some(order) = header.field_order {
-            notes.push(format!(
-                "interlaced ({}): each frame is rebuilt from its first field, the other field's rows interpolated, so a moving marker is one blob at one instant (at half the vertical detail)",
-                order.describe()
-            ));
+            notes.push(order.rebuilt_note());
         } else if header.mixed_interlace {
             notes.push(
                 "mixed interlacing (Im): frames are read as progressive; a moving marker in an interlaced frame looks combed"

@@ -527,10 +527,24 @@ fn interlaced_h264_goes_to_ffmpeg_with_a_clear_message() {
         "{}",
         src.info().decoder
     );
+    // ffmpeg's frames as it delivers them (woven), each rebuilt from its first field: the
+    // stream is top field first (ffprobe: tt), and so the note says.
+    let notes = src.info().notes.join("; ");
+    assert!(
+        notes.contains("interlaced (top field first): each frame is rebuilt"),
+        "{notes}"
+    );
     let theirs = ffmpeg_frames(&ff, &p, 160, 96);
     let mut n = 0;
     while let Some(f) = src.next_frame().unwrap() {
-        assert_eq!(f.image.as_bytes(), &theirs[n][..]);
+        let mut woven =
+            monocap_core::image::RgbImage::from_vec(160, 96, theirs[n].clone()).unwrap();
+        assert_ne!(f.image.as_bytes(), woven.as_bytes(), "frame {n} read woven");
+        monocap_video::field::keep_first_field(
+            &mut woven,
+            monocap_video::field::FieldOrder::TopFirst,
+        );
+        assert_eq!(f.image.as_bytes(), woven.as_bytes(), "frame {n}");
         n += 1;
     }
     assert_eq!(n, 6);

@@ -496,6 +496,29 @@ fn weave(y4m: &[u8], tag: char) -> Vec<u8> {
     out
 }
 
+/// Captures `video` into `take` and scores its tracks against the truth's 50 fps frames
+/// `from`, `from + 2`, … (the instants of one field); also returns the video notes.
+fn field_rmse(video: &Path, take: &Path, truth_csv: &Path, from: usize) -> (f64, String) {
+    let o = monocap(&[
+        "--quiet",
+        "capture",
+        video.to_str().unwrap(),
+        "--out",
+        take.to_str().unwrap(),
+    ]);
+    assert!(matches!(o.status.code(), Some(0 | 3)), "{}", text(&o));
+    let tracks = monocap_track::io::read_tracks_csv(&take.join("tracks.csv")).unwrap();
+    let truth = monocap_pipeline::evaluate::read_truth_tracks(truth_csv, &tracks.markers).unwrap();
+    let field: Vec<_> = truth.into_iter().skip(from).step_by(2).collect();
+    let score = monocap_pipeline::evaluate::score_tracks(&tracks, &field);
+    assert!(score.compared > 500, "{}: {score:?}", video.display());
+    let report = json_file(&take.join("report.json"));
+    (
+        score.rmse_px,
+        report["stages"]["video"]["notes"].to_string(),
+    )
+}
+
 #[test]
 fn an_interlaced_video_is_tracked_at_its_first_fields_instants() {
     let tmp = tempfile::tempdir().unwrap();
@@ -505,33 +528,15 @@ fn an_interlaced_video_is_tracked_at_its_first_fields_instants() {
         1.6,
         &["--fps", "50", "--width", "360", "--image-height", "288"],
     );
+    let truth = r.join("gt_tracks.csv");
     let bytes = std::fs::read(&video).unwrap();
     let mut rmse = Vec::new();
     for tag in ['t', 'p'] {
         let woven = tmp.path().join(format!("woven_{tag}.y4m"));
         std::fs::write(&woven, weave(&bytes, tag)).unwrap();
-        let take = tmp.path().join(format!("take_{tag}"));
-        let o = monocap(&[
-            "--quiet",
-            "capture",
-            woven.to_str().unwrap(),
-            "--out",
-            take.to_str().unwrap(),
-        ]);
-        assert!(matches!(o.status.code(), Some(0 | 3)), "{}", text(&o));
-        let tracks = monocap_track::io::read_tracks_csv(&take.join("tracks.csv")).unwrap();
-        let truth = monocap_pipeline::evaluate::read_truth_tracks(
-            &r.join("gt_tracks.csv"),
-            &tracks.markers,
-        )
-        .unwrap();
         // The first field's instants: the 50 fps truth's even frames.
-        let first: Vec<_> = truth.into_iter().step_by(2).collect();
-        let score = monocap_pipeline::evaluate::score_tracks(&tracks, &first);
-        assert!(score.compared > 500, "{tag}: {score:?}");
-        rmse.push(score.rmse_px);
-        let report = json_file(&take.join("report.json"));
-        let notes = report["stages"]["video"]["notes"].to_string();
+        let (e, notes) = field_rmse(&woven, &tmp.path().join(format!("take_{tag}")), &truth, 0);
+        rmse.push(e);
         assert_eq!(
             notes.contains("interlaced (top field first)"),
             tag == 't',
@@ -543,4 +548,37 @@ fn an_interlaced_video_is_tracked_at_its_first_fields_instants() {
     eprintln!("tracking RMSE px, rebuilt from the first field / read woven: {rmse:?}");
     assert!(rmse[0] < 0.5, "{rmse:?}");
     assert!(rmse[1] > 2.0 * rmse[0], "{rmse:?}");
+
+    // Through ffmpeg (lossless FFV1 in Matroska, which only ffmpeg reads here), the stream's
+    // field order decides the same way: labelled top first, the frames are the even instants;
+    // labelled bottom first, the odd ones. (ffmpeg delivered them woven before.)
+    if !monocap_testkit::have_tool("ffmpeg", "-version") {
+        return;
+    }
+    let woven = tmp.path().join("woven_t.y4m");
+    for (order, from, described) in [
+        ("tt", 0, "top field first"),
+        ("bb", 1, "bottom field first"),
+    ] {
+        let mkv = tmp.path().join(format!("woven_{order}.mkv"));
+        monocap_testkit::run(
+            std::process::Command::new("ffmpeg")
+                .args(["-loglevel", "error", "-y", "-i"])
+                .arg(&woven)
+                .args(["-c:v", "ffv1", "-field_order", order])
+                .arg(&mkv),
+        );
+        let (e, notes) = field_rmse(
+            &mkv,
+            &tmp.path().join(format!("take_{order}")),
+            &truth,
+            from,
+        );
+        eprintln!("through ffmpeg, labelled {order}: {e:.3} px against its first field's instants");
+        assert!(
+            notes.contains(&format!("interlaced ({described}): each frame is rebuilt")),
+            "{notes}"
+        );
+        assert!(e < 0.5, "{order}: {e}");
+    }
 }
