@@ -210,6 +210,16 @@ pub const AMBIGUITY_COST: f64 = 1.0;
 /// markers are missed in their tight gates at once, and accepted when it explains at least
 /// this many and three quarters of them.
 pub const GLOBAL_SHIFT_MIN_MARKERS: usize = 3;
+/// A tracked marker may not take a blob lying within this many radii of the prediction of a
+/// same-coloured marker unseen for at most [`PREDICTED_MAX_FRAMES`] frames…
+pub const CLAIM_NEAR_RADII: f64 = 2.0;
+/// … when the blob is more than this many radii from its own prediction. On the `occlusion`
+/// walk seen from a yaw of 40° the right hand, its own blob hidden by the body, took the left
+/// hip's (the same colour) 16 px off its prediction while the hip, unseen two frames under
+/// the passing hand, was predicted 0.3 px from it; the two swapped for the rest of the take
+/// (29 identity errors, MPJPE 201 mm; with the rule 0 and 51 mm). 1 and 1.25 radii near let
+/// the swap through; 1.5–2 near with 3–4 far measured the same.
+pub const CLAIM_FAR_RADII: f64 = 3.0;
 /// An unseen marker may take a slot of a merged blob only if its prediction lies within this
 /// many marker radii of the blob's bounding box.
 pub const MERGED_REJOIN_RADII: f64 = 2.0;
@@ -1117,6 +1127,20 @@ impl Tracker {
                     }
                     let d = (b.x - pred[i][0]).hypot(b.y - pred[i][1]);
                     if !reacquire[i] && d > gate[i] {
+                        continue;
+                    }
+                    // A blob on the prediction of a marker unseen for a frame or two is its,
+                    // not a tracked marker's from several radii away.
+                    let claimed = self.tracks[i].missed == 0
+                        && d > CLAIM_FAR_RADII * self.radius
+                        && (0..n).any(|k| {
+                            k != i
+                                && (1..=PREDICTED_MAX_FRAMES).contains(&self.tracks[k].missed)
+                                && self.calib.marker_class[k] == class
+                                && (b.x - pred[k][0]).hypot(b.y - pred[k][1])
+                                    <= CLAIM_NEAR_RADII * self.radius
+                        });
+                    if claimed {
                         continue;
                     }
                     // A marker unseen last frame may join a blob that looks like several

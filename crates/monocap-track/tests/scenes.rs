@@ -437,6 +437,21 @@ fn a_hand_resting_against_the_hip_leaves_the_hip_tracked() {
 }
 
 #[test]
+fn a_hand_hidden_beside_a_same_coloured_hip_leaves_the_hip_its_blob() {
+    // The occlusion walk from a yaw of 40°, its motion from 3.6 s: the right hand passes in
+    // front of the left hip (the same colour), hiding it for two frames, then goes behind the
+    // body itself. Its blob gone, the hand took the hip's, 16 px off its own prediction and
+    // 0.3 px off the hip's, and the two swapped for the rest of the take (29 identity errors).
+    let Some(rep) = run("occlusion", "full12", |c| {
+        c.camera.yaw_deg = 40.0;
+        c.start_s = 3.6;
+    }) else {
+        return;
+    };
+    assert_tracked(&rep, "occlusion from 40°", 0);
+}
+
+#[test]
 fn markers_leaving_the_frame_are_reported_inside_it() {
     // A close camera: the walk's hands and feet leave a 320x240 frame. A hand that vanished
     // next to another marker was reported where that one was plus its offset, past the edge
