@@ -220,6 +220,13 @@ pub const CLAIM_NEAR_RADII: f64 = 2.0;
 /// (29 identity errors, MPJPE 201 mm; with the rule 0 and 51 mm). 1 and 1.25 radii near let
 /// the swap through; 1.5–2 near with 3–4 far measured the same.
 pub const CLAIM_FAR_RADII: f64 = 3.0;
+/// … or more than this many from its own prediction for a marker unseen itself. From a yaw of
+/// −50° (start 4.2 s) the left foot, hidden two frames, took the same-coloured left hand's
+/// blob 88 px off its own guess, above its knee, while the hand, hidden as long, was predicted
+/// 9 px from it (MPJPE 158 mm; with the rule 70). At 3 radii, as for a tracked marker, two
+/// same-coloured markers crossing while both were hidden (yaw 70°, 5 s) could not swap back
+/// (24 identity errors); 4–25 radii measured the same.
+pub const CLAIM_FAR_UNSEEN_RADII: f64 = 10.0;
 /// An unseen marker may take a slot of a merged blob only if its prediction lies within this
 /// many marker radii of the blob's bounding box.
 pub const MERGED_REJOIN_RADII: f64 = 2.0;
@@ -1130,9 +1137,15 @@ impl Tracker {
                         continue;
                     }
                     // A blob on the prediction of a marker unseen for a frame or two is its,
-                    // not a tracked marker's from several radii away.
-                    let claimed = self.tracks[i].missed == 0
-                        && d > CLAIM_FAR_RADII * self.radius
+                    // not another marker's from several radii away (many, for a marker unseen
+                    // itself: its guess is weak, and two hidden markers crossing each other
+                    // must still be able to swap places).
+                    let far = if self.tracks[i].missed == 0 {
+                        CLAIM_FAR_RADII
+                    } else {
+                        CLAIM_FAR_UNSEEN_RADII
+                    };
+                    let claimed = d > far * self.radius
                         && (0..n).any(|k| {
                             k != i
                                 && (1..=PREDICTED_MAX_FRAMES).contains(&self.tracks[k].missed)

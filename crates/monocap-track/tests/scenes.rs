@@ -437,18 +437,30 @@ fn a_hand_resting_against_the_hip_leaves_the_hip_tracked() {
 }
 
 #[test]
-fn a_hand_hidden_beside_a_same_coloured_hip_leaves_the_hip_its_blob() {
-    // The occlusion walk from a yaw of 40°, its motion from 3.6 s: the right hand passes in
-    // front of the left hip (the same colour), hiding it for two frames, then goes behind the
-    // body itself. Its blob gone, the hand took the hip's, 16 px off its own prediction and
-    // 0.3 px off the hip's, and the two swapped for the rest of the take (29 identity errors).
-    let Some(rep) = run("occlusion", "full12", |c| {
-        c.camera.yaw_deg = 40.0;
-        c.start_s = 3.6;
-    }) else {
-        return;
-    };
-    assert_tracked(&rep, "occlusion from 40°", 0);
+fn a_blob_on_a_briefly_hidden_markers_guess_stays_its_own() {
+    // The occlusion walk from other views. From a yaw of 40° (motion from 3.6 s) the right
+    // hand passes in front of the left hip (the same colour), hiding it for two frames, then
+    // goes behind the body itself: its blob gone, the hand took the hip's, 16 px off its own
+    // prediction and 0.3 px off the hip's, and the two swapped for the rest of the take (29
+    // identity errors). From −50° (4.2 s) the left foot, hidden two frames, took the hidden
+    // left hand's blob (the same colour) 88 px off its own guess: 5 measured points on the
+    // wrong marker, which the identity count (visible markers only) does not see.
+    for (yaw, start) in [(40.0, 3.6), (-50.0, 4.2)] {
+        let Some(rep) = run("occlusion", "full12", |c| {
+            c.camera.yaw_deg = yaw;
+            c.start_s = start;
+        }) else {
+            return;
+        };
+        let what = format!("occlusion from {yaw}°, {start} s");
+        assert_tracked(&rep, &what, 0);
+        // The foot was hidden itself: not an identity error among visible markers, but a
+        // measured point far from its own marker all the same.
+        assert_eq!(
+            rep.measured_off, 0,
+            "{what}: measured points off their marker"
+        );
+    }
 }
 
 #[test]
