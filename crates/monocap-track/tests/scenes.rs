@@ -191,13 +191,14 @@ fn run_video(
     };
     println!(
         "{name}/{set}: {} frames, clean RMSE {:.3} px over {} samples, max tracked error {:.2} px, \
-         identity errors {}, lost {}, visible-but-untracked {}, states {:?} (tracked, predicted, \
+         identity errors {} (measured off {}), lost {}, visible-but-untracked {}, states {:?} (tracked, predicted, \
          occluded, lost, manual), help requests {} ({} to correct), search {:?}",
         rep.frames,
         rep.clean_rmse,
         rep.clean_samples,
         rep.max_tracked_error,
         rep.identity_errors.len(),
+        rep.measured_off,
         rep.lost,
         rep.visible_untracked,
         rep.states,
@@ -328,13 +329,20 @@ fn assert_clean(rep: &Report, what: &str) {
     assert_tracked(rep, what, 0);
 }
 
-/// No more than `identity_errors` identity errors, nothing lost, and few visible markers left
-/// unmeasured.
+/// No more than `identity_errors` identity errors (nor measured points off their own marker,
+/// hidden ones included), nothing lost, and few visible markers left unmeasured.
 fn assert_tracked(rep: &Report, what: &str, identity_errors: usize) {
     assert!(
         rep.identity_errors.len() <= identity_errors,
         "{what}: identity errors {:?}",
         &rep.identity_errors[..rep.identity_errors.len().min(10)]
+    );
+    // A hidden marker measured on another's blob is as wrong, though the identity count
+    // (visible markers only) does not see it.
+    assert!(
+        rep.measured_off <= identity_errors,
+        "{what}: {} measured points off their own marker",
+        rep.measured_off
     );
     assert_eq!(rep.lost, 0, "{what}: lost frames");
     // Visible markers left unmeasured (half-hidden behind a limb, merged with a same-coloured
@@ -452,14 +460,7 @@ fn a_blob_on_a_briefly_hidden_markers_guess_stays_its_own() {
         }) else {
             return;
         };
-        let what = format!("occlusion from {yaw}°, {start} s");
-        assert_tracked(&rep, &what, 0);
-        // The foot was hidden itself: not an identity error among visible markers, but a
-        // measured point far from its own marker all the same.
-        assert_eq!(
-            rep.measured_off, 0,
-            "{what}: measured points off their marker"
-        );
+        assert_tracked(&rep, &format!("occlusion from {yaw}°, {start} s"), 0);
     }
 }
 
