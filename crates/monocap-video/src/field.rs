@@ -110,6 +110,22 @@ mod tests {
     }
 
     #[test]
+    fn ffprobe_field_orders_are_read_by_their_first_letter() {
+        // ffmpeg's Y4M demuxer reads `It` as `tb`, and its muxer writes `tb` back as `It`.
+        for (name, order) in [
+            ("tt", Some(FieldOrder::TopFirst)),
+            ("tb", Some(FieldOrder::TopFirst)),
+            ("bb", Some(FieldOrder::BottomFirst)),
+            ("bt", Some(FieldOrder::BottomFirst)),
+            ("progressive", None),
+            ("unknown", None),
+            ("", None),
+        ] {
+            assert_eq!(FieldOrder::from_ffprobe(name), order, "{name:?}");
+        }
+    }
+
+    #[test]
     fn replaced_rows_are_the_mean_of_their_neighbours() {
         let mut img = LumaImage::from_vec(1, 4, vec![0, 99, 100, 99]).unwrap();
         keep_first_field(&mut img, FieldOrder::TopFirst);
