@@ -35,6 +35,16 @@ pub const MERGE_AREA_RATIO: f64 = 1.6;
 pub const MERGE_ELONGATION: f64 = 1.45;
 /// Area ratio that, with [`MERGE_ELONGATION`], marks a merged blob.
 pub const MERGE_AREA_RATIO_ELONGATED: f64 = 1.25;
+/// A blob rounder than this is one marker up to [`MERGE_ROUND_AREA_RATIO`] expected areas:
+/// two equal discs whose union reaches [`MERGE_AREA_RATIO`] lie a radius apart, which makes
+/// their blob sqrt(1 + 1) ≈ 1.41 times longer than wide, while a single marker nearer the
+/// camera than the others (a close camera's hand or knee) stays round. At 2.5 m from a
+/// 320x240 camera, a knee 1.7 areas big was taken for two markers and its blob shared by
+/// another knee leaving the frame 220 px away.
+pub const MERGE_ROUND_ELONGATION: f64 = 1.2;
+/// Largest area ratio of a round blob still taken as one marker: a marker 1.5 times nearer
+/// than the typical one (three markers clustered in a round blob cover more).
+pub const MERGE_ROUND_AREA_RATIO: f64 = 2.25;
 
 /// How the brightness threshold is chosen.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -197,8 +207,10 @@ impl Blob {
             return 1;
         }
         let ratio = f64::from(self.area) / expected_area;
-        if ratio > MERGE_AREA_RATIO
-            || (ratio > MERGE_AREA_RATIO_ELONGATED && self.elongation() > MERGE_ELONGATION)
+        let elongation = self.elongation();
+        let round_single = elongation < MERGE_ROUND_ELONGATION && ratio <= MERGE_ROUND_AREA_RATIO;
+        if (ratio > MERGE_AREA_RATIO && !round_single)
+            || (ratio > MERGE_AREA_RATIO_ELONGATED && elongation > MERGE_ELONGATION)
         {
             (ratio.round() as usize).clamp(2, 4)
         } else {
@@ -944,6 +956,27 @@ mod tests {
         assert!((a[0] - b[0]).abs() < 0.01 && (a[1] - b[1]).abs() < 0.01);
         let grey = chroma_of([200.0, 200.0, 200.0]);
         assert!(grey[0].abs() < 1e-6 && grey[1].abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_round_blob_of_a_nearer_marker_is_one_marker() {
+        // Radius 5 is the typical marker; 6.5 (1.7 areas) is one nearer the camera, and two
+        // discs of 5 a radius apart cover about as much but are long.
+        let mut im = RgbImage::new(100, 40).unwrap();
+        draw_disc(&mut im, 15.0, 20.0, 5.0, [255, 40, 30]);
+        draw_disc(&mut im, 40.0, 20.0, 6.5, [255, 40, 30]);
+        draw_disc(&mut im, 70.0, 20.0, 5.0, [255, 40, 30]);
+        draw_disc(&mut im, 75.5, 20.0, 5.0, [255, 40, 30]);
+        let d = detect(&im, &DetectConfig::default());
+        assert_eq!(d.blobs.len(), 3, "{:?}", d.blobs);
+        let at = |x: f64| d.blobs.iter().find(|b| (b.x - x).abs() < 4.0).unwrap();
+        let expected = f64::from(at(15.0).area);
+        let (near, pair) = (at(40.0), at(72.75));
+        let ratio = |b: &Blob| f64::from(b.area) / expected;
+        assert!(ratio(near) > MERGE_AREA_RATIO, "{}", ratio(near));
+        assert!(ratio(pair) > MERGE_AREA_RATIO, "{}", ratio(pair));
+        assert_eq!(near.marker_count(expected), 1);
+        assert_eq!(pair.marker_count(expected), 2);
     }
 
     #[test]

@@ -171,6 +171,11 @@ pub const WIDE_GATE_FACTOR: f64 = 3.0;
 /// ...plus this fraction of the marker's longest limb: a sudden change of direction moves a
 /// marker by about its limb's length at most between two frames.
 pub const WIDE_GATE_LIMBS: f64 = 1.0;
+/// A marker predicted outside the image may take only a blob within this many marker radii
+/// of the nearest image point to its prediction: where it left, it comes back. At 5,
+/// `fast_motion` left more than 5 % of its visible marker-frames unmeasured (a dash carries a
+/// marker back farther along the edge than it was predicted).
+pub const EDGE_RETURN_RADII: f64 = 10.0;
 /// Each frame a marker is unseen its gate grows by this factor (the thesis's growing window).
 pub const GATE_GROWTH: f64 = 1.5;
 /// A limb's 2-D length may exceed its init length by this factor (the actor walking toward the
@@ -1154,6 +1159,20 @@ impl Tracker {
                                     <= CLAIM_NEAR_RADII * self.radius
                         });
                     if claimed {
+                        continue;
+                    }
+                    // A marker predicted past the image's edge has left the frame: it comes
+                    // back through that edge, not as a blob across the image (a close
+                    // camera's hip, predicted 6 px past the right edge, took a hand's blob
+                    // 138 px away at the top).
+                    let (w, h) = (f64::from(self.calib.width), f64::from(self.calib.height));
+                    let edge = [
+                        pred[i][0].clamp(0.0, w - 1.0),
+                        pred[i][1].clamp(0.0, h - 1.0),
+                    ];
+                    if edge != pred[i]
+                        && (b.x - edge[0]).hypot(b.y - edge[1]) > EDGE_RETURN_RADII * self.radius
+                    {
                         continue;
                     }
                     // A marker unseen last frame may join a blob that looks like several

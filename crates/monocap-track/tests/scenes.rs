@@ -41,7 +41,9 @@ struct Report {
     /// Help requests that need a correction (lost, identity doubtful), not just a look.
     corrections: usize,
     /// Measured points more than IDENTITY_TOLERANCE_PX from their own marker's truth, hidden
-    /// markers included (a hidden marker measured on another's blob is wrong too).
+    /// markers included (a hidden marker measured on another's blob is wrong too); for a
+    /// marker partly out of the frame, from the nearest image point to its truth (its visible
+    /// part is what the tracker sees).
     measured_off: usize,
     /// Unmeasured (predicted, occluded) marker-frames and the sum of their distances (px) from
     /// the truth: how well a hidden marker is carried.
@@ -279,7 +281,11 @@ fn score(
             }
             let t = tr.markers[m];
             let own = (p.x - t.x).hypot(p.y - t.y);
-            if p.state.is_measured() && own > IDENTITY_TOLERANCE_PX {
+            let (ex, ey) = (
+                t.x.clamp(0.0, f64::from(width) - 1.0),
+                t.y.clamp(0.0, f64::from(height) - 1.0),
+            );
+            if p.state.is_measured() && (p.x - ex).hypot(p.y - ey) > IDENTITY_TOLERANCE_PX {
                 rep.measured_off += 1;
             }
             if !p.state.is_measured() {
@@ -478,6 +484,13 @@ fn markers_leaving_the_frame_are_reported_inside_it() {
     };
     assert!(rep.unseen > 0, "nothing left the frame");
     assert_eq!(rep.outside, 0, "points outside the image");
+    // Close, a marker's blob grows with its nearness: a round knee blob 1.7 markers big was
+    // taken for two, and the other knee, leaving the frame below, shared it from 220 px away
+    // for five frames; a hip predicted past the right edge took a hand's blob at the top.
+    assert_eq!(
+        rep.measured_off, 0,
+        "measured points off their own marker (or its visible part)"
+    );
 }
 
 #[test]
