@@ -74,6 +74,8 @@ pub struct CaptureConfig {
     pub max_gap_frames: usize,
     /// Stop after tracking (tracks.csv, preview.png, report.json): `monocap track`.
     pub track_only: bool,
+    /// How the video is read: frame rate, interlacing, decoder.
+    pub video_options: monocap_video::OpenOptions,
 }
 
 /// take.glb's key frames.
@@ -129,6 +131,7 @@ impl CaptureConfig {
             force: false,
             max_gap_frames: DEFAULT_MAX_GAP_FRAMES,
             track_only: false,
+            video_options: monocap_video::OpenOptions::default(),
         }
     }
 }
@@ -239,7 +242,8 @@ pub fn capture(
 
     // Decode: open and find the window.
     let t = Instant::now();
-    let mut source = monocap_video::open(&config.video).map_err(input)?;
+    let mut source =
+        monocap_video::open_with(&config.video, &config.video_options).map_err(input)?;
     let info = source.info().clone();
     for n in &info.notes {
         progress.note(&format!("{}: {n}", config.video.display()));

@@ -666,6 +666,9 @@ impl TakeDir {
                 "glb_keys": c.glb_keys.name(),
                 "max_gap_frames": c.max_gap_frames,
                 "track_only": c.track_only,
+                "fps_given": c.video_options.fps.map(|r| format!("{}/{}", r.num, r.den)),
+                "fields": c.video_options.fields.name(),
+                "prefer_ffmpeg": c.video_options.prefer_ffmpeg,
                 "video_container": info.container,
                 "video_codec": info.codec,
                 "decoder": info.decoder,
@@ -703,6 +706,7 @@ mod tests {
             decoder: "built-in Y4M".into(),
             rotation: 0,
             notes: Vec::new(),
+            field_order: None,
         };
         let window = Window {
             first: 0,

@@ -246,6 +246,7 @@ impl AviReader {
             },
             rotation: 0,
             notes: Vec::new(),
+            field_order: None,
         };
         Ok(AviOpen::Reader(Box::new(AviReader {
             path,

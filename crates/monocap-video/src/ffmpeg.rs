@@ -5,7 +5,7 @@
 //! errors; when ffmpeg dies, its stdout closes and the reader sees the end instead of hanging.
 
 use crate::VideoError;
-use crate::field::{FieldOrder, keep_first_field};
+use crate::field::FieldOrder;
 use crate::source::{Frame, FrameSource, Rational, VideoInfo};
 use crate::y4m::partial_name;
 use monocap_core::RgbImage;
@@ -246,9 +246,6 @@ pub struct FfmpegReader {
     next_index: u64,
     frame_len: usize,
     ended: bool,
-    /// An interlaced stream's first field, which each frame is rebuilt from (ffmpeg delivers
-    /// the fields woven, and a moving marker combed).
-    field_order: Option<FieldOrder>,
 }
 
 impl FfmpegReader {
@@ -277,7 +274,6 @@ impl FfmpegReader {
         } else {
             format!("{} {} {}", p.codec_name, p.profile, p.pix_fmt)
         };
-        let field_order = FieldOrder::from_ffprobe(&p.field_order);
         let info = VideoInfo {
             width: w,
             height: h,
@@ -287,10 +283,8 @@ impl FfmpegReader {
             codec,
             decoder: format!("ffmpeg ({})", ffmpeg.display()),
             rotation: p.rotation,
-            notes: field_order
-                .map(FieldOrder::rebuilt_note)
-                .into_iter()
-                .collect(),
+            notes: Vec::new(),
+            field_order: FieldOrder::from_ffprobe(&p.field_order),
         };
         let mut r = Self {
             path: path.to_path_buf(),
@@ -300,7 +294,6 @@ impl FfmpegReader {
             next_index: 0,
             frame_len: w as usize * h as usize * 3,
             ended: false,
-            field_order,
         };
         r.start()?;
         Ok(r)
@@ -416,17 +409,13 @@ impl FrameSource for FfmpegReader {
         }
         let index = self.next_index;
         self.next_index += 1;
-        let mut image =
-            RgbImage::from_vec(self.info.width, self.info.height, buf).map_err(|e| {
-                VideoError::CorruptFrame {
-                    path: self.path.clone(),
-                    index,
-                    message: e.to_string(),
-                }
-            })?;
-        if let Some(order) = self.field_order {
-            keep_first_field(&mut image, order);
-        }
+        let image = RgbImage::from_vec(self.info.width, self.info.height, buf).map_err(|e| {
+            VideoError::CorruptFrame {
+                path: self.path.clone(),
+                index,
+                message: e.to_string(),
+            }
+        })?;
         Ok(Some(Frame {
             index,
             time_s: self.info.time_of(index),

@@ -49,6 +49,59 @@ impl FieldOrder {
     }
 }
 
+/// How to read pictures that may be interlaced: what the file's flags say, or what the
+/// person says instead (a progressive camera's file flagged interlaced is otherwise read at
+/// half its vertical detail, and an interlaced one flagged progressive comes out combed).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FieldMode {
+    /// Rebuild from the first field where the file is flagged interlaced.
+    #[default]
+    Auto,
+    /// Read every frame whole, whatever the flags.
+    Progressive,
+    /// Rebuild every frame from this field, whatever the flags.
+    First(FieldOrder),
+}
+
+impl FieldMode {
+    /// The name `--fields` takes for it.
+    pub fn name(self) -> &'static str {
+        match self {
+            FieldMode::Auto => "auto",
+            FieldMode::Progressive => "progressive",
+            FieldMode::First(FieldOrder::TopFirst) => "top",
+            FieldMode::First(FieldOrder::BottomFirst) => "bottom",
+        }
+    }
+
+    /// The field each frame is rebuilt from, given the order the file declares.
+    pub fn rebuild(self, declared: Option<FieldOrder>) -> Option<FieldOrder> {
+        match self {
+            FieldMode::Auto => declared,
+            FieldMode::Progressive => None,
+            FieldMode::First(order) => Some(order),
+        }
+    }
+
+    /// The note a reader gives for this choice over a file declaring `declared`, if any.
+    pub fn note(self, declared: Option<FieldOrder>) -> Option<String> {
+        match (self, declared) {
+            (FieldMode::Auto, d) => d.map(FieldOrder::rebuilt_note),
+            (FieldMode::Progressive, None) => None,
+            (FieldMode::Progressive, Some(d)) => Some(format!(
+                "flagged interlaced ({}) but read as progressive, as asked: every frame whole",
+                d.describe()
+            )),
+            (FieldMode::First(o), d) if d == Some(o) => Some(o.rebuilt_note()),
+            (FieldMode::First(o), d) => Some(format!(
+                "{}, as asked (the file is flagged {})",
+                o.rebuilt_note(),
+                d.map_or("progressive or not at all", FieldOrder::describe)
+            )),
+        }
+    }
+}
+
 /// Rebuilds `image` from its first field: the other field's rows become the mean of the rows
 /// above and below (the one neighbour at the picture's edge).
 pub fn keep_first_field<const C: usize>(image: &mut Image<C>, order: FieldOrder) {

@@ -345,6 +345,7 @@ impl ImageSequence {
             } else {
                 Vec::new()
             },
+            field_order: None,
         };
         Ok(Self {
             path,

@@ -23,6 +23,7 @@
 //! # Ok::<(), monocap_video::VideoError>(())
 //! ```
 
+pub mod adjust;
 pub mod avi;
 pub mod error;
 pub mod ffmpeg;
@@ -58,18 +59,23 @@ use std::path::Path;
 pub struct OpenOptions {
     /// Where to look for ffmpeg (or [`FfmpegLocation::Disabled`] to never use it).
     pub ffmpeg: FfmpegLocation,
-    /// Frame rate given to image sequences, which carry none of their own.
-    pub image_sequence_fps: Rational,
+    /// The frame rate to read at: an image sequence's, which has none of its own (else
+    /// [`imageseq::DEFAULT_FPS`]), or instead of a video's own (a slow-motion clip stored at
+    /// playback rate, a wrong header).
+    pub fps: Option<Rational>,
     /// Decode through ffmpeg even when a built-in decoder could read the file.
     pub prefer_ffmpeg: bool,
+    /// Whether interlaced pictures are rebuilt from their first field.
+    pub fields: field::FieldMode,
 }
 
 impl Default for OpenOptions {
     fn default() -> Self {
         Self {
             ffmpeg: FfmpegLocation::Auto,
-            image_sequence_fps: imageseq::DEFAULT_FPS,
+            fps: None,
             prefer_ffmpeg: false,
+            fields: field::FieldMode::Auto,
         }
     }
 }
@@ -79,17 +85,43 @@ pub fn open(path: impl AsRef<Path>) -> Result<Box<dyn FrameSource>, VideoError> 
     open_with(path, &OpenOptions::default())
 }
 
-/// Opens any supported video, choosing the reader from the file's content.
+/// Opens any supported video, choosing the reader from the file's content, and reads it as
+/// `opts` says (frame rate, interlacing: [`adjust::Adjusted`]).
 pub fn open_with(
     path: impl AsRef<Path>,
     opts: &OpenOptions,
 ) -> Result<Box<dyn FrameSource>, VideoError> {
     let path = path.as_ref();
+    if let Some(fps) = opts.fps
+        && !(fps.is_valid() && fps.as_f64() <= MAX_FPS)
+    {
+        return Err(VideoError::Unsupported {
+            path: path.to_path_buf(),
+            what: format!("a frame rate of {fps} fps (expected above 0 and at most {MAX_FPS})"),
+        });
+    }
     let detected = detect(path, opts)?;
+    let sequence = matches!(
+        detected,
+        Detected::ImageFolder | Detected::ImagePattern | Detected::Image(_)
+    );
+    let reader = open_reader(path, opts, detected)?;
+    Ok(Box::new(adjust::Adjusted::new(reader, opts, sequence)))
+}
+
+/// Highest frame rate a video may be read at: high-speed cameras film at a few thousand.
+pub const MAX_FPS: f64 = 10_000.0;
+
+/// The reader for what `detect` found, delivering frames as stored.
+fn open_reader(
+    path: &Path,
+    opts: &OpenOptions,
+    detected: Detected,
+) -> Result<Box<dyn FrameSource>, VideoError> {
     match detected {
         Detected::Y4m if !opts.prefer_ffmpeg => Ok(Box::new(Y4mReader::open(path)?)),
         Detected::ImageFolder | Detected::ImagePattern | Detected::Image(_) => Ok(Box::new(
-            ImageSequence::open(path, opts.image_sequence_fps)?,
+            ImageSequence::open(path, opts.fps.unwrap_or(imageseq::DEFAULT_FPS))?,
         )),
         Detected::Avi(_) if !opts.prefer_ffmpeg => match avi::AviReader::open(path)? {
             avi::AviOpen::Reader(r) => Ok(r),

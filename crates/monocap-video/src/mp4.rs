@@ -648,6 +648,7 @@ impl Mp4Reader {
             decoder: decoder.into(),
             rotation,
             notes: Vec::new(),
+            field_order: None,
         };
         let mut r = Mp4Reader {
             path,

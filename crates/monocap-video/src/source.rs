@@ -36,12 +36,58 @@ impl Rational {
 
     /// The fraction in lowest terms.
     pub fn reduced(self) -> Self {
-        fn gcd(a: u32, b: u32) -> u32 {
-            if b == 0 { a } else { gcd(b, a % b) }
-        }
-        let g = gcd(self.num, self.den).max(1);
+        let g = gcd(u64::from(self.num), u64::from(self.den)).max(1) as u32;
         Self::new(self.num / g, self.den / g)
     }
+}
+
+impl std::str::FromStr for Rational {
+    type Err = String;
+
+    /// `25`, `29.97` (read exactly, as 2997/100) or `30000/1001`; positive.
+    fn from_str(s: &str) -> Result<Self, String> {
+        let t = s.trim();
+        let bad = || format!("`{s}` is not a frame rate (e.g. 25, 29.97 or 30000/1001)");
+        let r = if let Some((n, d)) = t.split_once('/') {
+            Rational::new(
+                n.trim().parse().map_err(|_| bad())?,
+                d.trim().parse().map_err(|_| bad())?,
+            )
+        } else {
+            let (int, frac) = t.split_once('.').unwrap_or((t, ""));
+            if frac.len() > 6 || !frac.bytes().all(|b| b.is_ascii_digit()) {
+                return Err(bad());
+            }
+            let den = 10u64.pow(frac.len() as u32);
+            let whole: u64 = if int.is_empty() && !frac.is_empty() {
+                0
+            } else {
+                int.parse().map_err(|_| bad())?
+            };
+            let part: u64 = if frac.is_empty() {
+                0
+            } else {
+                frac.parse().map_err(|_| bad())?
+            };
+            let num = whole
+                .checked_mul(den)
+                .and_then(|v| v.checked_add(part))
+                .ok_or_else(bad)?;
+            let g = gcd(num, den).max(1);
+            Rational::new(
+                u32::try_from(num / g).map_err(|_| bad())?,
+                u32::try_from(den / g).map_err(|_| bad())?,
+            )
+        };
+        if !r.is_valid() {
+            return Err(format!("`{s}`: a frame rate must be above 0"));
+        }
+        Ok(r)
+    }
+}
+
+fn gcd(a: u64, b: u64) -> u64 {
+    if b == 0 { a } else { gcd(b, a % b) }
 }
 
 impl std::fmt::Display for Rational {
@@ -76,6 +122,10 @@ pub struct VideoInfo {
     /// What a person should know about the stream, found without decoding it all: an
     /// incomplete last frame, interlacing. `inspect` prints them; a capture reports them.
     pub notes: Vec<String>,
+    /// The field order the file declares, `None` for progressive or unflagged. A reader
+    /// delivers frames as stored; [`crate::open_with`] rebuilds them from this field (or as
+    /// [`crate::OpenOptions::fields`] says instead).
+    pub field_order: Option<crate::field::FieldOrder>,
 }
 
 impl VideoInfo {
@@ -223,6 +273,19 @@ mod tests {
             "30000/1001 (~29.970)"
         );
         assert!(!Rational::new(25, 0).is_valid());
+        for (text, rate) in [
+            ("25", Rational::new(25, 1)),
+            ("29.97", Rational::new(2997, 100)),
+            (" 30000/1001 ", Rational::new(30000, 1001)),
+            ("59.940", Rational::new(2997, 50)),
+            (".5", Rational::new(1, 2)),
+        ] {
+            assert_eq!(text.parse::<Rational>(), Ok(rate), "{text:?}");
+        }
+        for bad in ["0", "0/1", "25/0", "-25", "abc", "1e3", "2.5.1", ""] {
+            let e = bad.parse::<Rational>().unwrap_err();
+            assert!(e.contains(bad.trim()), "{bad:?}: {e}");
+        }
         let info = VideoInfo {
             width: 2,
             height: 2,
@@ -233,6 +296,7 @@ mod tests {
             decoder: String::new(),
             rotation: 0,
             notes: Vec::new(),
+            field_order: None,
         };
         // time_s = index / fps exactly, no accumulated drift.
         assert!((info.time_of(30000) - 1001.0).abs() < 1e-9);

@@ -4,14 +4,15 @@
 //! `444alpha` (alpha ignored) and mono are read; limited-range BT.601 unless the header carries
 //! `XCOLORRANGE=FULL`. Siting only moves where chroma samples sit between luma samples; with
 //! replication upsampling (ffmpeg's default rgb24 path) it does not change the output.
-//! Interlaced streams (`It`, `Ib`) have each frame rebuilt from its first field
-//! ([`crate::field`]). Opening finds where every frame starts (from the file's length when
+//! Interlaced streams (`It`, `Ib`) are delivered as stored, their field order reported in
+//! [`VideoInfo::field_order`]; [`crate::open_with`] rebuilds each frame from its first field
+//! ([`crate::adjust`]). Opening finds where every frame starts (from the file's length when
 //! every frame header is the bare `FRAME`, else by walking the headers), so the frame count
 //! and seeking are exact whatever the headers hold, and an incomplete last frame is noted
 //! ([`VideoInfo::notes`]) before any decoding.
 
 use crate::VideoError;
-use crate::field::{FieldOrder, keep_first_field};
+use crate::field::FieldOrder;
 use crate::source::{Frame, FrameSource, Rational, VideoInfo};
 use crate::yuv::{Chroma, Matrix, Planes, rgb_to_planes};
 use monocap_core::RgbImage;
@@ -313,9 +314,7 @@ impl Y4mReader {
         }
         let header = parse_header(&path, &line)?;
         let (offsets, mut notes) = index_frames(&path, &header, file_len)?;
-        if let Some(order) = header.field_order {
-            notes.push(order.rebuilt_note());
-        } else if header.mixed_interlace {
+        if header.mixed_interlace {
             notes.push(
                 "mixed interlacing (Im): frames are read as progressive; a moving marker in an interlaced frame looks combed"
                     .into(),
@@ -337,6 +336,7 @@ impl Y4mReader {
             decoder: "built-in Y4M".into(),
             rotation: 0,
             notes,
+            field_order: header.field_order,
         };
         let frame_len = header.frame_bytes() as usize;
         Ok(Self {
@@ -444,12 +444,8 @@ impl FrameSource for Y4mReader {
             index,
             message,
         };
-        let mut image = planes.to_rgb_reusing(reuse).map_err(corrupt)?;
-        let mut luma = planes.luma().map_err(corrupt)?;
-        if let Some(order) = self.header.field_order {
-            keep_first_field(&mut image, order);
-            keep_first_field(&mut luma, order);
-        }
+        let image = planes.to_rgb_reusing(reuse).map_err(corrupt)?;
+        let luma = planes.luma().map_err(corrupt)?;
         self.next_index += 1;
         Ok(Some(Frame {
             index,

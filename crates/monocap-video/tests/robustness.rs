@@ -361,6 +361,36 @@ fn a_sequence_numbered_every_other_frame_is_read_whole() {
 }
 
 #[test]
+fn an_image_sequence_is_read_at_the_rate_asked() {
+    let dir = tempfile::tempdir().unwrap();
+    for i in 0..4u8 {
+        png(&dir.path().join(format!("frame_{i:05}.png")), i);
+    }
+    // Images carry no rate: the default, said so.
+    let src = monocap_video::open(dir.path()).unwrap();
+    assert_eq!(src.info().fps, monocap_video::Rational::new(25, 1));
+    let notes = src.info().notes.join("; ");
+    assert!(
+        notes.contains("images carry no frame rate: read at 25 fps (--fps sets it)"),
+        "{notes}"
+    );
+    let opts = monocap_video::OpenOptions {
+        fps: Some(monocap_video::Rational::new(60000, 1001)),
+        ..Default::default()
+    };
+    let mut src = monocap_video::open_with(dir.path(), &opts).unwrap();
+    assert_eq!(src.info().fps, monocap_video::Rational::new(60000, 1001));
+    assert!(src.info().notes.is_empty(), "{:?}", src.info().notes);
+    src.seek(3).unwrap();
+    let f = src.next_frame().unwrap().unwrap();
+    assert!(
+        (f.time_s - 3.0 * 1001.0 / 60000.0).abs() < 1e-12,
+        "{}",
+        f.time_s
+    );
+}
+
+#[test]
 fn image_folder_ignores_files_outside_its_naming_pattern() {
     let dir = tempfile::tempdir().unwrap();
     for i in 0..6u8 {

@@ -413,6 +413,129 @@ fn an_interlaced_frame_is_rebuilt_from_its_first_field() {
     }
 }
 
+/// One woven 8x6 frame under Y4M tag `tag`: even rows bright at the left, odd rows at the right.
+fn woven_y4m(dir: &Path, tag: &str) -> std::path::PathBuf {
+    let (w, h) = (8u32, 6u32);
+    let mut bytes = format!("YUV4MPEG2 W{w} H{h} F25:1 {tag} C444\n").into_bytes();
+    for _ in 0..2 {
+        bytes.extend_from_slice(b"FRAME\n");
+        for y in 0..h {
+            for x in 0..w {
+                let bright = if y % 2 == 0 { x < 2 } else { x >= 6 };
+                bytes.push(if bright { 235 } else { 16 });
+            }
+        }
+        bytes.extend(std::iter::repeat_n(128, 2 * (w * h) as usize));
+    }
+    write(dir, &format!("{tag}.y4m"), &bytes)
+}
+
+/// Per row of a frame: bright at the left (the even field's picture), at the right (the odd
+/// field's), or neither.
+fn row_sides(f: &monocap_video::Frame) -> String {
+    let (w, h) = (f.image.width() as usize, f.image.height() as usize);
+    let px = |x: usize, y: usize| f.image.as_bytes()[(y * w + x) * 3];
+    (0..h)
+        .map(|y| match (px(0, y) > 200, px(7, y) > 200) {
+            (true, false) => 'L',
+            (false, true) => 'R',
+            _ => '?',
+        })
+        .collect()
+}
+
+#[test]
+fn interlacing_and_the_frame_rate_are_read_as_asked() {
+    use monocap_video::field::{FieldMode, FieldOrder};
+    let dir = tempfile::tempdir().unwrap();
+    let interlaced = woven_y4m(dir.path(), "It");
+    let flagged_progressive = woven_y4m(dir.path(), "Ip");
+    let with = |fields: FieldMode, fps: Option<Rational>| OpenOptions {
+        fields,
+        fps,
+        ..OpenOptions::default()
+    };
+    for (path, fields, rows, note) in [
+        (
+            &interlaced,
+            FieldMode::Auto,
+            "LLLLLL",
+            "each frame is rebuilt",
+        ),
+        (
+            &interlaced,
+            FieldMode::Progressive,
+            "LRLRLR",
+            "flagged interlaced (top field first) but read as progressive, as asked",
+        ),
+        (&flagged_progressive, FieldMode::Auto, "LRLRLR", ""),
+        (
+            &flagged_progressive,
+            FieldMode::First(FieldOrder::TopFirst),
+            "LLLLLL",
+            "as asked (the file is flagged progressive or not at all)",
+        ),
+        (
+            &interlaced,
+            FieldMode::First(FieldOrder::BottomFirst),
+            "RRRRRR",
+            "bottom field first): each frame is rebuilt",
+        ),
+    ] {
+        let mut src = open_with(path, &with(fields, None)).unwrap();
+        let notes = src.info().notes.join("; ");
+        let f = src.next_frame().unwrap().unwrap();
+        assert_eq!(row_sides(&f), rows, "{fields:?} on {}", path.display());
+        assert!(notes.contains(note), "{fields:?}: {notes}");
+        assert_eq!(note.is_empty(), notes.is_empty(), "{fields:?}: {notes}");
+        // The luma plane is rebuilt with the picture.
+        let luma = f.luma.unwrap();
+        assert_eq!(
+            luma.as_bytes()[8] > 200,
+            rows.as_bytes()[1] == b'L',
+            "{fields:?}"
+        );
+    }
+
+    // Another frame rate: the times follow it, seeking too.
+    let mut src = open_with(
+        &flagged_progressive,
+        &with(FieldMode::Auto, Some(Rational::new(50, 1))),
+    )
+    .unwrap();
+    assert_eq!(src.info().fps, Rational::new(50, 1));
+    assert!(
+        src.info()
+            .notes
+            .join("; ")
+            .contains("read at 50 fps, as asked (the file says 25 fps)"),
+        "{:?}",
+        src.info().notes
+    );
+    src.seek(1).unwrap();
+    let f = src.next_frame().unwrap().unwrap();
+    assert_eq!((f.index, f.time_s), (1, 0.02));
+    // The file's own rate, asked for, says nothing.
+    let src = open_with(
+        &flagged_progressive,
+        &with(FieldMode::Auto, Some(Rational::new(25, 1))),
+    )
+    .unwrap();
+    assert!(src.info().notes.is_empty(), "{:?}", src.info().notes);
+    // A rate of nothing is refused, naming the file.
+    let e = open_with(
+        &flagged_progressive,
+        &with(FieldMode::Auto, Some(Rational::new(0, 1))),
+    )
+    .err()
+    .unwrap();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("Ip.y4m") && msg.contains("a frame rate of 0 fps"),
+        "{msg}"
+    );
+}
+
 #[test]
 fn corrupt_frame_marker_mid_stream_reports_its_index() {
     let dir = tempfile::tempdir().unwrap();

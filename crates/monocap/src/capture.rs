@@ -80,6 +80,9 @@ pub struct CaptureArgs {
     /// Overwrite an existing take folder (its corrections.csv and signs.csv are kept).
     #[arg(long)]
     pub force: bool,
+    /// How the video is read.
+    #[command(flatten)]
+    pub read: crate::read_args::ReadArgs,
     /// Progress and summary format.
     #[arg(long, value_enum, default_value_t = LogFormat::Text)]
     pub log_format: LogFormat,
@@ -281,6 +284,7 @@ pub fn config(a: &CaptureArgs) -> Result<CaptureConfig, Failure> {
         GlbKeysArg::Cubic => monocap_pipeline::GlbKeys::Cubic,
     };
     c.force = a.force;
+    c.video_options = a.read.options();
     Ok(c)
 }
 

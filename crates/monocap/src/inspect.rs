@@ -2,7 +2,6 @@
 
 use crate::{Failure, progress};
 use clap::Args;
-use monocap_video::OpenOptions;
 use std::path::PathBuf;
 
 /// Options of `monocap inspect`.
@@ -13,17 +12,14 @@ pub struct InspectArgs {
     /// Decode every frame (keeping none) to count them and check the whole file decodes.
     #[arg(long)]
     pub decode_all: bool,
-    /// Decode through ffmpeg even where a built-in decoder exists.
-    #[arg(long)]
-    pub ffmpeg: bool,
+    /// How the video is read (as `capture` would read it with the same options).
+    #[command(flatten)]
+    pub read: crate::read_args::ReadArgs,
 }
 
 /// Runs `monocap inspect`.
 pub fn run(a: InspectArgs, quiet: bool) -> Result<(), Failure> {
-    let opts = OpenOptions {
-        prefer_ffmpeg: a.ffmpeg,
-        ..OpenOptions::default()
-    };
+    let opts = a.read.options();
     let report = monocap_video::inspect_with(&a.video, &opts, false).map_err(Failure::input)?;
     let text = report.to_string();
     println!("{}", text.trim_end());

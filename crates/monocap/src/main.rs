@@ -6,6 +6,7 @@ mod capture;
 mod demo;
 mod inspect;
 mod progress;
+mod read_args;
 mod synth;
 mod track;
 

@@ -30,6 +30,9 @@ pub struct TrackArgs {
     /// Overwrite an existing take folder.
     #[arg(long)]
     pub force: bool,
+    /// How the video is read.
+    #[command(flatten)]
+    pub read: crate::read_args::ReadArgs,
     /// Progress and summary format.
     #[arg(long, value_enum, default_value_t = LogFormat::Text)]
     pub log_format: LogFormat,
@@ -52,6 +55,7 @@ fn run_in_format(a: TrackArgs, quiet: bool) -> Result<(), Failure> {
     c.end_s = a.end;
     c.corrections = a.corrections.clone();
     c.force = a.force;
+    c.video_options = a.read.options();
     c.track_only = true;
     let mut progress = CliProgress::new(a.log_format, quiet);
     let (report, err) = match monocap_pipeline::capture(&c, &mut progress) {

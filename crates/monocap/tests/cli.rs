@@ -462,6 +462,49 @@ fn a_signs_file_flips_a_limb_and_the_take_keeps_it() {
     }
 }
 
+#[test]
+fn a_video_is_read_at_the_frame_rate_asked() {
+    // A slow-motion clip stored at its playback rate: the motion's times follow --fps.
+    let tmp = tempfile::tempdir().unwrap();
+    let video = render(&tmp.path().join("r"), 1.0, &[]);
+    let o = monocap(&["inspect", video.to_str().unwrap(), "--fps", "50"]);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{t}");
+    assert!(
+        t.contains("read at 50 fps, as asked (the file says 25 fps)"),
+        "{t}"
+    );
+    let take = tmp.path().join("take");
+    let o = monocap(&[
+        "--quiet",
+        "capture",
+        video.to_str().unwrap(),
+        "--out",
+        take.to_str().unwrap(),
+        "--fps",
+        "50",
+    ]);
+    assert!(matches!(o.status.code(), Some(0 | 3)), "{}", text(&o));
+    let manifest = json_file(&take.join("manifest.json"));
+    assert_eq!(manifest["parameters"]["fps"], 50.0, "{manifest}");
+    assert_eq!(manifest["parameters"]["fps_given"], "50/1", "{manifest}");
+    let joints = std::fs::read_to_string(take.join("joints.csv")).unwrap();
+    let time_of = |frame: &str| -> f64 {
+        joints
+            .lines()
+            .find(|l| l.split(',').next() == Some(frame))
+            .and_then(|l| l.split(',').nth(1))
+            .and_then(|v| v.parse().ok())
+            .unwrap()
+    };
+    assert!((time_of("10") - 0.2).abs() < 1e-9, "{}", time_of("10"));
+    let bvh = std::fs::read_to_string(take.join("take.bvh")).unwrap();
+    assert!(
+        bvh.contains("Frame Time: 0.02"),
+        "take.bvh is not at 50 fps"
+    );
+}
+
 /// Weaves a 50 fps Y4M (4:4:4, bare `FRAME` lines, as `synth` writes) into 25 fps interlaced
 /// frames: frame k's even rows from frame 2k (the first field), its odd rows from 2k + 1.
 /// `tag` is the interlace tag written: `t` (what the weave is) or `p` (mislabelled).
@@ -496,16 +539,25 @@ fn weave(y4m: &[u8], tag: char) -> Vec<u8> {
     out
 }
 
-/// Captures `video` into `take` and scores its tracks against the truth's 50 fps frames
-/// `from`, `from + 2`, … (the instants of one field); also returns the video notes.
-fn field_rmse(video: &Path, take: &Path, truth_csv: &Path, from: usize) -> (f64, String) {
-    let o = monocap(&[
+/// Captures `video` into `take` (with `extra` arguments) and scores its tracks against the
+/// truth's 50 fps frames `from`, `from + 2`, … (the instants of one field); also returns the
+/// video notes.
+fn field_rmse(
+    video: &Path,
+    take: &Path,
+    truth_csv: &Path,
+    from: usize,
+    extra: &[&str],
+) -> (f64, String) {
+    let mut args = vec![
         "--quiet",
         "capture",
         video.to_str().unwrap(),
         "--out",
         take.to_str().unwrap(),
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    let o = monocap(&args);
     assert!(matches!(o.status.code(), Some(0 | 3)), "{}", text(&o));
     let tracks = monocap_track::io::read_tracks_csv(&take.join("tracks.csv")).unwrap();
     let truth = monocap_pipeline::evaluate::read_truth_tracks(truth_csv, &tracks.markers).unwrap();
@@ -535,7 +587,13 @@ fn an_interlaced_video_is_tracked_at_its_first_fields_instants() {
         let woven = tmp.path().join(format!("woven_{tag}.y4m"));
         std::fs::write(&woven, weave(&bytes, tag)).unwrap();
         // The first field's instants: the 50 fps truth's even frames.
-        let (e, notes) = field_rmse(&woven, &tmp.path().join(format!("take_{tag}")), &truth, 0);
+        let (e, notes) = field_rmse(
+            &woven,
+            &tmp.path().join(format!("take_{tag}")),
+            &truth,
+            0,
+            &[],
+        );
         rmse.push(e);
         assert_eq!(
             notes.contains("interlaced (top field first)"),
@@ -548,6 +606,36 @@ fn an_interlaced_video_is_tracked_at_its_first_fields_instants() {
     eprintln!("tracking RMSE px, rebuilt from the first field / read woven: {rmse:?}");
     assert!(rmse[0] < 0.5, "{rmse:?}");
     assert!(rmse[1] > 2.0 * rmse[0], "{rmse:?}");
+
+    // The flags overruled: the mislabelled weave read from its top field tracks as the
+    // rebuilt one does, and the flagged one read whole is as combed as the mislabelled one.
+    let (top, notes) = field_rmse(
+        &tmp.path().join("woven_p.y4m"),
+        &tmp.path().join("take_p_top"),
+        &truth,
+        0,
+        &["--fields", "top"],
+    );
+    assert!(notes.contains("as asked"), "{notes}");
+    assert!((top - rmse[0]).abs() < 0.05, "{top} against {rmse:?}");
+    let take = tmp.path().join("take_t_whole");
+    let (whole, notes) = field_rmse(
+        &tmp.path().join("woven_t.y4m"),
+        &take,
+        &truth,
+        0,
+        &["--fields", "progressive"],
+    );
+    assert!(
+        notes.contains("but read as progressive, as asked"),
+        "{notes}"
+    );
+    assert!((whole - rmse[1]).abs() < 0.05, "{whole} against {rmse:?}");
+    let manifest = json_file(&take.join("manifest.json"));
+    assert_eq!(
+        manifest["parameters"]["fields"], "progressive",
+        "{manifest}"
+    );
 
     // Through ffmpeg (lossless FFV1 in Matroska, which only ffmpeg reads here), the stream's
     // field order decides the same way: labelled top first, the frames are the even instants;
@@ -573,6 +661,7 @@ fn an_interlaced_video_is_tracked_at_its_first_fields_instants() {
             &tmp.path().join(format!("take_{order}")),
             &truth,
             from,
+            &[],
         );
         eprintln!("through ffmpeg, labelled {order}: {e:.3} px against its first field's instants");
         assert!(

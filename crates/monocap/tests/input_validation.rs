@@ -192,9 +192,28 @@ fn capture_and_track_refuse_non_finite_numbers_naming_the_flag() {
         ("capture", "--height", "inf", "`inf` is not a finite number"),
         ("capture", "--start", "NaN", "`NaN` is not a finite number"),
         ("track", "--end", "-inf", "`-inf` is not a finite number"),
+        ("capture", "--fps", "0", "`0`: a frame rate must be above 0"),
+        (
+            "track",
+            "--fps",
+            "NaN",
+            "`NaN` is not a frame rate (e.g. 25, 29.97 or 30000/1001)",
+        ),
+        ("capture", "--fps", "1e9", "`1e9` is not a frame rate"),
+        (
+            "capture",
+            "--fps",
+            "100000",
+            "`100000` is above 10000 frames per second",
+        ),
+        ("inspect", "--fields", "both", "invalid value 'both'"),
     ] {
         let arg = format!("{flag}={value}");
-        refused(&[cmd, s(&video), "--out", s(&out), &arg], &[flag, why]);
+        if cmd == "inspect" {
+            refused(&[cmd, s(&video), &arg], &[flag, why]);
+        } else {
+            refused(&[cmd, s(&video), "--out", s(&out), &arg], &[flag, why]);
+        }
     }
 }
 
