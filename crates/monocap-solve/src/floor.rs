@@ -17,6 +17,16 @@ pub const STANCE_SPEED_M_S: f64 = 0.25;
 /// A still foot counts as standing only when it is within this (m) of the lowest foot's height:
 /// a foot held up (a hop) can also be still for a moment.
 pub const LOWEST_FOOT_TOL_M: f64 = 0.08;
+/// A foot still for a stand's length ([`STAND_MIN_S`]) stands within this (m) of the lowest
+/// foot. The heights come from the previous pass, which may have the stance mirrored: the
+/// `occlusion` walk's closing stride seen from 50° the other side (`examples/views`) was
+/// solved with both thighs flipped and the root 35 cm far, which put one foot 10 cm above the
+/// other, so that foot no longer stood and its floor cost, the one cue against the mirror, was
+/// gone (MPJPE 134 → 52 mm with it). A foot held up in a one-leg stand is 20 cm or more above
+/// the floor; in the rendered scenes no foot still for that long is ever more than 2 cm above
+/// the other. At 15 cm the tracked `walk2` counted a foot solved 12–15 cm up and measured
+/// 24.1 → 24.7 mm; at 12 cm nothing changed there (BENCHMARKS.md, seventeenth sitting).
+pub const STAND_FOOT_TOL_M: f64 = 0.12;
 /// Spread of a standing foot marker's height about the floor (m): the ankle marker rises a
 /// little at heel-off, and the root depth errs by 1–2 %.
 pub const FLOOR_SIGMA_M: f64 = 0.03;
@@ -83,8 +93,9 @@ impl Floor {
 
 /// Marks the frames where each foot stands: still in the image (angular speed times its depth
 /// `depth[t][m]`, from the unit-depth `rays`) and no higher than the lowest foot by more than
-/// [`LOWEST_FOOT_TOL_M`] (each foot's height at its own depth: feet half a metre apart in depth
-/// differ by ~10 cm at the root's). `measured[t][m]` says whether a marker was seen.
+/// [`LOWEST_FOOT_TOL_M`] (each foot's height at its own depth: feet half a metre apart in
+/// depth differ by ~10 cm at the root's), or by more than [`STAND_FOOT_TOL_M`] when it is still
+/// for a stand's length ([`STAND_MIN_S`]). `measured[t][m]` says whether a marker was seen.
 pub fn mark_contacts(
     feet: &mut [Foot],
     rays: &[Vec<DVec3>],
@@ -93,18 +104,42 @@ pub fn mark_contacts(
     fps: f64,
 ) {
     let n = rays.len();
+    let long = (STAND_MIN_S * fps).round().max(1.0) as usize;
+    // Per foot per frame: still, and still within a run of at least `long` frames.
+    let still: Vec<(Vec<bool>, Vec<bool>)> = feet
+        .iter()
+        .map(|f| {
+            let s: Vec<bool> = (0..n)
+                .map(|t| {
+                    image_speed(rays, depth, measured, f.marker, t, fps)
+                        .is_some_and(|v| v <= STANCE_SPEED_M_S)
+                })
+                .collect();
+            let mut in_long = vec![false; n];
+            let mut t = 0;
+            while t < n {
+                let start = t;
+                while t < n && s[t] {
+                    t += 1;
+                }
+                if t - start >= long {
+                    in_long[start..t].fill(true);
+                }
+                t += 1;
+            }
+            (s, in_long)
+        })
+        .collect();
     for t in 0..n {
-        let still = |m: usize| {
-            image_speed(rays, depth, measured, m, t, fps).is_some_and(|v| v <= STANCE_SPEED_M_S)
-        };
         let lowest = feet
             .iter()
             .filter(|f| measured[t][f.marker])
             .map(|f| rays[t][f.marker].y * depth[t][f.marker])
             .fold(f64::INFINITY, f64::min);
-        for f in feet.iter_mut() {
-            f.contact[t] = still(f.marker)
-                && rays[t][f.marker].y * depth[t][f.marker] <= lowest + LOWEST_FOOT_TOL_M;
+        for (f, (s, in_long)) in feet.iter_mut().zip(&still) {
+            let above = rays[t][f.marker].y * depth[t][f.marker] - lowest;
+            f.contact[t] =
+                (s[t] && above <= LOWEST_FOOT_TOL_M) || (in_long[t] && above <= STAND_FOOT_TOL_M);
         }
     }
 }
@@ -565,5 +600,19 @@ mod tests {
         assert!(feet[0].contact.iter().all(|c| *c));
         // Swinging at 0.02 × 3.5 × 25 = 1.75 m/s, then still but 17.5 cm above the lowest.
         assert!(feet[1].contact.iter().all(|c| !*c));
+        // Held 10 cm up (a mirrored stride's foot) after a swing: still for 3 frames it is
+        // raised, still for 8 (0.32 s, a stand's length) it stands. The speed's ±2-frame window
+        // reaches into the swing for the first two still frames.
+        for (from, stands) in [(15, false), (10, true)] {
+            let mut rays = rays.clone();
+            for (t, r) in rays.iter_mut().enumerate() {
+                let x = if t < from { 0.02 * t as f64 } else { 0.3 };
+                r[1] = DVec3::new(x, -0.25 + 0.1 / 3.5, -1.0);
+            }
+            mark_contacts(&mut feet, &rays, &depth, &measured, 25.0);
+            let c = &feet[1].contact;
+            assert!(c[from + 2..].iter().all(|&c| c == stands), "{from}: {c:?}");
+            assert!(c[..from].iter().all(|&c| !c), "{from}: {c:?}");
+        }
     }
 }
