@@ -1039,3 +1039,56 @@ fn upper7_root_depth_rests_among_the_torsos_bounds() {
     assert!(mpjpe < 88.0, "MPJPE {mpjpe:.1} mm");
     assert!(depth < 7.0, "depth MAE {depth:.2}°");
 }
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn a_still_stride_keeps_its_thighs_where_the_floor_puts_the_feet() {
+    // The three-quarter walk seen from −50°, from 5 s: it ends in a still stride 7 m away
+    // with no limb near the image plane, so no depth bound is tight. The solve put the root
+    // 35 cm far and flipped both thighs, which lifted one foot 10 cm above the other; a still
+    // foot counted as standing only within 8 cm of the lowest, so the lifted one lost its
+    // floor cost, the one cue against the mirror (seed 1: 134 mm, both thighs wrong over the
+    // last 35 frames). A foot still for a stand's length now stands within 12 cm: 51.5 mm
+    // (seed 2: 62.4), neither thigh wrong over the last 30 frames.
+    let Some(scene) = common::scene_with("occlusion", "full12", |c| {
+        c.camera.yaw_deg = -50.0;
+        c.start_s = 5.0;
+    }) else {
+        return;
+    };
+    let thighs: Vec<usize> = ["l", "r"]
+        .iter()
+        .map(|s| {
+            let (p, c) = (
+                scene.set.find(&format!("{s}_hip")),
+                scene.set.find(&format!("{s}_knee")),
+            );
+            scene
+                .set
+                .limbs
+                .iter()
+                .position(|l| Some(l.parent) == p && Some(l.child) == c)
+                .unwrap()
+        })
+        .collect();
+    let last = scene.truth.len() - 30;
+    for seed in [1, 2] {
+        let tracks = common::tracks(&scene, 0.2, seed);
+        let lengths = common::init_lengths(&tracks, &scene.set);
+        let sol = solve(&tracks, &scene.set, &lengths, &common::config(&scene)).expect("solve");
+        let m = common::evaluate(&scene, &sol, common::init_frames(&scene));
+        let wrong: Vec<usize> = thighs
+            .iter()
+            .map(|&k| wrong_signs(&scene, &sol, k, last))
+            .collect();
+        eprintln!(
+            "seed {seed}: MPJPE {:.1} mm, thighs wrong in the last 30 frames {wrong:?}",
+            m.mpjpe_mm
+        );
+        assert!(
+            wrong.iter().all(|&w| w <= 3),
+            "seed {seed}: thigh signs wrong {wrong:?}"
+        );
+        assert!(m.mpjpe_mm < 70.0, "seed {seed}: MPJPE {:.1} mm", m.mpjpe_mm);
+    }
+}
