@@ -217,21 +217,26 @@ pub const AMBIGUITY_COST: f64 = 1.0;
 pub const GLOBAL_SHIFT_MIN_MARKERS: usize = 3;
 /// A tracked marker may not take a blob lying within this many radii of the prediction of a
 /// same-coloured marker unseen for at most [`PREDICTED_MAX_FRAMES`] frames…
-pub const CLAIM_NEAR_RADII: f64 = 2.0;
+pub const CLAIM_NEAR_RADII: f64 = 2.5;
 /// … when the blob is more than this many radii from its own prediction. On the `occlusion`
 /// walk seen from a yaw of 40° the right hand, its own blob hidden by the body, took the left
 /// hip's (the same colour) 16 px off its prediction while the hip, unseen two frames under
 /// the passing hand, was predicted 0.3 px from it; the two swapped for the rest of the take
 /// (29 identity errors, MPJPE 201 mm; with the rule 0 and 51 mm). 1 and 1.25 radii near let
-/// the swap through; 1.5–2 near with 3–4 far measured the same.
+/// the swap through; 1.5–2 near with 3–4 far measured the same. From −60° (start 5 s) the
+/// right hip, unseen one frame, was predicted 2.1 radii from a sliver of its own blob, and the
+/// left elbow, hidden four frames, took the sliver 9 radii off its guess for two frames: its
+/// upper arm read a third too long and pulled the root's depth 2 m near (MPJPE 182 mm; with
+/// 2.5 near and 8 far for a hidden taker, 138). No other view or scene changed.
 pub const CLAIM_FAR_RADII: f64 = 3.0;
 /// … or more than this many from its own prediction for a marker unseen itself. From a yaw of
 /// −50° (start 4.2 s) the left foot, hidden two frames, took the same-coloured left hand's
 /// blob 88 px off its own guess, above its knee, while the hand, hidden as long, was predicted
 /// 9 px from it (MPJPE 158 mm; with the rule 70). At 3 radii, as for a tracked marker, two
 /// same-coloured markers crossing while both were hidden (yaw 70°, 5 s) could not swap back
-/// (24 identity errors); 4–25 radii measured the same.
-pub const CLAIM_FAR_UNSEEN_RADII: f64 = 10.0;
+/// (24 identity errors); 4–25 radii measured the same then. At 10, the −60° view's hidden
+/// elbow took a sliver of the hip's blob 9 radii off its guess ([`CLAIM_NEAR_RADII`]).
+pub const CLAIM_FAR_UNSEEN_RADII: f64 = 8.0;
 /// An unseen marker may take a slot of a merged blob only if its prediction lies within this
 /// many marker radii of the blob's bounding box.
 pub const MERGED_REJOIN_RADII: f64 = 2.0;

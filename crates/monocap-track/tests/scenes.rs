@@ -458,8 +458,11 @@ fn a_blob_on_a_briefly_hidden_markers_guess_stays_its_own() {
     // prediction and 0.3 px off the hip's, and the two swapped for the rest of the take (29
     // identity errors). From −50° (4.2 s) the left foot, hidden two frames, took the hidden
     // left hand's blob (the same colour) 88 px off its own guess: 5 measured points on the
-    // wrong marker, which the identity count (visible markers only) does not see.
-    for (yaw, start) in [(40.0, 3.6), (-50.0, 4.2)] {
+    // wrong marker, which the identity count (visible markers only) does not see. From −60°
+    // (5 s) the left elbow, hidden four frames, took a sliver of the right hip's blob 25 px
+    // off its own guess while the hip, unseen one frame, was predicted 5.8 px (2.1 radii) from
+    // it: 2 measured points on the wrong marker.
+    for (yaw, start) in [(40.0, 3.6), (-50.0, 4.2), (-60.0, 5.0)] {
         let Some(rep) = run("occlusion", "full12", |c| {
             c.camera.yaw_deg = yaw;
             c.start_s = start;
