@@ -18,9 +18,10 @@ const GLB_CUBIC_METHOD: KeyMethod = KeyMethod::Cubic;
 /// Key frames of take.x and character.x: the DirectX animation template has linear keys only.
 const X_KEY_METHOD: KeyMethod = KeyMethod::Split;
 
-/// Solves the tracks, reduces key frames, writes joints.csv, angles.csv, take.bvh, take.x,
-/// take.glb, take.trc (and character.x when a character was given, read before tracking);
-/// fills the report.
+/// Solves the tracks (a `solve` stage of `progress`, in frames), reduces key frames, writes
+/// joints.csv, angles.csv, take.bvh, take.x, take.glb, take.trc (and character.x when a
+/// character was given, read before tracking); fills the report.
+#[allow(clippy::too_many_arguments)]
 pub fn solve_and_export(
     (config, character): (&CaptureConfig, Option<&monocap_xfile::XFile>),
     take: &TakeDir,
@@ -29,6 +30,7 @@ pub fn solve_and_export(
     image_size: (u32, u32),
     (sign_fixes, signs_source): (&[SignFix], &str),
     report: &mut Report,
+    progress: &mut dyn crate::Progress,
 ) -> Result<(), CaptureError> {
     let t = Instant::now();
     // The fixes name limbs; the solver takes their indices, named here from the same init
@@ -38,8 +40,17 @@ pub fn solve_and_export(
     let forced = signfix::resolve(sign_fixes, &names, Some(tracks.frames.len()), signs_source)
         .map_err(input)?;
     let solve_cfg = solve_config(config, image_size, forced);
-    let solution = monocap_solve::solve(tracks, &config.markers, limb_lengths_px, &solve_cfg)
-        .map_err(input)?;
+    let frames = tracks.frames.len() as u64;
+    progress.begin("solve", Some(frames));
+    let solved = monocap_solve::solve_with_progress(
+        tracks,
+        &config.markers,
+        limb_lengths_px,
+        &solve_cfg,
+        &mut |f| progress.advance((f.clamp(0.0, 1.0) * frames as f64).round() as u64),
+    );
+    progress.end();
+    let solution = solved.map_err(input)?;
     if let Some(given) = &config.signs {
         // Used without an error: the take keeps it for later re-runs.
         take.keep_sign_fixes(given)?;

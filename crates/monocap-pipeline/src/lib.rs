@@ -485,6 +485,7 @@ pub fn capture(
                 (info.width, info.height),
                 (&sign_fixes, &signs_source),
                 &mut report,
+                progress,
             )
         };
         match writer.join() {

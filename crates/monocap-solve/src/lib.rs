@@ -331,16 +331,32 @@ pub fn solve(
     limb_lengths_px: &[f64],
     config: &SolveConfig,
 ) -> Result<Solution, SolveError> {
+    solve_with_progress(tracks, set, limb_lengths_px, config, &mut |_| {})
+}
+
+/// [`solve`], telling `progress` the fraction of the work done (0 to 1, rising) as it goes:
+/// a long take's solve takes seconds to tens of seconds, after the tracking's progress ends.
+pub fn solve_with_progress(
+    tracks: &Tracks,
+    set: &MarkerSet,
+    limb_lengths_px: &[f64],
+    config: &SolveConfig,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Solution, SolveError> {
     let inputs = solve::Inputs {
         tracks: tracks.clone(),
         set: set.clone(),
         lengths: limb_lengths_px.to_vec(),
     };
-    solve_inputs(inputs, config.clone())
+    solve_inputs(inputs, config.clone(), progress)
 }
 
-fn solve_inputs(inputs: solve::Inputs, config: SolveConfig) -> Result<Solution, SolveError> {
-    let core = solve::run(&inputs, &config)?;
+fn solve_inputs(
+    inputs: solve::Inputs,
+    config: SolveConfig,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Solution, SolveError> {
+    let core = solve::run(&inputs, &config, progress)?;
     let motion = rig::build_motion(
         &inputs.set,
         &core.joints,
@@ -445,7 +461,7 @@ impl Solution {
     pub fn with_forced_signs(&self, forced: Vec<ForcedSign>) -> Result<Solution, SolveError> {
         let mut config = self.config.clone();
         config.forced_signs.extend(forced);
-        solve_inputs(self.inputs.clone(), config)
+        solve_inputs(self.inputs.clone(), config, &mut |_| {})
     }
 
     /// Key frames of the motion at the configured tolerance.

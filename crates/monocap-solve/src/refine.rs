@@ -516,6 +516,15 @@ fn refine_window(p: &Problem<'_>, t0: usize, state: &mut State) -> f64 {
 /// in overlapping windows of [`WINDOW_FRAMES`], and returns each marker's image shift (added
 /// to its ray; zero where the marker was seen).
 pub fn refine(p: &Problem<'_>, depth: &mut [Vec<f64>]) -> Vec<Vec<DVec2>> {
+    refine_with_progress(p, depth, &mut |_| {})
+}
+
+/// [`refine`], telling `progress` the fraction of the take refined after each window.
+pub fn refine_with_progress(
+    p: &Problem<'_>,
+    depth: &mut [Vec<f64>],
+    progress: &mut dyn FnMut(f64),
+) -> Vec<Vec<DVec2>> {
     let n = depth.len();
     let nm = depth.first().map_or(0, Vec::len);
     let mut shift = vec![vec![DVec2::ZERO; nm]; n];
@@ -545,6 +554,7 @@ pub fn refine(p: &Problem<'_>, depth: &mut [Vec<f64>]) -> Vec<Vec<DVec2>> {
             depth[t].clone_from(&win.depth[t - start]);
             shift[t].clone_from(&win.shift[t - start]);
         }
+        progress(keep_to as f64 / n as f64);
         if end == n {
             break;
         }

@@ -118,7 +118,11 @@ fn track_weight(s: TrackState) -> f64 {
 /// other limbs' signs.
 type GroupInputs = (Vec<bool>, Vec<Vec<usize>>);
 
-pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveError> {
+pub(crate) fn run(
+    inputs: &Inputs,
+    config: &SolveConfig,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Core, SolveError> {
     let Inputs {
         tracks,
         set,
@@ -263,6 +267,8 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
     let mut z0 = vec![0.0; n];
     let mut gap = vec![vec![0.0; limbs.len()]; n];
     let mut size_outcome = SizeCueOutcome::Off;
+    // Progress: each outer pass and the refinement are a unit of work each.
+    let units = (OUTER_ITERATIONS + usize::from(config.refine)) as f64;
     for outer in 0..OUTER_ITERATIONS {
         // 1. Root depth: a limb of length L reaches the child's ray only if its parent is
         // within L of it, which bounds the parent's depth; the root is at most that plus the
@@ -425,8 +431,12 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
         let want_margins = outer + 1 == OUTER_ITERATIONS;
         let mut active = vec![false; limbs.len()];
         let mut last_inputs: Vec<Option<GroupInputs>> = vec![None; groups.len()];
-        for _round in 0..SIGN_ROUNDS {
+        // A pass's sign solves are most of its time.
+        let solves = (SIGN_ROUNDS * groups.len()).max(1) as f64;
+        for round in 0..SIGN_ROUNDS {
             for (gi, g) in groups.iter().enumerate() {
+                let done = (round * groups.len() + gi) as f64 / solves;
+                progress((outer as f64 + 0.9 * done) / units);
                 for &i in g {
                     active[i] = true;
                 }
@@ -625,6 +635,7 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
     }
     let runs = low_confidence_runs(&confidence, &reasons, &limbs, set);
 
+    progress(OUTER_ITERATIONS as f64 / units);
     if config.refine {
         refine_joints(
             &mut joints,
@@ -638,8 +649,10 @@ pub(crate) fn run(inputs: &Inputs, config: &SolveConfig) -> Result<Core, SolveEr
             tracks.fps,
             (init, root),
             intr.focal,
+            &mut |f| progress((OUTER_ITERATIONS as f64 + f) / units),
         );
     }
+    progress(1.0);
 
     // Orthographic mode: put the root at a nominal depth that follows the scale change.
     if intr.ortho {
@@ -1505,6 +1518,7 @@ fn refine_joints(
     fps: f64,
     (init, root): (usize, usize),
     focal: f64,
+    progress: &mut dyn FnMut(f64),
 ) {
     let segments: Vec<refine::Segment> = limbs
         .iter()
@@ -1553,7 +1567,7 @@ fn refine_joints(
         focal,
     };
     let mut depth = depths(joints);
-    let shift = refine::refine(&problem, &mut depth);
+    let shift = refine::refine_with_progress(&problem, &mut depth, progress);
     for (t, d) in depth.iter().enumerate() {
         for (m, &dm) in d.iter().enumerate() {
             joints[t][m] = (rays[t][m] + shift[t][m].extend(0.0)) * dm;

@@ -553,3 +553,32 @@ fn cubic_keys_of_the_tracked_walk_keep_a_quarter_of_its_frames() {
         .count();
     assert!(over >= 8, "{over} joints over 25 % with slerp keys");
 }
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn the_solve_reports_its_progress_and_solves_the_same() {
+    let Some((scene, plain)) = walk() else {
+        return;
+    };
+    let tracks = common::tracks(&scene, 0.2, 5);
+    let lengths = common::init_lengths(&tracks, &scene.set);
+    for refine in [true, false] {
+        let mut cfg = common::config(&scene);
+        cfg.refine = refine;
+        let mut seen = Vec::new();
+        let sol =
+            monocap_solve::solve_with_progress(&tracks, &scene.set, &lengths, &cfg, &mut |f| {
+                seen.push(f)
+            })
+            .expect("solve");
+        assert!(seen.len() >= 10, "refine {refine}: {seen:?}");
+        assert!(
+            seen.windows(2).all(|w| w[0] <= w[1]) && seen[0] >= 0.0,
+            "refine {refine}: {seen:?}"
+        );
+        assert_eq!(seen.last(), Some(&1.0), "refine {refine}");
+        if refine {
+            assert_eq!(sol.joints_cam, plain.joints_cam);
+        }
+    }
+}

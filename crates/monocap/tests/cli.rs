@@ -165,6 +165,20 @@ fn capture_writes_a_take_and_refuses_to_overwrite_it() {
             .any(|e| e["event"] == "done" && e["frames"] == 63),
         "{err}"
     );
+    // The solve is a stage of its own, in frames, after the tracking.
+    let at = |event: &str, stage: &str| {
+        events
+            .iter()
+            .position(|e| e["event"] == event && e["stage"] == stage)
+    };
+    let (track_end, solve_begin, solve_end) =
+        (at("end", "track"), at("begin", "solve"), at("end", "solve"));
+    assert!(
+        track_end < solve_begin && solve_begin < solve_end && track_end.is_some(),
+        "{err}"
+    );
+    assert_eq!(events[solve_begin.unwrap()]["total"], 63, "{err}");
+    assert_eq!(events[solve_end.unwrap()]["done"], 63, "{err}");
     let keys = |take: &Path| json_file(&take.join("report.json"))["stages"]["keys"].clone();
     let glb = |take: &Path| std::fs::read(take.join("take.glb")).unwrap();
     let has = |bytes: &[u8], s: &str| bytes.windows(s.len()).any(|w| w == s.as_bytes());
