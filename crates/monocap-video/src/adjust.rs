@@ -26,7 +26,7 @@ impl Adjusted {
         let mut info = inner.info().clone();
         let mut retime = false;
         match opts.fps {
-            Some(fps) if !sequence && fps != info.fps => {
+            Some(fps) if !sequence && fps.reduced() != info.fps.reduced() => {
                 info.notes.push(format!(
                     "read at {fps} fps, as asked (the file says {} fps)",
                     info.fps

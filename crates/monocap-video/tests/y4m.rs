@@ -515,13 +515,11 @@ fn interlacing_and_the_frame_rate_are_read_as_asked() {
     src.seek(1).unwrap();
     let f = src.next_frame().unwrap().unwrap();
     assert_eq!((f.index, f.time_s), (1, 0.02));
-    // The file's own rate, asked for, says nothing.
-    let src = open_with(
-        &flagged_progressive,
-        &with(FieldMode::Auto, Some(Rational::new(25, 1))),
-    )
-    .unwrap();
-    assert!(src.info().notes.is_empty(), "{:?}", src.info().notes);
+    // The file's own rate, asked for (in any terms), says nothing.
+    for same in [Rational::new(25, 1), Rational::new(50, 2)] {
+        let src = open_with(&flagged_progressive, &with(FieldMode::Auto, Some(same))).unwrap();
+        assert!(src.info().notes.is_empty(), "{:?}", src.info().notes);
+    }
     // A rate of nothing is refused, naming the file.
     let e = open_with(
         &flagged_progressive,
