@@ -19,7 +19,7 @@ pub const STANCE_SPEED_M_S: f64 = 0.25;
 pub const LOWEST_FOOT_TOL_M: f64 = 0.08;
 /// A foot still for a stand's length ([`STAND_MIN_S`]) stands within this (m) of the lowest
 /// foot. The heights come from the previous pass, which may have the stance mirrored: the
-/// `occlusion` walk's closing stride seen from 50° the other side (`examples/views`) was
+/// `occlusion` walk's closing stride seen from a yaw of −50° (`examples/views`) was
 /// solved with both thighs flipped and the root 35 cm far, which put one foot 10 cm above the
 /// other, so that foot no longer stood and its floor cost, the one cue against the mirror, was
 /// gone (MPJPE 134 → 52 mm with it). A foot held up in a one-leg stand is 20 cm or more above

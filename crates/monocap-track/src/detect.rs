@@ -38,9 +38,9 @@ pub const MERGE_AREA_RATIO_ELONGATED: f64 = 1.25;
 /// A blob rounder than this is one marker up to [`MERGE_ROUND_AREA_RATIO`] expected areas:
 /// two equal discs whose union reaches [`MERGE_AREA_RATIO`] lie a radius apart, which makes
 /// their blob sqrt(1 + 1) ≈ 1.41 times longer than wide, while a single marker nearer the
-/// camera than the others (a close camera's hand or knee) stays round. At 2.5 m from a
-/// 320x240 camera, a knee 1.7 areas big was taken for two markers and its blob shared by
-/// another knee leaving the frame 220 px away.
+/// camera than the others (a close camera's hand or elbow) stays round. At 2.5 m from a
+/// 320x240 camera, an elbow 1.7 areas big was taken for two markers, and a knee leaving the
+/// frame shared its blob from 220 px away (the elbow read 12–15 px off, at the split).
 pub const MERGE_ROUND_ELONGATION: f64 = 1.2;
 /// Largest area ratio of a round blob still taken as one marker: a marker 1.5 times nearer
 /// than the typical one (three markers clustered in a round blob cover more).

@@ -172,9 +172,10 @@ pub const WIDE_GATE_FACTOR: f64 = 3.0;
 /// marker by about its limb's length at most between two frames.
 pub const WIDE_GATE_LIMBS: f64 = 1.0;
 /// A marker predicted outside the image may take only a blob within this many marker radii
-/// of the nearest image point to its prediction: where it left, it comes back. At 5,
-/// `fast_motion` left more than 5 % of its visible marker-frames unmeasured (a dash carries a
-/// marker back farther along the edge than it was predicted).
+/// of the nearest image point to its prediction: where it left, it comes back (a close
+/// camera's knee, predicted a pixel below the frame, took an elbow's blob 220 px up, and a hip
+/// past the right edge a hand's at the top). At 5, `fast_motion` left more than 5 % of its
+/// visible marker-frames unmeasured.
 pub const EDGE_RETURN_RADII: f64 = 10.0;
 /// Each frame a marker is unseen its gate grows by this factor (the thesis's growing window).
 pub const GATE_GROWTH: f64 = 1.5;

@@ -487,9 +487,10 @@ fn markers_leaving_the_frame_are_reported_inside_it() {
     };
     assert!(rep.unseen > 0, "nothing left the frame");
     assert_eq!(rep.outside, 0, "points outside the image");
-    // Close, a marker's blob grows with its nearness: a round knee blob 1.7 markers big was
-    // taken for two, and the other knee, leaving the frame below, shared it from 220 px away
-    // for five frames; a hip predicted past the right edge took a hand's blob at the top.
+    // Close, a marker's blob grows with its nearness: the right elbow's round blob, 1.7
+    // markers big, was taken for two, and the left knee, leaving the frame below, shared it
+    // from 220 px away for five frames; a hip predicted past the right edge took a hand's blob
+    // at the top.
     assert_eq!(
         rep.measured_off, 0,
         "measured points off their own marker (or its visible part)"
