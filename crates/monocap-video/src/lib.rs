@@ -101,10 +101,7 @@ pub fn open_with(
         });
     }
     let detected = detect(path, opts)?;
-    let sequence = matches!(
-        detected,
-        Detected::ImageFolder | Detected::ImagePattern | Detected::Image(_)
-    );
+    let sequence = detected.is_image_sequence();
     let reader = open_reader(path, opts, detected)?;
     Ok(Box::new(adjust::Adjusted::new(reader, opts, sequence)))
 }
@@ -120,9 +117,10 @@ fn open_reader(
 ) -> Result<Box<dyn FrameSource>, VideoError> {
     match detected {
         Detected::Y4m if !opts.prefer_ffmpeg => Ok(Box::new(Y4mReader::open(path)?)),
-        Detected::ImageFolder | Detected::ImagePattern | Detected::Image(_) => Ok(Box::new(
-            ImageSequence::open(path, opts.fps.unwrap_or(imageseq::DEFAULT_FPS))?,
-        )),
+        d if d.is_image_sequence() => Ok(Box::new(ImageSequence::open(
+            path,
+            opts.fps.unwrap_or(imageseq::DEFAULT_FPS),
+        )?)),
         Detected::Avi(_) if !opts.prefer_ffmpeg => match avi::AviReader::open(path)? {
             avi::AviOpen::Reader(r) => Ok(r),
             avi::AviOpen::NeedsFfmpeg(description) => via_ffmpeg(path, opts, description),

@@ -38,6 +38,14 @@ pub enum Detected {
 }
 
 impl Detected {
+    /// Images (a folder, a numbered pattern or one still), which carry no frame rate.
+    pub fn is_image_sequence(&self) -> bool {
+        matches!(
+            self,
+            Detected::ImageFolder | Detected::ImagePattern | Detected::Image(_)
+        )
+    }
+
     /// Human-readable name for messages ("AVI with DV video (dvsd)").
     pub fn description(&self) -> String {
         match self {
