@@ -241,7 +241,7 @@ fn solve_window(limbs: &[GroupLimb<'_>], unary: &[Vec<f64>], margins: bool) -> G
     }
     // Decode.
     let w_last = pairs[n - 1].width();
-    let last = argmin_f32(&alpha[n - 1]);
+    let last = argmin(&alpha[n - 1]);
     let mut states = vec![0; n];
     let (mut b, x) = (last / w_last, last % w_last);
     let mut a = b ^ pairs[n - 1].expand(x);
@@ -499,17 +499,8 @@ impl Passes<'_, '_> {
     }
 }
 
-fn argmin(v: &[f64]) -> usize {
-    let mut best = 0;
-    for (i, x) in v.iter().enumerate() {
-        if *x < v[best] {
-            best = i;
-        }
-    }
-    best
-}
-
-fn argmin_f32(v: &[f32]) -> usize {
+/// The index of the first smallest value (the sign states' costs, in f64 or the tables' f32).
+fn argmin<T: PartialOrd>(v: &[T]) -> usize {
     let mut best = 0;
     for (i, x) in v.iter().enumerate() {
         if *x < v[best] {
@@ -626,7 +617,7 @@ mod tests {
             }
         }
         // Decode.
-        let last = argmin_f32(&alpha[n - 1]);
+        let last = argmin(&alpha[n - 1]);
         let mut states = vec![0; n];
         let (mut a, mut b) = (last / s, last % s);
         states[n - 1] = b;
