@@ -364,7 +364,6 @@ fn solve_inputs(
         config.height_m,
         inputs.tracks.fps,
     )?;
-    let _ = &core.points_2d;
     let limbs = core
         .limbs
         .iter()

@@ -93,7 +93,6 @@ pub(crate) struct Inputs {
 /// The numeric core's output before the skeleton is built.
 pub(crate) struct Core {
     pub limbs: Vec<SolverLimb>,
-    pub points_2d: Vec<Vec<[f64; 2]>>,
     pub joints: Vec<Vec<DVec3>>,
     pub signs: Vec<Vec<i8>>,
     pub confidence: Vec<Vec<f64>>,
@@ -687,7 +686,6 @@ pub(crate) fn run(
         .collect();
     Ok(Core {
         limbs,
-        points_2d: pts,
         joints,
         signs,
         confidence,
