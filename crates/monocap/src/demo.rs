@@ -72,6 +72,8 @@ pub fn run(a: DemoArgs, quiet: bool) -> Result<(), Failure> {
 
     let mut cc = CaptureConfig::new(render_dir.join("video.y4m"), take_dir.clone());
     cc.markers = set.clone();
+    // At the rendered actor's height, so the position error is in true millimetres.
+    cc.height_m = renderer.config().actor_height_m;
     cc.force = true;
     let mut progress = CliProgress::new(LogFormat::Text, quiet);
     let report = match monocap_pipeline::capture(&cc, &mut progress) {
@@ -94,6 +96,20 @@ pub fn run(a: DemoArgs, quiet: bool) -> Result<(), Failure> {
         Some(evaluate::score_angles(
             &solved,
             &gt,
+            renderer.config().fps as usize,
+        ))
+    } else {
+        None
+    };
+    let joints = take_dir.join("joints.csv");
+    let jscore = if joints.exists() {
+        let solved = evaluate::read_joints(&joints).map_err(|e| internal(e.to_string()))?;
+        let gt = evaluate::read_joints(&render_dir.join("gt_joints.csv"))
+            .map_err(|e| internal(e.to_string()))?;
+        Some(evaluate::score_joints(
+            &solved,
+            &gt,
+            &set,
             renderer.config().fps as usize,
         ))
     } else {
@@ -134,6 +150,17 @@ pub fn run(a: DemoArgs, quiet: bool) -> Result<(), Failure> {
             "depth sign correct (|depth|>15°)",
             100.0 * s.sign_correct
         );
+    }
+    if let Some(s) = &jscore {
+        println!(
+            "  {:<34} {:>10.2}",
+            "3-D direction error median (deg)", s.direction_median_deg
+        );
+        println!(
+            "  {:<34} {:>10.2}",
+            "3-D direction error p90 (deg)", s.direction_p90_deg
+        );
+        println!("  {:<34} {:>10.1}", "MPJPE, root-aligned (mm)", s.mpjpe_mm);
     }
     let keys = report.stages.get("keys");
     let kept = |k: Option<&serde_json::Value>| k?.get("kept_fraction")?.as_f64();

@@ -26,6 +26,18 @@ fn demo_prints_the_accuracy_table() {
     ] {
         assert!(t.contains(needle), "missing {needle:?} in:\n{t}");
     }
+    // The 3-D measures of #5, scored from gt_joints.csv: loose enough for a 2 s take (51.6 mm,
+    // median 1.7°), tight enough that a solver with mirrored limbs fails.
+    let value = |label: &str| -> f64 {
+        let line = t.lines().find(|l| l.contains(label));
+        let line = line.unwrap_or_else(|| panic!("missing {label:?} in:\n{t}"));
+        line.split_whitespace().last().unwrap().parse().unwrap()
+    };
+    let mpjpe = value("MPJPE, root-aligned (mm)");
+    let median = value("3-D direction error median (deg)");
+    assert!(mpjpe > 0.0 && mpjpe < 80.0, "MPJPE {mpjpe} mm");
+    assert!(median < 4.0, "direction median {median}°");
+    assert!(value("3-D direction error p90 (deg)") >= median);
     assert!(out.join("take/tracks.csv").is_file());
     assert!(out.join("render/gt_tracks.csv").is_file());
 }
