@@ -8,6 +8,7 @@ use crate::VideoError;
 use crate::field::FieldOrder;
 use crate::source::{Frame, FrameSource, Rational, VideoInfo};
 use crate::y4m::partial_name;
+use crate::yuv::{Chroma, Matrix, Planes};
 use monocap_core::RgbImage;
 use monocap_core::image::MAX_DIMENSION;
 use std::io::{Read, Write};
@@ -124,6 +125,10 @@ pub struct ProbeInfo {
     pub frames: Option<u64>,
     /// Pixel format, e.g. "yuv420p".
     pub pix_fmt: String,
+    /// "tv" (limited), "pc" (full) or "unknown".
+    pub color_range: String,
+    /// Colour matrix, e.g. "bt709", or "unknown".
+    pub color_space: String,
     /// "progressive", "tt", "tb", ... when known.
     pub field_order: String,
     /// Clockwise rotation to display (0, 90, 180, 270).
@@ -152,7 +157,8 @@ pub fn probe(path: &Path, ffmpeg: &Path) -> Result<ProbeInfo, VideoError> {
         .args(["-v", "error", "-select_streams", "v:0", "-show_entries"])
         .arg(
             "stream=codec_name,profile,width,height,r_frame_rate,avg_frame_rate,nb_frames,\
-             pix_fmt,field_order:stream_side_data=rotation:stream_tags=rotate:format=format_name",
+             pix_fmt,color_range,color_space,field_order:stream_side_data=rotation:\
+             stream_tags=rotate:format=format_name",
         )
         .args(["-of", "default=noprint_wrappers=1"])
         .arg(path)
@@ -188,6 +194,8 @@ pub fn probe(path: &Path, ffmpeg: &Path) -> Result<ProbeInfo, VideoError> {
             "avg_frame_rate" => avg = parse_rate(v),
             "nb_frames" => p.frames = v.parse().ok(),
             "pix_fmt" => p.pix_fmt = v.into(),
+            "color_range" => p.color_range = v.into(),
+            "color_space" => p.color_space = v.into(),
             "field_order" => p.field_order = v.into(),
             "rotation" => rotation = v.parse::<f64>().ok().map(|r| r.round() as i64),
             // Older files carry rotation as a clockwise tag; side data wins when both exist.
@@ -237,13 +245,79 @@ pub(crate) fn probe_format_name(path: &Path, ffmpeg: &Path) -> Option<String> {
     })
 }
 
-/// Decodes any file ffmpeg reads, as RGB8 frames over a pipe.
+/// How ffmpeg hands frames over: planar 8-bit YUV in the stream's own subsampling, which this
+/// crate's [`crate::yuv`] turns into RGB as it does for every reader (so subsampled chroma is
+/// interpolated the same way everywhere; ffmpeg's own rgb24 output replicates it), or RGB8 for
+/// everything else (RGB, palette, grey sources).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct PipeLayout {
+    /// `None` for RGB8.
+    chroma: Option<Chroma>,
+    full_range: bool,
+    matrix: Matrix,
+}
+
+impl PipeLayout {
+    /// From ffprobe's pixel format, range and matrix.
+    fn of(p: &ProbeInfo) -> PipeLayout {
+        let f = p.pix_fmt.as_str();
+        let yuv = f.starts_with("yuv") && !f.starts_with("yuva") || f.starts_with("nv");
+        let chroma = if !yuv {
+            None
+        } else if f.contains("420") || f.starts_with("nv12") || f.starts_with("nv21") {
+            Some(Chroma::C420)
+        } else if f.contains("422") || f.starts_with("nv16") {
+            Some(Chroma::C422)
+        } else if f.contains("444") || f.starts_with("nv24") {
+            Some(Chroma::C444)
+        } else {
+            None
+        };
+        let matrix = match p.color_space.as_str() {
+            "bt709" => Matrix::Bt709,
+            "bt2020nc" | "bt2020c" => Matrix::Bt2020,
+            _ => Matrix::Bt601,
+        };
+        PipeLayout {
+            chroma,
+            full_range: f.starts_with("yuvj") || p.color_range == "pc",
+            matrix,
+        }
+    }
+
+    /// The `-pix_fmt` to ask ffmpeg for: the same range family, so it converts nothing but the
+    /// bit depth and the plane layout.
+    fn pix_fmt(&self, probed: &str) -> &'static str {
+        let j = probed.starts_with("yuvj");
+        match (self.chroma, j) {
+            (None, _) => "rgb24",
+            (Some(Chroma::C420), false) => "yuv420p",
+            (Some(Chroma::C420), true) => "yuvj420p",
+            (Some(Chroma::C422), false) => "yuv422p",
+            (Some(Chroma::C422), true) => "yuvj422p",
+            (Some(_), false) => "yuv444p",
+            (Some(_), true) => "yuvj444p",
+        }
+    }
+
+    /// Bytes of one `w` x `h` frame on the pipe.
+    fn frame_len(&self, w: u32, h: u32) -> usize {
+        match self.chroma {
+            Some(c) => c.frame_bytes(w, h) as usize,
+            None => w as usize * h as usize * 3,
+        }
+    }
+}
+
+/// Decodes any file ffmpeg reads, as frames over a pipe ([`PipeLayout`]).
 pub struct FfmpegReader {
     path: PathBuf,
     ffmpeg: PathBuf,
     info: VideoInfo,
     child: Option<(Child, ChildStdout, StderrTail)>,
     next_index: u64,
+    layout: PipeLayout,
+    pix_fmt: &'static str,
     frame_len: usize,
     ended: bool,
 }
@@ -286,13 +360,16 @@ impl FfmpegReader {
             notes: Vec::new(),
             field_order: FieldOrder::from_ffprobe(&p.field_order),
         };
+        let layout = PipeLayout::of(&p);
         let mut r = Self {
             path: path.to_path_buf(),
             ffmpeg: ffmpeg.to_path_buf(),
             info,
             child: None,
             next_index: 0,
-            frame_len: w as usize * h as usize * 3,
+            layout,
+            pix_fmt: layout.pix_fmt(&p.pix_fmt),
+            frame_len: layout.frame_len(w, h),
             ended: false,
         };
         r.start()?;
@@ -316,7 +393,7 @@ impl FfmpegReader {
             cmd.arg("-vf").arg(format!("select=gte(n\\,{first})"));
         }
         let mut child = cmd
-            .args(["-f", "rawvideo", "-pix_fmt", "rgb24", "-"])
+            .args(["-f", "rawvideo", "-pix_fmt", self.pix_fmt, "-"])
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
@@ -409,12 +486,31 @@ impl FrameSource for FfmpegReader {
         }
         let index = self.next_index;
         self.next_index += 1;
-        let image = RgbImage::from_vec(self.info.width, self.info.height, buf).map_err(|e| {
-            VideoError::CorruptFrame {
-                path: self.path.clone(),
-                index,
-                message: e.to_string(),
+        let (w, h) = (self.info.width, self.info.height);
+        let image = match self.layout.chroma {
+            None => RgbImage::from_vec(w, h, buf).map_err(|e| e.to_string()),
+            Some(chroma) => {
+                let (cw, ch) = chroma.plane_size(w, h);
+                let (ys, cs) = (w as usize * h as usize, cw as usize * ch as usize);
+                Planes {
+                    y: &buf[..ys],
+                    y_stride: w as usize,
+                    u: &buf[ys..ys + cs],
+                    v: &buf[ys + cs..ys + 2 * cs],
+                    c_stride: cw as usize,
+                    width: w,
+                    height: h,
+                    chroma,
+                    full_range: self.layout.full_range,
+                    matrix: self.layout.matrix,
+                }
+                .to_rgb()
             }
+        }
+        .map_err(|e| VideoError::CorruptFrame {
+            path: self.path.clone(),
+            index,
+            message: e.to_string(),
         })?;
         Ok(Some(Frame {
             index,

@@ -177,10 +177,9 @@ pub fn decode(data: &[u8], expect_w: u32, expect_h: u32) -> Result<RgbImage, Str
     Ok(rgb)
 }
 
-/// Decodes a complete JPEG to RGB8 the way ffmpeg does: the component planes come out of the
-/// decoder at their own (subsampled) resolution and go through [`Planes`], which replicates
-/// chroma and uses JPEG's full-range BT.601 matrix. A still-image decoder's smooth chroma
-/// upsampling would differ from ffmpeg by 5-7 levels on sharp colour edges. Other layouts
+/// Decodes a complete JPEG to RGB8: the component planes come out of the decoder at their own
+/// (subsampled) resolution and go through [`Planes`], which interpolates chroma as for every
+/// source and uses JPEG's full-range BT.601 matrix. Other layouts
 /// (CMYK, RGB-coded, sampling other than 4:4:4, 4:2:2, 4:2:0 or grey) go through the image
 /// crate instead.
 pub fn decode_jpeg(data: &[u8]) -> Result<RgbImage, String> {

@@ -2,8 +2,9 @@
 //!
 //! 4:2:0 in every chroma siting (`420jpeg`, `420mpeg2`, `420paldv`, plain `420`), 4:2:2, 4:4:4,
 //! `444alpha` (alpha ignored) and mono are read; limited-range BT.601 unless the header carries
-//! `XCOLORRANGE=FULL`. Siting only moves where chroma samples sit between luma samples; with
-//! replication upsampling (ffmpeg's default rgb24 path) it does not change the output.
+//! `XCOLORRANGE=FULL`. Every 4:2:0 siting is read as `420jpeg`'s (each chroma sample midway
+//! between the pixels it covers, [`crate::yuv`]); `420mpeg2`'s co-sited chroma comes out a
+//! quarter pixel off horizontally.
 //! Interlaced streams (`It`, `Ib`) are delivered as stored, their field order reported in
 //! [`VideoInfo::field_order`]; [`crate::open_with`] rebuilds each frame from its first field
 //! ([`crate::adjust`]). Opening finds where every frame starts (from the file's length when

@@ -11,8 +11,8 @@ use std::path::Path;
 const FPS: Rational = Rational::new(25, 1);
 
 /// Mean absolute difference to ffmpeg's decode allowed for MJPEG (levels per channel, RGB8).
-/// Chroma is replicated as in ffmpeg's rgb24 path, so what is left is IDCT and conversion
-/// rounding: measured 0.04-1.1 here; a still decoder's smooth chroma filter gives 5-7.
+/// The reference's planes go through the same chroma filter (`ffmpeg_frames`), so what is left
+/// is IDCT and conversion rounding; another still decoder's chroma filter gives 5-7.
 const MJPEG_TOLERANCE: f64 = 2.0;
 
 fn jpeg(img: &monocap_core::RgbImage) -> Vec<u8> {

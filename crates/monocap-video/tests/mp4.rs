@@ -54,9 +54,8 @@ fn compare_with_ffmpeg(ff: &Path, path: &Path, expect_decoder: &str) {
 }
 
 fn compare_with_ffmpeg_tol(ff: &Path, path: &Path, expect_decoder: &str, tol: Option<f64>) {
-    // MJPEG (the built-in AVI decoder) is held to this too: it replicates chroma as ffmpeg's
-    // rgb24 path does (measured ~0.6 on the fixture; the smooth still-image filter it replaced
-    // gave ~5.2).
+    // MJPEG (the built-in AVI decoder) is held to this too: its planes go through the same
+    // chroma filter as the reference's (`ffmpeg_frames`).
     let tolerance = tol.unwrap_or(LOSSY_TOLERANCE);
     let mut src = open(path).unwrap();
     let info = src.info().clone();

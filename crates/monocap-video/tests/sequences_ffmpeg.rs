@@ -73,8 +73,8 @@ fn printf_pattern_bmp_tiff_and_jpeg() {
 }
 
 /// Mean absolute difference to ffmpeg's decode allowed for JPEG files (levels per channel):
-/// chroma is replicated as in ffmpeg's rgb24 path; a still decoder's smooth filter gives 5-7
-/// on the test pattern at 4:2:0.
+/// ffmpeg's planes through monocap's chroma filter, as the reader's (`ffmpeg_frames`); another
+/// still decoder's filter gives 5-7 on the test pattern at 4:2:0.
 const JPEG_TOLERANCE: f64 = 2.0;
 
 #[test]
@@ -97,7 +97,10 @@ fn jpeg_sequence_from_ffmpeg_matches_ffmpeg() {
             .unwrap();
         assert!(st.success());
     }
-    let theirs = ffmpeg_frames(&ff, &pattern, w, h);
+    // File by file: ffmpeg hands a sequence over in its first file's subsampling.
+    let theirs: Vec<Vec<u8>> = (1..=8)
+        .flat_map(|i| ffmpeg_frames(&ff, &dir.path().join(format!("shot_{i:03}.jpg")), w, h))
+        .collect();
     assert_eq!(theirs.len(), 8);
     let mut src = open(&pattern).unwrap();
     assert_eq!(src.info().frame_count, Some(8));

@@ -43,8 +43,31 @@ fn handmade(
         planes_all.push((y, u, v));
     }
     std::fs::write(path, &bytes).unwrap();
-    // Expected RGB: each pixel takes the chroma sample covering it (replication).
+    // Expected RGB: each pixel's chroma from the triangle filter, a subsampled direction's
+    // samples sited midway between the two pixels each covers: 3/4 of the own sample, 1/4 of
+    // the next nearest.
     let (sx, sy) = (w.div_ceil(cw.max(1)), h.div_ceil(ch.max(1)));
+    let taps = |p: u32, s: u32, n: u32| -> [(u32, f64); 2] {
+        if s == 1 {
+            return [(p, 1.0), (p, 0.0)];
+        }
+        let j = (p / 2).min(n - 1);
+        let other = if p.is_multiple_of(2) {
+            j.saturating_sub(1)
+        } else {
+            (j + 1).min(n - 1)
+        };
+        [(j, 0.75), (other, 0.25)]
+    };
+    let interp = |c: &[u8], xx: u32, yy: u32| -> u8 {
+        let mut acc = 0.0;
+        for (j, wx) in taps(xx, sx, cw) {
+            for (i, wy) in taps(yy, sy, ch) {
+                acc += wx * wy * f64::from(c[(i * cw + j) as usize]);
+            }
+        }
+        acc.round() as u8
+    };
     planes_all
         .iter()
         .map(|(y, u, v)| {
@@ -56,8 +79,7 @@ fn handmade(
                     if tag == "mono" {
                         px.push(bt601(yv, 128, 128, full));
                     } else {
-                        let ci = ((yy / sy) * cw + xx / sx) as usize;
-                        px.push(bt601(yv, u[ci], v[ci], full));
+                        px.push(bt601(yv, interp(u, xx, yy), interp(v, xx, yy), full));
                     }
                 }
             }

@@ -3,8 +3,8 @@
 #![allow(dead_code)]
 
 use monocap_core::RgbImage;
+use monocap_video::{FfmpegReader, FrameSource};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// A frame with smooth gradients and a moving block, so order and content errors show.
 pub fn synthetic_frame(w: u32, h: u32, index: u32) -> RgbImage {
@@ -40,22 +40,19 @@ pub fn ffmpeg_or_skip(test: &str) -> Option<PathBuf> {
     found
 }
 
-/// Every frame ffmpeg decodes from `path` as rgb24.
+/// Every frame ffmpeg decodes from `path`, as RGB8 `w` x `h`: through [`FfmpegReader`], which
+/// has ffmpeg decode to the stream's own planar YUV (or RGB) and turns the planes into RGB with
+/// monocap's colour conversion, as every reader does. ffmpeg's own rgb24 output replicates
+/// subsampled chroma, which monocap no longer does (`yuv::Planes::upsample`); the conversion
+/// itself is checked against the standard's formula ([`bt601`]).
 pub fn ffmpeg_frames(ffmpeg: &Path, path: &Path, w: u32, h: u32) -> Vec<Vec<u8>> {
-    let out = Command::new(ffmpeg)
-        .args(["-v", "error", "-nostdin", "-i"])
-        .arg(path)
-        .args(["-map", "0:v:0", "-f", "rawvideo", "-pix_fmt", "rgb24", "-"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let n = (w * h * 3) as usize;
-    assert_eq!(out.stdout.len() % n, 0);
-    out.stdout.chunks(n).map(|c| c.to_vec()).collect()
+    let mut r = FfmpegReader::open(path, ffmpeg, "reference").unwrap();
+    let mut v = Vec::new();
+    while let Some(f) = r.next_frame().unwrap() {
+        assert_eq!((f.image.width(), f.image.height()), (w, h), "ffmpeg's size");
+        v.push(f.image.as_bytes().to_vec());
+    }
+    v
 }
 
 /// Mean absolute difference per channel value.
@@ -124,8 +121,8 @@ pub fn minimal_avi(fcc: &[u8; 4], w: u32, h: u32) -> Vec<u8> {
 }
 
 /// Mean absolute difference of the Rec. 601 luma recomputed from two RGB buffers: a chroma
-/// upsampling filter (smooth in a still-image decoder, replication in ffmpeg) cancels out of
-/// luma, so this isolates everything else a decoder could get wrong.
+/// upsampling filter (one still-image decoder's, another's) cancels out of luma, so this
+/// isolates everything else a decoder could get wrong.
 pub fn luma_mean_abs_diff(a: &[u8], b: &[u8]) -> f64 {
     assert_eq!(a.len(), b.len());
     let y = |p: &[u8]| 0.299 * f64::from(p[0]) + 0.587 * f64::from(p[1]) + 0.114 * f64::from(p[2]);
