@@ -18,7 +18,7 @@
 
 use anyhow::{Context, Result, bail};
 use clap::Parser;
-use monocap_pipeline::evaluate::{self, TrackScore};
+use monocap_pipeline::evaluate::{self, AngleScore, JointScore, TrackScore};
 use monocap_synth::output::{OutputOptions, fps_rational, write_render};
 use monocap_synth::{Renderer, SceneConfig, scenes};
 use std::fmt::Write as _;
@@ -198,6 +198,10 @@ struct Clip {
     name: String,
     dir: PathBuf,
     frames: usize,
+    /// The init pose and the blend out of it, left out of the solve's scores (as the solver's
+    /// accuracy examples do).
+    skip_frames: usize,
+    markers: monocap_core::MarkerSet,
 }
 
 impl Clip {
@@ -228,10 +232,13 @@ fn render_clip(
     let abs = root().join(dir);
     let renderer = Renderer::new(&scene.motion, config)?;
     let frames = renderer.frame_count();
+    let c = renderer.config();
     let clip = Clip {
         name: name.to_string(),
         dir: dir.to_path_buf(),
         frames,
+        skip_frames: ((c.init_s + c.blend_s) * c.fps).round() as usize,
+        markers: c.marker_set.clone(),
     };
     if reuse && abs.join("video.mp4").exists() && abs.join("gt_tracks.csv").exists() {
         return Ok(clip);
@@ -359,6 +366,44 @@ fn score(tracks_csv: &Path, clip: &Clip) -> Result<TrackScore> {
     let tracks = monocap_track::io::read_tracks_csv(&root().join(tracks_csv))?;
     let truth = evaluate::read_truth_tracks(&root().join(clip.truth()), &tracks.markers)?;
     Ok(evaluate::score_tracks(&tracks, &truth))
+}
+
+/// A take's solve against a clip's truth: its angles.csv and joints.csv against the render's
+/// gt_angles.csv and gt_joints.csv, after the init pose and blend.
+fn solve_score(take: &Path, clip: &Clip) -> Result<(AngleScore, JointScore)> {
+    let (take, truth) = (root().join(take), root().join(&clip.dir));
+    let angles = evaluate::score_angles(
+        &evaluate::read_angles(&take.join("angles.csv"))?,
+        &evaluate::read_angles(&truth.join("gt_angles.csv"))?,
+        clip.skip_frames,
+    );
+    let joints = evaluate::score_joints(
+        &evaluate::read_joints(&take.join("joints.csv"))?,
+        &evaluate::read_joints(&truth.join("gt_joints.csv"))?,
+        &clip.markers,
+        clip.skip_frames,
+    );
+    Ok((angles, joints))
+}
+
+fn solve_cell(r: &Result<(AngleScore, JointScore)>) -> String {
+    match r {
+        Ok((a, j)) => format!(
+            "{:.2} / {:.2} / {} / {:.2} / {:.2} / {:.1}",
+            a.in_plane_mae_deg,
+            a.depth_mae_deg,
+            // No limb-frame 15° out of the image plane (the crossing hands): nothing to score.
+            if a.sign_compared > 0 {
+                format!("{:.1} %", 100.0 * a.sign_correct)
+            } else {
+                "–".into()
+            },
+            j.direction_median_deg,
+            j.direction_p90_deg,
+            j.mpjpe_mm
+        ),
+        Err(e) => format!("failed: {}", e.to_string().lines().next().unwrap_or("")),
+    }
 }
 
 fn score_cell(r: &Result<TrackScore>) -> String {
@@ -615,8 +660,10 @@ fn main() -> Result<()> {
     );
     let mut totals = [[0usize; 3]; 3];
     let mut example_cmds = Vec::new();
+    let mut solve_rows = Vec::new();
     for clip in &clips {
         let mut cells = Vec::new();
+        let mut solved = Vec::new();
         for (i, video) in [clip.mp4(), clip.y4m()].into_iter().enumerate() {
             let take = work.join("takes").join(format!(
                 "{}-{}",
@@ -626,8 +673,10 @@ fn main() -> Result<()> {
             let cmd = capture_cmd(&a, "0,1", &video, &take);
             let r = run(&cmd)?;
             let sc = if capture_ok(&r) {
+                solved.push(solve_cell(&solve_score(&take, clip)));
                 score(&take.join("tracks.csv"), clip)
             } else {
+                solved.push("capture failed".into());
                 Err(anyhow::anyhow!(
                     "exit {:?}: {}",
                     r.code,
@@ -660,6 +709,13 @@ fn main() -> Result<()> {
                 totals[k][2] += s.missed_visible;
             }
         }
+        solve_rows.push(format!(
+            "| {} | {} | {} | {} |",
+            clip.name,
+            clip.frames - clip.skip_frames.min(clip.frames),
+            solved[0],
+            solved[1]
+        ));
         let row: Vec<String> = cells.iter().map(score_cell).collect();
         let opencv_cell = row.get(2).cloned().unwrap_or_else(|| "skipped".into());
         println!(
@@ -698,6 +754,20 @@ fn main() -> Result<()> {
     for c in &example_cmds {
         println!("  $ {c}");
         let _ = writeln!(md, "    {c}");
+    }
+    let _ = writeln!(md);
+    let head = "## Solve accuracy over the scene suite (the same takes, against the renderer's ground truth)\n\nCells: in-plane MAE ° / depth MAE ° / depth sign right (true |depth| > 15°) / 3-D direction error median ° / p90 ° / root-aligned MPJPE mm, from `monocap_pipeline::evaluate::score_angles` and `score_joints` on the take's angles.csv and joints.csv, after the init pose and blend; #5's targets are ≤ 1.5 / ≤ 6 / ≥ 90 % / ≤ 8 / ≤ 20 / ≤ 40.\n\n| scene | frames scored | monocap MP4 | monocap Y4M |\n| --- | --- | --- | --- |";
+    println!(
+        "\n{}",
+        head.lines()
+            .next()
+            .unwrap_or_default()
+            .trim_start_matches("## ")
+    );
+    let _ = writeln!(md, "{head}");
+    for r in &solve_rows {
+        println!("{r}");
+        let _ = writeln!(md, "{r}");
     }
     let _ = writeln!(md);
 
