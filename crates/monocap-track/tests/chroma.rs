@@ -32,22 +32,14 @@ fn disc(cx: f64, cy: f64, r: f64, colour: [u8; 3]) -> RgbImage {
 
 /// `im` through 8-bit BT.601 4:2:0 and back, by monocap-video's converters.
 fn through_420(im: &RgbImage) -> RgbImage {
-    let (w, h) = (im.width(), im.height());
     let buf = rgb_to_planes(im, Chroma::C420).unwrap();
-    let (cw, ch) = Chroma::C420.plane_size(w, h);
-    let (ys, cs) = ((w * h) as usize, (cw * ch) as usize);
-    Planes {
-        y: &buf[..ys],
-        y_stride: w as usize,
-        u: &buf[ys..ys + cs],
-        v: &buf[ys + cs..ys + 2 * cs],
-        c_stride: cw as usize,
-        width: w,
-        height: h,
-        chroma: Chroma::C420,
-        full_range: false,
-        matrix: Matrix::Bt601,
-    }
+    Planes::packed(
+        &buf,
+        (im.width(), im.height()),
+        Chroma::C420,
+        false,
+        Matrix::Bt601,
+    )
     .to_rgb()
     .unwrap()
 }

@@ -83,22 +83,14 @@ fn run(name: &str, set: &str, tweak: impl FnOnce(&mut SceneConfig)) -> Option<Re
 /// the colour of small markers into their neighbours'.
 fn through_420(im: &mut RgbImage) {
     use monocap_video::yuv::{Chroma, Matrix, Planes, rgb_to_planes};
-    let (w, h) = (im.width(), im.height());
     let buf = rgb_to_planes(im, Chroma::C420).expect("to 4:2:0");
-    let (cw, ch) = Chroma::C420.plane_size(w, h);
-    let (ys, cs) = ((w * h) as usize, (cw * ch) as usize);
-    *im = Planes {
-        y: &buf[..ys],
-        y_stride: w as usize,
-        u: &buf[ys..ys + cs],
-        v: &buf[ys + cs..ys + 2 * cs],
-        c_stride: cw as usize,
-        width: w,
-        height: h,
-        chroma: Chroma::C420,
-        full_range: false,
-        matrix: Matrix::Bt601,
-    }
+    *im = Planes::packed(
+        &buf,
+        (im.width(), im.height()),
+        Chroma::C420,
+        false,
+        Matrix::Bt601,
+    )
     .to_rgb()
     .expect("from 4:2:0");
 }

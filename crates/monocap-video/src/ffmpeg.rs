@@ -490,21 +490,8 @@ impl FrameSource for FfmpegReader {
         let image = match self.layout.chroma {
             None => RgbImage::from_vec(w, h, buf).map_err(|e| e.to_string()),
             Some(chroma) => {
-                let (cw, ch) = chroma.plane_size(w, h);
-                let (ys, cs) = (w as usize * h as usize, cw as usize * ch as usize);
-                Planes {
-                    y: &buf[..ys],
-                    y_stride: w as usize,
-                    u: &buf[ys..ys + cs],
-                    v: &buf[ys + cs..ys + 2 * cs],
-                    c_stride: cw as usize,
-                    width: w,
-                    height: h,
-                    chroma,
-                    full_range: self.layout.full_range,
-                    matrix: self.layout.matrix,
-                }
-                .to_rgb()
+                let (full, matrix) = (self.layout.full_range, self.layout.matrix);
+                Planes::packed(&buf, (w, h), chroma, full, matrix).to_rgb()
             }
         }
         .map_err(|e| VideoError::CorruptFrame {

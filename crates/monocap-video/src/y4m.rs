@@ -406,22 +406,13 @@ impl Y4mReader {
     }
 
     fn planes(&self) -> Planes<'_> {
-        let (w, h) = (self.header.width, self.header.height);
-        let ylen = w as usize * h as usize;
-        let (cw, ch) = self.header.chroma.plane_size(w, h);
-        let clen = cw as usize * ch as usize;
-        Planes {
-            y: &self.buf[..ylen],
-            y_stride: w as usize,
-            u: &self.buf[ylen..ylen + clen],
-            v: &self.buf[ylen + clen..ylen + 2 * clen],
-            c_stride: cw as usize,
-            width: w,
-            height: h,
-            chroma: self.header.chroma,
-            full_range: self.header.full_range,
-            matrix: Matrix::Bt601,
-        }
+        Planes::packed(
+            &self.buf,
+            (self.header.width, self.header.height),
+            self.header.chroma,
+            self.header.full_range,
+            Matrix::Bt601,
+        )
     }
 }
 

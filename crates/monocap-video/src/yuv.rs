@@ -118,6 +118,34 @@ struct Upsampled {
 const BAND_ROWS: usize = 32;
 
 impl<'a> Planes<'a> {
+    /// The planes of one tightly packed frame in `buf` (Y, then U, then V, no row padding: a
+    /// Y4M frame, ffmpeg's rawvideo, [`rgb_to_planes`]'s output). A short `buf` gives short
+    /// planes, which [`Planes::check`] reports.
+    pub fn packed(
+        buf: &'a [u8],
+        (width, height): (u32, u32),
+        chroma: Chroma,
+        full_range: bool,
+        matrix: Matrix,
+    ) -> Planes<'a> {
+        let ys = width as usize * height as usize;
+        let (cw, ch) = chroma.plane_size(width, height);
+        let cs = cw as usize * ch as usize;
+        let part = |a: usize, b: usize| buf.get(a..b.min(buf.len())).unwrap_or(&[]);
+        Planes {
+            y: part(0, ys),
+            y_stride: width as usize,
+            u: part(ys, ys + cs),
+            v: part(ys + cs, ys + 2 * cs),
+            c_stride: cw as usize,
+            width,
+            height,
+            chroma,
+            full_range,
+            matrix,
+        }
+    }
+
     /// Checks that every plane is long enough for the declared size and strides, so the
     /// converter (which panics on short planes) is never handed bad input.
     pub fn check(&self) -> Result<(), String> {
