@@ -1,9 +1,10 @@
 //! A marker read from 4:2:0 video (nearly every camera's): its measured size must not depend on
 //! where it falls on the chroma grid, or the size cue reads that as depth.
 
+mod common;
+
 use monocap_core::RgbImage;
 use monocap_track::{DetectConfig, Threshold, detect};
-use monocap_video::yuv::{Chroma, Matrix, Planes, rgb_to_planes};
 
 /// A `colour` disc of radius `r` at (`cx`, `cy`) on a dark body-grey background, each pixel
 /// covered by its 8 x 8 supersampled fraction.
@@ -30,20 +31,6 @@ fn disc(cx: f64, cy: f64, r: f64, colour: [u8; 3]) -> RgbImage {
     RgbImage::from_vec(w, h, data).unwrap()
 }
 
-/// `im` through 8-bit BT.601 4:2:0 and back, by monocap-video's converters.
-fn through_420(im: &RgbImage) -> RgbImage {
-    let buf = rgb_to_planes(im, Chroma::C420).unwrap();
-    Planes::packed(
-        &buf,
-        (im.width(), im.height()),
-        Chroma::C420,
-        false,
-        Matrix::Bt601,
-    )
-    .to_rgb()
-    .unwrap()
-}
-
 #[test]
 fn a_markers_size_through_420_does_not_depend_on_the_chroma_grid() {
     let config = DetectConfig {
@@ -57,7 +44,9 @@ fn a_markers_size_through_420_does_not_depend_on_the_chroma_grid() {
         let radii: Vec<f64> = (0..16)
             .map(|k| {
                 let (x, y) = (30.0 + 0.5 * f64::from(k % 4), 24.0 + 0.5 * f64::from(k / 4));
-                let d = detect(&through_420(&disc(x, y, 3.5, colour)), &config);
+                let mut im = disc(x, y, 3.5, colour);
+                common::through_420(&mut im);
+                let d = detect(&im, &config);
                 assert_eq!(d.blobs.len(), 1, "{colour:?} at ({x}, {y}): {:?}", d.blobs);
                 d.blobs[0].radius_px()
             })

@@ -3,6 +3,8 @@
 //! Heavy: run with `cargo test -p monocap-track --release`. Skipped (with a note) when
 //! ../shared/data/bvh is absent.
 
+mod common;
+
 use monocap_core::RgbImage;
 use monocap_synth::{FrameTruth, Renderer, SceneConfig, Scratch, scenes};
 use monocap_track::{
@@ -76,23 +78,6 @@ fn render_all(r: &Renderer) -> (Vec<RgbImage>, Vec<FrameTruth>) {
 
 fn run(name: &str, set: &str, tweak: impl FnOnce(&mut SceneConfig)) -> Option<Report> {
     run_frames(name, set, tweak, |_| {})
-}
-
-/// The render passed through 8-bit BT.601 4:2:0 and back by monocap-video's own converters, as
-/// a Y4M 4:2:0 file, an H.264 stream or a DV camera gives it: chroma at half resolution blurs
-/// the colour of small markers into their neighbours'.
-fn through_420(im: &mut RgbImage) {
-    use monocap_video::yuv::{Chroma, Matrix, Planes, rgb_to_planes};
-    let buf = rgb_to_planes(im, Chroma::C420).expect("to 4:2:0");
-    *im = Planes::packed(
-        &buf,
-        (im.width(), im.height()),
-        Chroma::C420,
-        false,
-        Matrix::Bt601,
-    )
-    .to_rgb()
-    .expect("from 4:2:0");
 }
 
 /// The render encoded as H.264 High (libx264, B-frames, crf 18: the capture bench's MP4s) by
@@ -498,7 +483,7 @@ fn occlusion_in_4_2_0_chroma() {
     // measured more than IDENTITY_TOLERANCE_PX from their own truth (hidden ones included:
     // at this scale that tolerance is three marker radii, so it is counted too).
     for set in ["full12", "upper7"] {
-        let Some(rep) = run_frames("occlusion", set, |_| {}, through_420) else {
+        let Some(rep) = run_frames("occlusion", set, |_| {}, common::through_420) else {
             return;
         };
         let what = format!("occlusion/{set} in 4:2:0");
