@@ -261,17 +261,18 @@ impl PipeLayout {
     /// From ffprobe's pixel format, range and matrix.
     fn of(p: &ProbeInfo) -> PipeLayout {
         let f = p.pix_fmt.as_str();
-        let yuv = f.starts_with("yuv") && !f.starts_with("yuva") || f.starts_with("nv");
+        let packed = ["yuyv", "uyvy", "yvyu"].iter().any(|k| f.starts_with(k));
+        let yuv = f.starts_with("yuv") && !f.starts_with("yuva") || f.starts_with("nv") || packed;
         let chroma = if !yuv {
             None
         } else if f.contains("420") || f.starts_with("nv12") || f.starts_with("nv21") {
             Some(Chroma::C420)
         } else if f.contains("422") || f.starts_with("nv16") {
             Some(Chroma::C422)
-        } else if f.contains("444") || f.starts_with("nv24") {
-            Some(Chroma::C444)
         } else {
-            None
+            // 4:4:4, and the layouts `yuv` has no filter for (4:1:1 from NTSC DV, 4:1:0,
+            // 4:4:0): ffmpeg's scaler brings those to 4:4:4, interpolating as it goes.
+            Some(Chroma::C444)
         };
         let matrix = match p.color_space.as_str() {
             "bt709" => Matrix::Bt709,
@@ -743,6 +744,53 @@ impl Drop for FfmpegWriter {
             let _ = child.wait();
             tail.finish();
             let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_pipe_carries_planar_yuv_in_the_streams_subsampling() {
+        let layout = |pix_fmt: &str, range: &str, space: &str| {
+            let p = ProbeInfo {
+                pix_fmt: pix_fmt.into(),
+                color_range: range.into(),
+                color_space: space.into(),
+                ..ProbeInfo::default()
+            };
+            let l = PipeLayout::of(&p);
+            (l.chroma, l.pix_fmt(pix_fmt), l.full_range, l.matrix)
+        };
+        use Chroma::*;
+        let limited = |c, f| (Some(c), f, false, Matrix::Bt601);
+        assert_eq!(layout("yuv420p", "tv", "unknown"), limited(C420, "yuv420p"));
+        assert_eq!(
+            layout("yuv420p10le", "tv", "unknown"),
+            limited(C420, "yuv420p")
+        );
+        assert_eq!(
+            layout("nv12", "unknown", "unknown"),
+            limited(C420, "yuv420p")
+        );
+        assert_eq!(
+            layout("yuyv422", "unknown", "unknown"),
+            limited(C422, "yuv422p")
+        );
+        assert_eq!(layout("yuv411p", "tv", "unknown"), limited(C444, "yuv444p"));
+        assert_eq!(
+            layout("yuvj422p", "pc", "unknown"),
+            (Some(C422), "yuvj422p", true, Matrix::Bt601)
+        );
+        assert_eq!(
+            layout("yuv420p", "pc", "bt709"),
+            (Some(C420), "yuv420p", true, Matrix::Bt709)
+        );
+        // RGB, palette and grey sources come as RGB8, untouched.
+        for f in ["bgr24", "rgb24", "pal8", "gray", "gbrp", "yuva420p"] {
+            assert_eq!(layout(f, "unknown", "unknown").1, "rgb24", "{f}");
         }
     }
 }
