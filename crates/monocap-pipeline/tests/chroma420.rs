@@ -2,21 +2,18 @@
 //! from the same picture at full chroma: the size cue reads the markers' apparent sizes, and
 //! those must not follow the chroma grid.
 
+mod common;
+
+use monocap_pipeline::CaptureConfig;
 use monocap_pipeline::evaluate::{read_joints, score_joints};
-use monocap_pipeline::{CaptureConfig, CaptureError, NoProgress, capture};
 use monocap_synth::Renderer;
-use monocap_synth::output::{OutputOptions, write_render};
 use monocap_video::Y4mWriter;
 use std::path::Path;
 
 /// Captures `video` into `take` and returns its root-aligned MPJPE (mm) against the render in
 /// `render` after the first `skip` frames.
 fn mpjpe(video: &Path, take: &Path, render: &Path, skip: usize) -> f64 {
-    let cfg = CaptureConfig::new(video.to_path_buf(), take.to_path_buf());
-    match capture(&cfg, &mut NoProgress) {
-        Ok(_) | Err(CaptureError::NeedsCorrection { .. }) => {}
-        Err(e) => panic!("{e}"),
-    }
+    common::run(&CaptureConfig::new(video.to_path_buf(), take.to_path_buf()));
     let set = monocap_core::MarkerSet::full12();
     let solved = read_joints(&take.join("joints.csv")).unwrap();
     let truth = read_joints(&render.join("gt_joints.csv")).unwrap();
@@ -35,12 +32,7 @@ fn a_420_take_solves_like_the_full_chroma_one() {
     let skip = ((c.init_s + c.blend_s) * c.fps).round() as usize;
     let tmp = tempfile::tempdir().unwrap();
     let render = tmp.path().join("render");
-    let opts = OutputOptions {
-        png: false,
-        y4m: true,
-        encoded: Vec::new(),
-    };
-    write_render(&r, &render, &opts, &mut |_, _| {}).unwrap();
+    common::render_y4m(&r, &render);
     // The same frames as 4:2:0 (what x264, DV and phones store), by monocap's own writer.
     let full = render.join("video.y4m");
     let sub = tmp.path().join("video420.y4m");

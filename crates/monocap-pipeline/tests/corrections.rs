@@ -1,19 +1,13 @@
 //! A corrections file pins a marker and re-tracks only from the earliest corrected frame; the
 //! take keeps the file, and a later re-run uses it again.
 
-use monocap_pipeline::{CaptureConfig, CaptureError, NoProgress, Report, capture};
-use monocap_synth::output::{OutputOptions, write_render};
+mod common;
+
+use common::run;
+use monocap_pipeline::CaptureConfig;
 use monocap_synth::{Renderer, SceneConfig};
 use monocap_track::TrackState;
 use std::path::Path;
-
-fn run(cfg: &CaptureConfig) -> Report {
-    match capture(cfg, &mut NoProgress) {
-        Ok(r) => r,
-        Err(CaptureError::NeedsCorrection { report, .. }) => *report,
-        Err(e) => panic!("{e}"),
-    }
-}
 
 #[test]
 fn a_correction_retracks_from_its_frame_only() {
@@ -30,12 +24,7 @@ fn a_correction_retracks_from_its_frame_only() {
         },
     )
     .unwrap();
-    let opts = OutputOptions {
-        png: false,
-        y4m: true,
-        encoded: Vec::new(),
-    };
-    write_render(&r, &render, &opts, &mut |_, _| {}).unwrap();
+    common::render_y4m(&r, &render);
 
     let take = tmp.path().join("take");
     let mut cfg = CaptureConfig::new(render.join("video.y4m"), take.clone());

@@ -3,17 +3,11 @@
 //! file (the three-quarter `occlusion` walk, whose far arm and stepping legs the solve is
 //! unsure of in places).
 
-use monocap_pipeline::{CaptureConfig, CaptureError, NoProgress, Report, capture};
-use monocap_synth::Renderer;
-use monocap_synth::output::{OutputOptions, write_render};
+mod common;
 
-fn run(cfg: &CaptureConfig) -> Report {
-    match capture(cfg, &mut NoProgress) {
-        Ok(r) => r,
-        Err(CaptureError::NeedsCorrection { report, .. }) => *report,
-        Err(e) => panic!("{e}"),
-    }
-}
+use common::run;
+use monocap_pipeline::CaptureConfig;
+use monocap_synth::Renderer;
 
 /// The depth angle (degrees, + toward the camera) per frame of the limb ending at `child`, from
 /// angles.csv.
@@ -36,12 +30,7 @@ fn the_listed_sign_runs_flip_with_their_own_lines() {
     let r = Renderer::new(&scene.motion, scene.config).unwrap();
     let tmp = tempfile::tempdir().unwrap();
     let render = tmp.path().join("render");
-    let opts = OutputOptions {
-        png: false,
-        y4m: true,
-        encoded: Vec::new(),
-    };
-    write_render(&r, &render, &opts, &mut |_, _| {}).unwrap();
+    common::render_y4m(&r, &render);
     let take = tmp.path().join("take");
     let mut cfg = CaptureConfig::new(render.join("video.y4m"), take.clone());
     let first = run(&cfg);
