@@ -27,7 +27,8 @@ fn demo_prints_the_accuracy_table() {
         assert!(t.contains(needle), "missing {needle:?} in:\n{t}");
     }
     // The 3-D measures of #5, scored from gt_joints.csv: loose enough for a 2 s take (51.6 mm,
-    // median 1.7°), tight enough that a solver with mirrored limbs fails.
+    // median 1.7°), tight enough that a broken solver fails: the same render captured with
+    // every limb's sign forced toward the camera scores 181 mm, forced away 214 mm.
     let value = |label: &str| -> f64 {
         let line = t.lines().find(|l| l.contains(label));
         let line = line.unwrap_or_else(|| panic!("missing {label:?} in:\n{t}"));
