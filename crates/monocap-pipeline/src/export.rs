@@ -316,8 +316,9 @@ fn solve_section(s: &Solution) -> serde_json::Value {
                 "last_frame": r.last_frame, "reason": format!("{:?}", r.reason).to_lowercase(),
                 "min_confidence": r.min_confidence,
             });
-            if r.reason == RunReason::Sign {
-                // What a person pastes into a sign-fixes file (--signs) to flip the run.
+            if matches!(r.reason, RunReason::Sign | RunReason::Flipped) {
+                // What a person pastes into a sign-fixes file (--signs) to flip the run (a
+                // flipped run: back to the first reading).
                 run["flip"] = json!(signfix::flip_lines(s, r.limb, r.first_frame, r.last_frame));
             }
             run

@@ -87,6 +87,7 @@ pub mod floor;
 pub mod keys;
 pub mod refine;
 pub mod rig;
+pub mod second_look;
 pub mod signfix;
 pub mod signs;
 pub mod size;
@@ -213,6 +214,11 @@ pub struct SolveConfig {
     /// solve ([`size`]): right for spheres; left out of a take whose radii fail the solve's own
     /// test (sizes that do not follow depth). On by default; perspective only.
     pub size_cue: bool,
+    /// Take a second look where the solve leaves a seen limb longer than it can be over a
+    /// stretch ([`second_look`]): solve again with each thigh flipped there, and keep the
+    /// reading that explains the picture and the floor clearly better (listed for review as a
+    /// [`RunReason::Flipped`] run). On by default; perspective only.
+    pub second_look: bool,
 }
 
 impl Default for SolveConfig {
@@ -229,6 +235,7 @@ impl Default for SolveConfig {
             floor_contact: true,
             refine: true,
             size_cue: true,
+            second_look: true,
         }
     }
 }
@@ -255,6 +262,10 @@ pub enum RunReason {
     Clamped,
     /// A marker was predicted, occluded or lost by the tracker.
     Tracking,
+    /// The solve flipped this limb's sign on a second look ([`second_look`]): its first
+    /// reading left a seen limb longer than it can be, or its standing feet off one floor. A
+    /// person should check it.
+    Flipped,
 }
 
 /// A run of consecutive low-confidence frames of one limb.
@@ -357,6 +368,7 @@ fn solve_inputs(
     progress: &mut dyn FnMut(f64),
 ) -> Result<Solution, SolveError> {
     let core = solve::run(&inputs, &config, progress)?;
+    let core = second_look::second_look(&inputs, &config, core);
     let motion = rig::build_motion(
         &inputs.set,
         &core.joints,

@@ -102,6 +102,11 @@ pub(crate) struct Core {
     pub root_depth_m: Vec<f64>,
     pub lengths_m: Vec<f64>,
     pub size_cue: SizeCueOutcome,
+    /// Per frame per limb: by what fraction the limb, both markers seen, looks longer than it
+    /// can be in the final reconstruction ([`unexplained`]; empty in the orthographic mode).
+    pub excess: Vec<Vec<f64>>,
+    /// What the final reconstruction leaves unexplained ([`unexplained`]).
+    pub implausibility: f64,
 }
 
 fn track_weight(s: TrackState) -> f64 {
@@ -652,6 +657,19 @@ pub(crate) fn run(
         );
     }
     progress(1.0);
+    let (excess, implausibility) = if intr.ortho {
+        (Vec::new(), 0.0)
+    } else {
+        unexplained(
+            &joints,
+            &rays,
+            (&limbs, &len_m),
+            &measured_m,
+            (&feet, &chain_seen),
+            tracks.fps,
+            config.floor_contact,
+        )
+    };
 
     // Orthographic mode: put the root at a nominal depth that follows the scale change.
     if intr.ortho {
@@ -695,7 +713,54 @@ pub(crate) fn run(
         root_depth_m: z0,
         lengths_m: len_m,
         size_cue: size_outcome,
+        excess,
+        implausibility,
     })
+}
+
+/// What a reconstruction leaves unexplained: per frame per limb, by what fraction a limb with
+/// both markers seen looks longer than it can be from where its parent was put (0 where it
+/// fits), and a total: those fractions squared, plus (with ground contact) the floor cost of
+/// the standing feet on a floor fitted to this reconstruction. A stance solved with its legs
+/// mirrored in depth puts the body too far for its own limbs and its feet off the floor the
+/// other stances show: the `occlusion` walk's closing stand from a yaw of −50° scores 1.96
+/// as first solved (MPJPE 137 mm) and 0.25 with the left thigh flipped (56 mm).
+fn unexplained(
+    joints: &[Vec<DVec3>],
+    rays: &[Vec<DVec3>],
+    (limbs, len_m): (&[SolverLimb], &[f64]),
+    measured: &[Vec<bool>],
+    (feet, chain_seen): (&[Foot], &[Vec<bool>]),
+    fps: f64,
+    floor_contact: bool,
+) -> (Vec<Vec<f64>>, f64) {
+    let excess: Vec<Vec<f64>> = (0..joints.len())
+        .map(|t| {
+            limbs
+                .iter()
+                .zip(len_m)
+                .map(|(l, &len)| {
+                    if l.set_limb.is_none() || !(measured[t][l.parent] && measured[t][l.child]) {
+                        return 0.0;
+                    }
+                    ray_sphere(joints[t][l.parent], rays[t][l.child], len).2
+                })
+                .collect()
+        })
+        .collect();
+    let mut cost: f64 = excess.iter().flatten().map(|e| e * e).sum();
+    if floor_contact {
+        let mut feet = feet.to_vec();
+        floor::mark_contacts(&mut feet, rays, &depths(joints), measured, fps);
+        if let Some(fl) = floor::fit_floor(&feet, joints, chain_seen) {
+            for f in &feet {
+                for (t, _) in f.contact.iter().enumerate().filter(|(_, c)| **c) {
+                    cost += fl.cost(joints[t][f.marker]);
+                }
+            }
+        }
+    }
+    (excess, cost)
 }
 
 fn check(

@@ -1092,3 +1092,69 @@ fn a_still_stride_keeps_its_thighs_where_the_floor_puts_the_feet() {
         assert!(m.mpjpe_mm < 70.0, "seed {seed}: MPJPE {:.1} mm", m.mpjpe_mm);
     }
 }
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn a_stand_solved_with_its_legs_mirrored_is_turned_on_a_second_look() {
+    // The occlusion walk's closing stand from a yaw of −50° (examples/views), from the truth's
+    // 2-D points on noise seed 3: first solved with both thighs mirrored in depth and the body
+    // 35–50 cm too far, so the right shank looks up to 14 % longer than it can be (MPJPE
+    // 125.1 mm); flipped on a second look, 48.4 mm.
+    let Some(scene) = common::scene_with("occlusion", "full12", |c| {
+        c.camera.yaw_deg = -50.0;
+        c.start_s = 5.0;
+    }) else {
+        return;
+    };
+    let tracks = common::tracks(&scene, 0.2, 3);
+    let lengths = common::init_lengths(&tracks, &scene.set);
+    let from = common::init_frames(&scene);
+    let sol = solve(&tracks, &scene.set, &lengths, &common::config(&scene)).expect("solve");
+    let m = common::evaluate(&scene, &sol, from);
+    assert!(m.mpjpe_mm < 70.0, "MPJPE {:.1} mm", m.mpjpe_mm);
+    let l_thigh = sol
+        .limbs
+        .iter()
+        .position(|l| l.name == "l_hip-l_knee")
+        .unwrap();
+    let run = sol
+        .low_confidence_runs
+        .iter()
+        .find(|r| r.reason == monocap_solve::RunReason::Flipped)
+        .expect("a flipped run is listed for review");
+    assert_eq!(run.limb, l_thigh, "{run:?}");
+    // The left thigh points away from the camera through the stand, as the truth's does.
+    let stand = run.first_frame.max(70)..=run.last_frame;
+    let l = scene.set.limbs[l_thigh];
+    for t in stand.clone() {
+        let depth = |v: monocap_core::glam::DVec3| monocap_core::angles::depth_deg(v);
+        let truth = depth(scene.truth[t][l.child].cam - scene.truth[t][l.parent].cam);
+        let solved = depth(sol.joints_cam[t][l.child] - sol.joints_cam[t][l.parent]);
+        assert!(
+            truth < -15.0 && solved < -15.0,
+            "frame {t}: {solved:.1}° vs {truth:.1}°"
+        );
+        assert!(sol.confidences[t][l_thigh] < monocap_solve::LOW_CONFIDENCE);
+    }
+    // Flipping the listed run takes the first reading back, and the second look leaves a
+    // person's choice alone.
+    let back = sol
+        .flip(run.limb, run.first_frame, run.last_frame)
+        .expect("flip");
+    let mut first = common::config(&scene);
+    first.second_look = false;
+    let original = solve(&tracks, &scene.set, &lengths, &first).expect("solve");
+    for t in stand {
+        assert_eq!(
+            back.signs[t][l_thigh], original.signs[t][l_thigh],
+            "frame {t}"
+        );
+        assert_eq!(back.signs[t][l_thigh], -sol.signs[t][l_thigh], "frame {t}");
+    }
+    assert!(
+        !back
+            .low_confidence_runs
+            .iter()
+            .any(|r| r.reason == monocap_solve::RunReason::Flipped)
+    );
+}

@@ -1,0 +1,138 @@
+//! A second look at a solve that leaves a seen limb longer than it can be over a stretch.
+//!
+//! The sign solve reads the root's depth from the previous pass, so a stance first solved
+//! with its legs mirrored in depth stays mirrored: the body is put too far (every limb then
+//! looks less foreshortened than it is), and with it the floor the stances are fitted to. The
+//! mirror shows in what the reconstruction cannot explain (`solve::unexplained`): a limb whose
+//! markers are both seen comes out longer in the image than its length allows at that depth,
+//! frame after frame, and the standing feet leave the floor. So where a stretch like that
+//! exists, the take is solved again with each thigh's sign flipped over it, and the reading
+//! that explains the picture clearly better is kept, listed for review as a
+//! [`RunReason::Flipped`] run (the `flip` lines in report.json turn it back).
+//!
+//! Measured on the `occlusion` walk from 24 views (`examples/views`, yaws 40°–80° and −50° to
+//! −70°, three stretches of the motion): the closing stand seen from −50° (5 s) went 137.3 →
+//! 56.3 mm through the tracker, the same view from the truth's 2-D points on noise seed 3
+//! 125.1 → 48.4; no other view, scene or seed changed. Flipping the upper arms, forearms or
+//! shanks as well found nothing more and broke nothing, but cost three times the solves;
+//! flipping the links (hip line, shoulder line) mirrored whole pelvises (MPJPE 138 → 287 on the
+//! −60° view). The plain sum of clamps chose a shank flip on the −50° view (no clamp, legs
+//! straight toward the camera, 139 mm): the floor term is what tells the two apart.
+
+use crate::body::Role;
+use crate::solve::{self, Core, Inputs};
+use crate::{ForcedSign, LowConfidenceRun, RunReason, SolveConfig};
+
+/// A limb looking longer than it can be by more than this fraction is unexplained (tracking
+/// noise makes a limb in the image plane look 1–2 % long now and then).
+pub const RUN_EXCESS: f64 = 0.04;
+/// Fewest consecutive unexplained frames of one limb that make a stretch worth a second look.
+pub const RUN_MIN_FRAMES: usize = 6;
+/// Least sum of the squared fractions over a stretch worth a re-solve (ten frames 10 %
+/// too long): over the 24 views of the `occlusion` walk the mirrored stand's stretch sums to
+/// 0.48, while stretches under 0.03 (the hop's last frames, a foot's brief stretch) never led to
+/// a better reading and each cost a whole solve.
+pub const STRETCH_MIN_BADNESS: f64 = 0.1;
+/// Most re-solves a take gets (each costs a whole solve): the worst stretches first.
+pub const MAX_LOOKS: usize = 6;
+/// A flipped reading is kept when what it leaves unexplained is under this fraction of the
+/// first reading's.
+pub const ACCEPT_RATIO: f64 = 0.7;
+/// Confidence given to the limb-frames a second look flipped: under
+/// [`crate::LOW_CONFIDENCE`], so they are listed for a person to check.
+pub const FLIPPED_CONFIDENCE: f64 = 0.4;
+
+/// `core` as solved, or the best reading with one thigh flipped over one unexplained stretch
+/// when that explains the take clearly better. Never fails: a re-solve that errs is skipped.
+pub(crate) fn second_look(inputs: &Inputs, config: &SolveConfig, core: Core) -> Core {
+    if !config.second_look || core.excess.is_empty() {
+        return core;
+    }
+    let mut best: Option<(Core, ForcedSign)> = None;
+    for fix in candidates(&core, config) {
+        let mut cfg = config.clone();
+        cfg.forced_signs.push(fix);
+        let Ok(other) = solve::run(inputs, &cfg, &mut |_| {}) else {
+            continue;
+        };
+        let bar = best
+            .as_ref()
+            .map_or(ACCEPT_RATIO * core.implausibility, |b| b.0.implausibility);
+        if other.implausibility < bar {
+            best = Some((other, fix));
+        }
+    }
+    let Some((mut kept, fix)) = best else {
+        return core;
+    };
+    let l = &kept.limbs[fix.limb];
+    let name = crate::limb_name(&inputs.set, l.parent, l.child);
+    for t in fix.first_frame..=fix.last_frame {
+        let c = &mut kept.confidence[t][fix.limb];
+        *c = c.min(FLIPPED_CONFIDENCE);
+    }
+    kept.runs.push(LowConfidenceRun {
+        limb: fix.limb,
+        name,
+        first_frame: fix.first_frame,
+        last_frame: fix.last_frame,
+        reason: RunReason::Flipped,
+        min_confidence: FLIPPED_CONFIDENCE,
+    });
+    kept.runs.sort_by_key(|r| (r.first_frame, r.limb));
+    kept
+}
+
+/// The flips worth a re-solve: each thigh turned over each unexplained stretch (a run of at
+/// least [`RUN_MIN_FRAMES`] frames where one limb looks over [`RUN_EXCESS`] too long, summing
+/// to [`STRETCH_MIN_BADNESS`]) where
+/// its sign is one throughout and no sign fix of the caller's touches it; worst stretches
+/// first, at most [`MAX_LOOKS`].
+fn candidates(core: &Core, config: &SolveConfig) -> Vec<ForcedSign> {
+    let n = core.excess.len();
+    let mut stretches: Vec<(f64, usize, usize)> = Vec::new();
+    for i in 0..core.limbs.len() {
+        let mut t = 0;
+        while t < n {
+            if core.excess[t][i] <= RUN_EXCESS {
+                t += 1;
+                continue;
+            }
+            let start = t;
+            let mut badness = 0.0;
+            while t < n && core.excess[t][i] > RUN_EXCESS {
+                badness += core.excess[t][i].powi(2);
+                t += 1;
+            }
+            if t - start >= RUN_MIN_FRAMES && badness >= STRETCH_MIN_BADNESS {
+                stretches.push((badness, start, t - 1));
+            }
+        }
+    }
+    stretches.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let thighs: Vec<usize> = (0..core.limbs.len())
+        .filter(|&k| matches!(core.limbs[k].role, Role::Thigh { .. }))
+        .collect();
+    let mut out: Vec<ForcedSign> = Vec::new();
+    for &(_, first, last) in &stretches {
+        for &k in &thighs {
+            let sign = core.signs[first][k];
+            let one_sign = (first..=last).all(|t| core.signs[t][k] == sign);
+            let fixed = config
+                .forced_signs
+                .iter()
+                .any(|f| f.limb == k && f.first_frame <= last && first <= f.last_frame);
+            let fix = ForcedSign {
+                limb: k,
+                first_frame: first,
+                last_frame: last,
+                sign: -sign,
+            };
+            if one_sign && !fixed && !out.contains(&fix) {
+                out.push(fix);
+            }
+        }
+    }
+    out.truncate(MAX_LOOKS);
+    out
+}
