@@ -11,13 +11,16 @@
 //! [`RunReason::Flipped`] run (the `flip` lines in report.json turn it back).
 //!
 //! Measured on the `occlusion` walk from 24 views (`examples/views`, yaws 40°–80° and −50° to
-//! −70°, three stretches of the motion): the closing stand seen from −50° (5 s) went 137.3 →
-//! 56.3 mm through the tracker, the same view from the truth's 2-D points on noise seed 3
-//! 125.1 → 48.4; no other view, scene or seed changed. Flipping the upper arms, forearms or
-//! shanks as well found nothing more and broke nothing, but cost three times the solves;
-//! flipping the links (hip line, shoulder line) mirrored whole pelvises (MPJPE 138 → 287 on the
-//! −60° view). The plain sum of clamps chose a shank flip on the −50° view (no clamp, legs
-//! straight toward the camera, 139 mm): the floor term is what tells the two apart.
+//! −70°, three stretches of the motion), through the tracker: MPJPE mean 72.2 → 66.4 mm,
+//! median 69.0 → 64.5; the closing stand seen from −50° (5 s) 137.3 → 56.3 mm, from −60° 138.0
+//! → 79.5 (its thighs' signs change inside the stretch, so a flip turns each frame's sign, as
+//! [`crate::Solution::flip`] does). From the truth's 2-D points (4 noise seeds a view) mean 43.4
+//! → 42.6 mm (the −50° stand on seed 3: 125.1 → 48.4). No other view, scene or seed changed.
+//! Flipping the upper arms, forearms and shanks as well found nothing more and broke nothing,
+//! for up to five times the solves; flipping the links (hip line, shoulder line) mirrored whole
+//! pelvises (MPJPE 138 → 287 on the −60° view). The plain sum of clamps chose a shank flip on
+//! the −50° view (no clamp, the leg straight toward the camera, 139 mm): the floor term is what
+//! tells the two apart.
 
 use crate::body::Role;
 use crate::solve::{self, Core, Inputs};
@@ -42,16 +45,31 @@ pub const ACCEPT_RATIO: f64 = 0.7;
 /// [`crate::LOW_CONFIDENCE`], so they are listed for a person to check.
 pub const FLIPPED_CONFIDENCE: f64 = 0.4;
 
+/// A thigh's signs turned over frames `first..=last`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Flip {
+    limb: usize,
+    first: usize,
+    last: usize,
+}
+
 /// `core` as solved, or the best reading with one thigh flipped over one unexplained stretch
 /// when that explains the take clearly better. Never fails: a re-solve that errs is skipped.
 pub(crate) fn second_look(inputs: &Inputs, config: &SolveConfig, core: Core) -> Core {
     if !config.second_look || core.excess.is_empty() {
         return core;
     }
-    let mut best: Option<(Core, ForcedSign)> = None;
+    let mut best: Option<(Core, Flip)> = None;
     for fix in candidates(&core, config) {
         let mut cfg = config.clone();
-        cfg.forced_signs.push(fix);
+        // One forced sign per frame, as `Solution::flip` does.
+        cfg.forced_signs
+            .extend((fix.first..=fix.last).map(|t| ForcedSign {
+                limb: fix.limb,
+                first_frame: t,
+                last_frame: t,
+                sign: -core.signs[t][fix.limb],
+            }));
         let Ok(other) = solve::run(inputs, &cfg, &mut |_| {}) else {
             continue;
         };
@@ -67,15 +85,15 @@ pub(crate) fn second_look(inputs: &Inputs, config: &SolveConfig, core: Core) -> 
     };
     let l = &kept.limbs[fix.limb];
     let name = crate::limb_name(&inputs.set, l.parent, l.child);
-    for t in fix.first_frame..=fix.last_frame {
+    for t in fix.first..=fix.last {
         let c = &mut kept.confidence[t][fix.limb];
         *c = c.min(FLIPPED_CONFIDENCE);
     }
     kept.runs.push(LowConfidenceRun {
         limb: fix.limb,
         name,
-        first_frame: fix.first_frame,
-        last_frame: fix.last_frame,
+        first_frame: fix.first,
+        last_frame: fix.last,
         reason: RunReason::Flipped,
         min_confidence: FLIPPED_CONFIDENCE,
     });
@@ -85,10 +103,9 @@ pub(crate) fn second_look(inputs: &Inputs, config: &SolveConfig, core: Core) -> 
 
 /// The flips worth a re-solve: each thigh turned over each unexplained stretch (a run of at
 /// least [`RUN_MIN_FRAMES`] frames where one limb looks over [`RUN_EXCESS`] too long, summing
-/// to [`STRETCH_MIN_BADNESS`]) where
-/// its sign is one throughout and no sign fix of the caller's touches it; worst stretches
+/// to [`STRETCH_MIN_BADNESS`]) that no sign fix of the caller's touches; worst stretches
 /// first, at most [`MAX_LOOKS`].
-fn candidates(core: &Core, config: &SolveConfig) -> Vec<ForcedSign> {
+fn candidates(core: &Core, config: &SolveConfig) -> Vec<Flip> {
     let n = core.excess.len();
     let mut stretches: Vec<(f64, usize, usize)> = Vec::new();
     for i in 0..core.limbs.len() {
@@ -113,23 +130,24 @@ fn candidates(core: &Core, config: &SolveConfig) -> Vec<ForcedSign> {
     let thighs: Vec<usize> = (0..core.limbs.len())
         .filter(|&k| matches!(core.limbs[k].role, Role::Thigh { .. }))
         .collect();
-    let mut out: Vec<ForcedSign> = Vec::new();
+    let mut out: Vec<Flip> = Vec::new();
     for &(_, first, last) in &stretches {
+        // A person's sign fix anywhere in the stretch means it was looked at.
+        if config
+            .forced_signs
+            .iter()
+            .any(|f| f.first_frame <= last && first <= f.last_frame)
+        {
+            continue;
+        }
         for &k in &thighs {
-            let sign = core.signs[first][k];
-            let one_sign = (first..=last).all(|t| core.signs[t][k] == sign);
-            let fixed = config
-                .forced_signs
-                .iter()
-                .any(|f| f.limb == k && f.first_frame <= last && first <= f.last_frame);
-            let fix = ForcedSign {
+            let flip = Flip {
                 limb: k,
-                first_frame: first,
-                last_frame: last,
-                sign: -sign,
+                first,
+                last,
             };
-            if one_sign && !fixed && !out.contains(&fix) {
-                out.push(fix);
+            if !out.contains(&flip) {
+                out.push(flip);
             }
         }
     }
