@@ -367,8 +367,14 @@ fn solve_inputs(
     config: SolveConfig,
     progress: &mut dyn FnMut(f64),
 ) -> Result<Solution, SolveError> {
-    let core = solve::run(&inputs, &config, progress)?;
-    let core = second_look::second_look(&inputs, &config, core);
+    // The second looks' share of the progress: they are rare, so a take without one jumps
+    // from this fraction to done, and a take with some never sits at 100 % while they run.
+    let first = 1.0 - second_look::PROGRESS_SHARE;
+    let core = solve::run(&inputs, &config, &mut |f| progress(f * first))?;
+    let core = second_look::second_look(&inputs, &config, core, &mut |f| {
+        progress(first + f * second_look::PROGRESS_SHARE)
+    });
+    progress(1.0);
     let motion = rig::build_motion(
         &inputs.set,
         &core.joints,

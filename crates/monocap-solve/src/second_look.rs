@@ -45,6 +45,9 @@ pub const ACCEPT_RATIO: f64 = 0.7;
 /// [`crate::LOW_CONFIDENCE`], so they are listed for a person to check.
 pub const FLIPPED_CONFIDENCE: f64 = 0.4;
 
+/// The share of a solve's progress given to its second looks.
+pub const PROGRESS_SHARE: f64 = 0.15;
+
 /// A thigh's signs turned over frames `first..=last`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Flip {
@@ -54,13 +57,21 @@ struct Flip {
 }
 
 /// `core` as solved, or the best reading with one thigh flipped over one unexplained stretch
-/// when that explains the take clearly better. Never fails: a re-solve that errs is skipped.
-pub(crate) fn second_look(inputs: &Inputs, config: &SolveConfig, core: Core) -> Core {
+/// when that explains the take clearly better, telling `progress` the fraction of the
+/// re-solves done. Never fails: a re-solve that errs is skipped.
+pub(crate) fn second_look(
+    inputs: &Inputs,
+    config: &SolveConfig,
+    core: Core,
+    progress: &mut dyn FnMut(f64),
+) -> Core {
     if !config.second_look || core.excess.is_empty() {
         return core;
     }
     let mut best: Option<(Core, Flip)> = None;
-    for fix in candidates(&core, config) {
+    let flips = candidates(&core, config);
+    let looks = flips.len() as f64;
+    for (j, fix) in flips.into_iter().enumerate() {
         let mut cfg = config.clone();
         // One forced sign per frame, as `Solution::flip` does.
         cfg.forced_signs
@@ -70,7 +81,9 @@ pub(crate) fn second_look(inputs: &Inputs, config: &SolveConfig, core: Core) -> 
                 last_frame: t,
                 sign: -core.signs[t][fix.limb],
             }));
-        let Ok(other) = solve::run(inputs, &cfg, &mut |_| {}) else {
+        let done = j as f64;
+        let solved = solve::run(inputs, &cfg, &mut |f| progress((done + f) / looks));
+        let Ok(other) = solved else {
             continue;
         };
         let bar = best

@@ -1109,9 +1109,22 @@ fn a_stand_solved_with_its_legs_mirrored_is_turned_on_a_second_look() {
     let tracks = common::tracks(&scene, 0.2, 3);
     let lengths = common::init_lengths(&tracks, &scene.set);
     let from = common::init_frames(&scene);
-    let sol = solve(&tracks, &scene.set, &lengths, &common::config(&scene)).expect("solve");
+    let mut seen = Vec::new();
+    let sol = monocap_solve::solve_with_progress(
+        &tracks,
+        &scene.set,
+        &lengths,
+        &common::config(&scene),
+        &mut |f| seen.push(f),
+    )
+    .expect("solve");
     let m = common::evaluate(&scene, &sol, from);
     assert!(m.mpjpe_mm < 70.0, "MPJPE {:.1} mm", m.mpjpe_mm);
+    // The re-solves show as progress, rising to the end, not as a bar stuck at 100 %.
+    let share = 1.0 - monocap_solve::second_look::PROGRESS_SHARE;
+    assert!(seen.windows(2).all(|w| w[0] <= w[1]), "{seen:?}");
+    assert!(seen.iter().any(|&f| f > share && f < 1.0), "{seen:?}");
+    assert_eq!(seen.last(), Some(&1.0));
     let l_thigh = sol
         .limbs
         .iter()
