@@ -174,6 +174,7 @@ fn solve_config(
         floor_contact: config.floor_contact,
         refine: config.refine,
         size_cue: config.size_cue,
+        second_look: config.second_look,
         forced_signs,
         ..SolveConfig::default()
     }

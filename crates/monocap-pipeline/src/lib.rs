@@ -62,6 +62,9 @@ pub struct CaptureConfig {
     /// Read the markers' apparent sizes as a depth cue (`SolveConfig::size_cue`): right for
     /// spheres; off for markers whose image size does not follow their distance.
     pub size_cue: bool,
+    /// Solve again with a thigh flipped where the first reading leaves a seen limb too long
+    /// (`SolveConfig::second_look`).
+    pub second_look: bool,
     /// Vertical field of view of the camera in degrees; `None` = scaled orthographic.
     pub fov_deg: Option<f64>,
     /// Key-frame reduction tolerance in degrees.
@@ -125,6 +128,7 @@ impl CaptureConfig {
             floor_contact: true,
             refine: true,
             size_cue: true,
+            second_look: true,
             fov_deg: Some(monocap_solve::DEFAULT_FOV_DEG),
             key_tolerance_deg: 0.5,
             glb_keys: GlbKeys::Linear,

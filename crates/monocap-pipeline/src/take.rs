@@ -661,6 +661,7 @@ impl TakeDir {
                 "floor_contact": c.floor_contact,
                 "refine": c.refine,
                 "size_cue": c.size_cue,
+                "second_look": c.second_look,
                 "fov_deg": c.fov_deg,
                 "key_tolerance_deg": c.key_tolerance_deg,
                 "glb_keys": c.glb_keys.name(),

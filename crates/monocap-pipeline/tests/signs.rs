@@ -148,3 +148,81 @@ fn the_listed_sign_runs_flip_with_their_own_lines() {
         });
     assert!(!listed, "the flipped run is listed again");
 }
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn a_stand_flipped_on_a_second_look_is_listed_with_the_lines_that_turn_it_back() {
+    // The occlusion walk's closing stand from a yaw of −50°: first solved with the legs
+    // mirrored, turned on the solver's second look (monocap-solve's `second_look`).
+    let Some(bvh) = monocap_testkit::shared_data("bvh") else {
+        return;
+    };
+    let mut scene = monocap_synth::scenes::scene("occlusion", "full12", &bvh).unwrap();
+    scene.config.camera.yaw_deg = -50.0;
+    scene.config.start_s = 5.0;
+    let r = Renderer::new(&scene.motion, scene.config).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let render = tmp.path().join("render");
+    common::render_y4m(&r, &render);
+    let take = tmp.path().join("take");
+    let mut cfg = CaptureConfig::new(render.join("video.y4m"), take.clone());
+    let first = run(&cfg);
+    let runs = first.stages["solve"]["low_confidence_runs"]
+        .as_array()
+        .unwrap();
+    let flipped: Vec<&serde_json::Value> =
+        runs.iter().filter(|r| r["reason"] == "flipped").collect();
+    assert_eq!(flipped.len(), 1, "{runs:#?}");
+    let run_ = flipped[0];
+    assert_eq!(run_["name"], "l_hip-l_knee", "{run_}");
+    let (a, b) = (
+        run_["first_frame"].as_u64().unwrap() as usize,
+        run_["last_frame"].as_u64().unwrap() as usize,
+    );
+    let before = depth_angles(&take, "l_knee");
+    let lines: Vec<String> = run_["flip"]
+        .as_array()
+        .expect("flip lines")
+        .iter()
+        .map(|l| l.as_str().unwrap().to_string())
+        .collect();
+    let fixes = monocap_solve::signfix::parse_sign_fixes(&lines.join("\n"), "flip").unwrap();
+    assert_eq!(fixes.first().unwrap().first_frame, a, "{run_}");
+    assert_eq!(fixes.last().unwrap().last_frame, b, "{run_}");
+    let file = tmp.path().join("flip.csv");
+    std::fs::write(&file, lines.join("\n")).unwrap();
+    cfg.signs = Some(file);
+    let second = run(&cfg);
+    let after = depth_angles(&take, "l_knee");
+    // Through the stand the thigh points away as flipped and toward once turned back, and the
+    // person's choice stands: no second look is taken over it again.
+    for t in a.max(70)..=b {
+        assert!(
+            before[t] < -15.0 && after[t] > 15.0,
+            "frame {t}: {} → {}",
+            before[t],
+            after[t]
+        );
+    }
+    let listed = second.stages["solve"]["low_confidence_runs"]
+        .as_array()
+        .unwrap();
+    assert!(
+        !listed.iter().any(|r| r["reason"] == "flipped"),
+        "{listed:#?}"
+    );
+    // Told not to take a second look, the capture keeps the first reading, and says so.
+    let plain = tmp.path().join("plain");
+    let mut cfg = CaptureConfig::new(render.join("video.y4m"), plain.clone());
+    cfg.second_look = false;
+    let third = run(&cfg);
+    let runs = third.stages["solve"]["low_confidence_runs"]
+        .as_array()
+        .unwrap();
+    assert!(!runs.iter().any(|r| r["reason"] == "flipped"), "{runs:#?}");
+    assert_eq!(depth_angles(&plain, "l_knee")[a..=b], after[a..=b]);
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(plain.join("manifest.json")).unwrap())
+            .unwrap();
+    assert_eq!(manifest["parameters"]["second_look"], false, "{manifest}");
+}

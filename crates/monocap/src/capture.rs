@@ -70,6 +70,12 @@ pub struct CaptureArgs {
     /// Off for markers whose size does not follow distance (flat stripes, LEDs' glow).
     #[arg(long)]
     pub no_size_cue: bool,
+    /// Keep the solve's first reading: by default, where it leaves a seen limb longer than it
+    /// can be over a stretch, the take is solved again with each thigh flipped there, and a
+    /// reading that explains the picture and the floor clearly better is kept (report.json
+    /// lists it as a `flipped` run, with the `flip` lines that turn it back).
+    #[arg(long)]
+    pub no_second_look: bool,
     /// Key-frame tolerance in degrees.
     #[arg(long, default_value_t = 0.5, value_parser = crate::finite_in(0.0..=180.0))]
     pub key_tolerance: f64,
@@ -277,6 +283,7 @@ pub fn config(a: &CaptureArgs) -> Result<CaptureConfig, Failure> {
     c.floor_contact = !a.no_floor;
     c.refine = !a.no_refine;
     c.size_cue = !a.no_size_cue;
+    c.second_look = !a.no_second_look;
     c.fov_deg = parse_fov(a.fov.as_deref())?;
     c.key_tolerance_deg = a.key_tolerance;
     c.glb_keys = match a.glb_keys {

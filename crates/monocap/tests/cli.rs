@@ -119,6 +119,7 @@ fn capture_writes_a_take_and_refuses_to_overwrite_it() {
         take.to_str().unwrap(),
         "--force",
         "--no-size-cue",
+        "--no-second-look",
     ]);
     assert!(matches!(o.status.code(), Some(0) | Some(3)), "{}", text(&o));
     let json = |f: &str| json_file(&take.join(f));
@@ -132,6 +133,7 @@ fn capture_writes_a_take_and_refuses_to_overwrite_it() {
         "{}",
         json("manifest.json")
     );
+    assert_eq!(json("manifest.json")["parameters"]["second_look"], false);
     assert_eq!(
         std::fs::read(&video).unwrap(),
         before,
