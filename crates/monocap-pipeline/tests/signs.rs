@@ -6,8 +6,9 @@
 mod common;
 
 use common::run;
-use monocap_pipeline::CaptureConfig;
+use monocap_pipeline::{CaptureConfig, Report};
 use monocap_synth::Renderer;
+use std::path::PathBuf;
 
 /// The depth angle (degrees, + toward the camera) per frame of the limb ending at `child`, from
 /// angles.csv.
@@ -20,20 +21,31 @@ fn depth_angles(take: &std::path::Path, child: &str) -> Vec<f64> {
         .collect()
 }
 
-#[test]
-#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
-fn the_listed_sign_runs_flip_with_their_own_lines() {
-    let Some(bvh) = monocap_testkit::shared_data("bvh") else {
-        return;
-    };
-    let scene = monocap_synth::scenes::scene("occlusion", "full12", &bvh).unwrap();
+/// The `occlusion` walk as `edit` changes it, rendered into a temporary folder and captured
+/// once into its `take` folder: (the folder, the render's folder, the capture's settings, its
+/// report); `None` without ../shared/data.
+fn occlusion_take(
+    edit: impl FnOnce(&mut monocap_synth::SceneConfig),
+) -> Option<(tempfile::TempDir, PathBuf, CaptureConfig, Report)> {
+    let bvh = monocap_testkit::shared_data("bvh")?;
+    let mut scene = monocap_synth::scenes::scene("occlusion", "full12", &bvh).unwrap();
+    edit(&mut scene.config);
     let r = Renderer::new(&scene.motion, scene.config).unwrap();
     let tmp = tempfile::tempdir().unwrap();
     let render = tmp.path().join("render");
     common::render_y4m(&r, &render);
-    let take = tmp.path().join("take");
-    let mut cfg = CaptureConfig::new(render.join("video.y4m"), take.clone());
-    let first = run(&cfg);
+    let cfg = CaptureConfig::new(render.join("video.y4m"), tmp.path().join("take"));
+    let report = run(&cfg);
+    Some((tmp, render, cfg, report))
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
+fn the_listed_sign_runs_flip_with_their_own_lines() {
+    let Some((tmp, _, mut cfg, first)) = occlusion_take(|_| {}) else {
+        return;
+    };
+    let take = cfg.out.clone();
     let runs = first.stages["solve"]["low_confidence_runs"]
         .as_array()
         .unwrap()
@@ -154,19 +166,13 @@ fn the_listed_sign_runs_flip_with_their_own_lines() {
 fn a_stand_flipped_on_a_second_look_is_listed_with_the_lines_that_turn_it_back() {
     // The occlusion walk's closing stand from a yaw of −50°: first solved with the legs
     // mirrored, turned on the solver's second look (monocap-solve's `second_look`).
-    let Some(bvh) = monocap_testkit::shared_data("bvh") else {
+    let Some((tmp, render, mut cfg, first)) = occlusion_take(|c| {
+        c.camera.yaw_deg = -50.0;
+        c.start_s = 5.0;
+    }) else {
         return;
     };
-    let mut scene = monocap_synth::scenes::scene("occlusion", "full12", &bvh).unwrap();
-    scene.config.camera.yaw_deg = -50.0;
-    scene.config.start_s = 5.0;
-    let r = Renderer::new(&scene.motion, scene.config).unwrap();
-    let tmp = tempfile::tempdir().unwrap();
-    let render = tmp.path().join("render");
-    common::render_y4m(&r, &render);
-    let take = tmp.path().join("take");
-    let mut cfg = CaptureConfig::new(render.join("video.y4m"), take.clone());
-    let first = run(&cfg);
+    let take = cfg.out.clone();
     let runs = first.stages["solve"]["low_confidence_runs"]
         .as_array()
         .unwrap();
