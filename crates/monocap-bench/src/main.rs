@@ -41,7 +41,11 @@ const SCENES: [&str; 9] = [
 
 /// libx264 quality of the benchmark MP4s: 18 is visually transparent, what a user keeps from a
 /// camcorder; the profile is forced to High and B-frames on so the decoder does the real work.
-const X264_ARGS: [&str; 12] = [
+/// ffmpeg's scaler sites the chroma midway between the pixels it covers, and the stream says
+/// so (unsaid, H.264 means left).
+const X264_ARGS: [&str; 14] = [
+    "-chroma_sample_location",
+    "center",
     "-c:v",
     "libx264",
     "-profile:v",

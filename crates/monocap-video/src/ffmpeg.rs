@@ -8,7 +8,7 @@ use crate::VideoError;
 use crate::field::FieldOrder;
 use crate::source::{Frame, FrameSource, Rational, VideoInfo};
 use crate::y4m::partial_name;
-use crate::yuv::{Chroma, Matrix, Planes};
+use crate::yuv::{Chroma, Matrix, Planes, Siting};
 use monocap_core::RgbImage;
 use monocap_core::image::MAX_DIMENSION;
 use std::io::{Read, Write};
@@ -129,6 +129,8 @@ pub struct ProbeInfo {
     pub color_range: String,
     /// Colour matrix, e.g. "bt709", or "unknown".
     pub color_space: String,
+    /// Chroma siting, e.g. "left", "center", "topleft", or "unspecified".
+    pub chroma_location: String,
     /// "progressive", "tt", "tb", ... when known.
     pub field_order: String,
     /// Clockwise rotation to display (0, 90, 180, 270).
@@ -157,7 +159,8 @@ pub fn probe(path: &Path, ffmpeg: &Path) -> Result<ProbeInfo, VideoError> {
         .args(["-v", "error", "-select_streams", "v:0", "-show_entries"])
         .arg(
             "stream=codec_name,profile,width,height,r_frame_rate,avg_frame_rate,nb_frames,\
-             pix_fmt,color_range,color_space,field_order:stream_side_data=rotation:\
+             pix_fmt,color_range,color_space,chroma_location,field_order:\
+             stream_side_data=rotation:\
              stream_tags=rotate:format=format_name",
         )
         .args(["-of", "default=noprint_wrappers=1"])
@@ -196,6 +199,7 @@ pub fn probe(path: &Path, ffmpeg: &Path) -> Result<ProbeInfo, VideoError> {
             "pix_fmt" => p.pix_fmt = v.into(),
             "color_range" => p.color_range = v.into(),
             "color_space" => p.color_space = v.into(),
+            "chroma_location" => p.chroma_location = v.into(),
             "field_order" => p.field_order = v.into(),
             "rotation" => rotation = v.parse::<f64>().ok().map(|r| r.round() as i64),
             // Older files carry rotation as a clockwise tag; side data wins when both exist.
@@ -255,10 +259,11 @@ struct PipeLayout {
     chroma: Option<Chroma>,
     full_range: bool,
     matrix: Matrix,
+    siting: Siting,
 }
 
 impl PipeLayout {
-    /// From ffprobe's pixel format, range and matrix.
+    /// From ffprobe's pixel format, range, matrix and chroma siting.
     fn of(p: &ProbeInfo) -> PipeLayout {
         let f = p.pix_fmt.as_str();
         let packed = ["yuyv", "uyvy", "yvyu"].iter().any(|k| f.starts_with(k));
@@ -283,6 +288,13 @@ impl PipeLayout {
             chroma,
             full_range: f.starts_with("yuvj") || p.color_range == "pc",
             matrix,
+            // ffmpeg turns the planes for display before they reach the pipe.
+            siting: if p.codec_name == "hevc" {
+                crate::mp4::HEVC_SITING
+            } else {
+                Siting::from_ffprobe(&p.chroma_location)
+            }
+            .turned(p.rotation, (p.width, p.height)),
         }
     }
 
@@ -492,7 +504,9 @@ impl FrameSource for FfmpegReader {
             None => RgbImage::from_vec(w, h, buf).map_err(|e| e.to_string()),
             Some(chroma) => {
                 let (full, matrix) = (self.layout.full_range, self.layout.matrix);
-                Planes::packed(&buf, (w, h), chroma, full, matrix).to_rgb()
+                Planes::packed(&buf, (w, h), chroma, full, matrix)
+                    .sited(self.layout.siting)
+                    .to_rgb()
             }
         }
         .map_err(|e| VideoError::CorruptFrame {
@@ -571,7 +585,10 @@ impl FfmpegFormat {
         let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
         match self {
             FfmpegFormat::H264Mp4 { crf } => {
-                let mut a = s(&["-c:v", "libx264", "-pix_fmt", "yuv420p", "-crf"]);
+                // ffmpeg's scaler puts each chroma sample midway between the pixels it
+                // covers; without the flag the stream would say left (H.264's default).
+                let mut a = s(&["-c:v", "libx264", "-pix_fmt", "yuv420p"]);
+                a.extend(s(&["-chroma_sample_location", "center", "-crf"]));
                 a.push(crf.to_string());
                 a.extend(s(&["-f", "mp4"]));
                 a
@@ -585,7 +602,9 @@ impl FfmpegFormat {
             }
             FfmpegFormat::DvAvi => s(&["-c:v", "dvvideo", "-pix_fmt", "yuv420p", "-f", "avi"]),
             FfmpegFormat::HevcMp4 { crf } => {
-                let mut a = s(&["-c:v", "libx265", "-pix_fmt", "yuv420p", "-x265-params"]);
+                // Sited midway by ffmpeg's scaler, and said so (as for H.264).
+                let mut a = s(&["-c:v", "libx265", "-pix_fmt", "yuv420p"]);
+                a.extend(s(&["-chroma_sample_location", "center", "-x265-params"]));
                 a.push("log-level=error".into());
                 a.extend(s(&[
                     "-crf",

@@ -9,7 +9,7 @@
 //! So the component planes are taken from zune-jpeg before its upsampling and converted by
 //! [`crate::yuv`], which repeats chroma the same way.
 
-use crate::yuv::{Chroma, Matrix, Planes};
+use crate::yuv::{Chroma, Matrix, Planes, Siting};
 use monocap_core::RgbImage;
 use monocap_core::image::MAX_DIMENSION;
 use zune_jpeg::errors::DecodeErrors;
@@ -251,6 +251,8 @@ pub fn decode_jpeg_within(data: &[u8], max_w: u32, max_h: u32) -> Result<RgbImag
         chroma,
         full_range: true,
         matrix: Matrix::Bt601,
+        // JFIF sites chroma midway between the pixels it covers.
+        siting: Siting::CENTRE,
     };
     p.to_rgb()
 }

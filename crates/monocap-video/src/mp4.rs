@@ -7,7 +7,7 @@
 use crate::VideoError;
 use crate::quiet::catch_quietly;
 use crate::source::{Frame, FrameSource, PlanarFrame, Rational, VideoInfo};
-use crate::yuv::{Chroma, Matrix, Planes};
+use crate::yuv::{Chroma, Matrix, Planes, Siting};
 use monocap_core::image::MAX_DIMENSION;
 use monocap_core::{Image, LumaImage, RgbImage};
 use std::collections::BTreeMap;
@@ -86,7 +86,7 @@ struct Picture {
 
 impl Picture {
     /// The picture as borrowed planes with the stream's colour signalling.
-    fn planes(&self, (matrix, full_range): (Matrix, bool)) -> Planes<'_> {
+    fn planes(&self, Signal(matrix, full_range, siting): Signal) -> Planes<'_> {
         let (cw, _) = Chroma::C420.plane_size(self.width, self.height);
         Planes {
             y: &self.y,
@@ -99,7 +99,19 @@ impl Picture {
             chroma: Chroma::C420,
             full_range,
             matrix,
+            siting,
         }
+    }
+}
+
+/// What a stream's VUI says of its samples: colour matrix, full range, chroma siting (BT.601
+/// limited, sited left when it says nothing: the H.264 and HEVC defaults).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Signal(Matrix, bool, Siting);
+
+impl Default for Signal {
+    fn default() -> Self {
+        Signal(Matrix::Bt601, false, Siting::LEFT)
     }
 }
 
@@ -124,8 +136,8 @@ pub struct Mp4Reader {
     buf: Vec<u8>,
     /// The current sample rewritten as Annex-B for the H.264 decoder, reused between samples.
     annexb: Vec<u8>,
-    /// Colour matrix and full-range flag from the sequence parameter set's VUI.
-    colour: (Matrix, bool),
+    /// Colour matrix, full-range flag and chroma siting from the sequence parameter set's VUI.
+    colour: Signal,
 }
 
 /// Removes emulation-prevention bytes (00 00 03 -> 00 00) from a NAL payload.
@@ -183,10 +195,11 @@ impl Bits<'_> {
     }
 }
 
-/// Colour matrix and range signalled in an H.264 SPS's VUI (`sps` is the NAL with its header
-/// byte); BT.601 limited when absent. rusty_h264's own SPS parser stops before the VUI.
-fn h264_colour(sps: &[u8]) -> (Matrix, bool) {
-    let default = (Matrix::Bt601, false);
+/// Colour matrix, range and chroma siting signalled in an H.264 SPS's VUI (`sps` is the NAL
+/// with its header byte); [`Signal::default`] for what is absent. rusty_h264's own SPS parser
+/// stops before the VUI.
+fn h264_colour(sps: &[u8]) -> Signal {
+    let default = Signal::default();
     let Some(body) = sps.get(1..) else {
         return default;
     };
@@ -195,7 +208,7 @@ fn h264_colour(sps: &[u8]) -> (Matrix, bool) {
         data: &rbsp,
         pos: 0,
     };
-    let parse = |r: &mut Bits<'_>| -> Option<(Matrix, bool)> {
+    let parse = |r: &mut Bits<'_>| -> Option<Signal> {
         let profile = r.bits(8)?;
         r.bits(16)?; // constraint flags, level
         r.ue()?;
@@ -261,7 +274,7 @@ fn h264_colour(sps: &[u8]) -> (Matrix, bool) {
             }
         }
         if r.bit()? == 0 {
-            return Some((Matrix::Bt601, false));
+            return Some(default);
         }
         if r.bit()? == 1 && r.bits(8)? == 255 {
             r.bits(32)?;
@@ -269,35 +282,50 @@ fn h264_colour(sps: &[u8]) -> (Matrix, bool) {
         if r.bit()? == 1 {
             r.bit()?;
         }
-        if r.bit()? == 0 {
-            return Some((Matrix::Bt601, false));
+        let (mut matrix, mut full) = (Matrix::Bt601, false);
+        if r.bit()? == 1 {
+            r.bits(3)?; // video_format
+            full = r.bit()? == 1;
+            if r.bit()? == 1 {
+                r.bits(16)?; // primaries, transfer
+                matrix = Matrix::from_code(r.bits(8)? as u8);
+            }
         }
-        r.bits(3)?;
-        let full = r.bit()? == 1;
-        let matrix = if r.bit()? == 1 {
-            r.bits(16)?; // primaries, transfer
-            Matrix::from_code(r.bits(8)? as u8)
-        } else {
-            Matrix::Bt601
+        // chroma_loc_info: the top field's siting (a progressive frame's).
+        let siting = match r.bit() {
+            Some(1) => r.ue().map_or(Siting::LEFT, Siting::from_h26x),
+            _ => Siting::LEFT,
         };
-        Some((matrix, full))
+        Some(Signal(matrix, full, siting))
     };
     parse(&mut r).unwrap_or(default)
 }
 
 /// Colour matrix and range from an HEVC SPS NAL (with its two header bytes), via rusty_h265.
-fn hevc_colour(sps: &[u8]) -> (Matrix, bool) {
+/// The chroma is read as sited midway ([`HEVC_SITING`]).
+fn hevc_colour(sps: &[u8]) -> Signal {
+    let unsaid = Signal(Matrix::Bt601, false, HEVC_SITING);
     let Some(body) = sps.get(2..) else {
-        return (Matrix::Bt601, false);
+        return unsaid;
     };
     let rbsp = unescape(body);
     match catch_quietly(|| rusty_h265::ps::parse_sps(&rbsp)) {
-        Ok(Ok(s)) => s.vui.map_or((Matrix::Bt601, false), |v| {
-            (Matrix::from_code(v.matrix_coeffs), v.video_full_range_flag)
+        Ok(Ok(s)) => s.vui.map_or(unsaid, |v| {
+            Signal(
+                Matrix::from_code(v.matrix_coeffs),
+                v.video_full_range_flag,
+                HEVC_SITING,
+            )
         }),
-        _ => (Matrix::Bt601, false),
+        _ => unsaid,
     }
 }
+
+/// Where HEVC chroma is read as sited, whatever the stream says: rusty_h265 reads
+/// `chroma_loc_info` but does not keep it, so the stream's own siting is unknown here, and
+/// midway is what ffmpeg's scaler writes (the ffmpeg route reads HEVC the same way, so the two
+/// routes agree). HEVC's default, for a stream that says nothing, would be left.
+pub const HEVC_SITING: Siting = Siting::CENTRE;
 
 /// Splits a length-prefixed MP4 sample into NAL units.
 fn split_nals(data: &[u8], nal_len: usize) -> Result<Vec<&[u8]>, String> {
@@ -620,15 +648,17 @@ impl Mp4Reader {
             Codec::H264 { params, .. } => params
                 .iter()
                 .find(|p| p.first().map(|b| b & 0x1F) == Some(7))
-                .map_or((Matrix::Bt601, false), |p| h264_colour(p)),
+                .map_or(Signal::default(), |p| h264_colour(p)),
             Codec::Hevc { params, .. } => params
                 .iter()
                 .find(|p| p.first().map(|b| (b >> 1) & 0x3F) == Some(33))
-                .map_or((Matrix::Bt601, false), |p| hevc_colour(p)),
+                .map_or(Signal(Matrix::Bt601, false, HEVC_SITING), |p| {
+                    hevc_colour(p)
+                }),
         };
         let codec_name = match colour {
-            (Matrix::Bt601, false) => codec_name,
-            (m, full) => format!(
+            Signal(Matrix::Bt601, false, _) => codec_name,
+            Signal(m, full, _) => format!(
                 "{codec_name} ({m:?}{})",
                 if full { ", full range" } else { "" }
             ),
@@ -1035,6 +1065,12 @@ fn plane_image(data: Vec<u8>, w: u32, h: u32, rot: u32) -> Result<LumaImage, Str
 }
 
 impl Mp4Reader {
+    /// Where the stream's chroma samples sit, as its VUI says (H.264; left when it says
+    /// nothing) or as HEVC is read ([`HEVC_SITING`]), before any display rotation.
+    pub fn chroma_siting(&self) -> Siting {
+        self.colour.2
+    }
+
     /// The next picture in display order with its index, still as planes.
     fn next_picture(&mut self) -> Result<Option<(u64, Picture)>, VideoError> {
         let n = self.samples.len();
@@ -1093,7 +1129,7 @@ impl Mp4Reader {
         };
         let rot = self.info.rotation;
         let (cw, ch) = Chroma::C420.plane_size(pic.width, pic.height);
-        let (matrix, full_range) = self.colour;
+        let Signal(matrix, full_range, siting) = self.colour;
         let planes = (|| {
             Ok::<_, String>(PlanarFrame {
                 index,
@@ -1103,6 +1139,7 @@ impl Mp4Reader {
                 v: plane_image(pic.v, cw, ch, rot)?,
                 matrix,
                 full_range,
+                siting: siting.turned(rot, (pic.width, pic.height)),
             })
         })();
         planes.map(Some).map_err(|m| self.corrupt(index, m))

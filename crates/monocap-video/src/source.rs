@@ -2,7 +2,7 @@
 //! random access for the editor.
 
 use crate::VideoError;
-use crate::yuv::{Chroma, Matrix, Planes};
+use crate::yuv::{Chroma, Matrix, Planes, Siting};
 use monocap_core::{LumaImage, RgbImage};
 
 /// A frame rate or time base as an exact fraction (25/1, 30000/1001), so frame times never drift.
@@ -187,6 +187,8 @@ pub struct PlanarFrame {
     pub matrix: Matrix,
     /// True for full-range levels, false for limited (16..235) video levels.
     pub full_range: bool,
+    /// Where the chroma samples sit (the stream's siting, turned with the planes).
+    pub siting: Siting,
 }
 
 impl PlanarFrame {
@@ -203,6 +205,7 @@ impl PlanarFrame {
             chroma: Chroma::C420,
             full_range: self.full_range,
             matrix: self.matrix,
+            siting: self.siting,
         }
     }
 }

@@ -2,9 +2,12 @@
 //!
 //! 4:2:0 in every chroma siting (`420jpeg`, `420mpeg2`, `420paldv`, plain `420`), 4:2:2, 4:4:4,
 //! `444alpha` (alpha ignored) and mono are read; limited-range BT.601 unless the header carries
-//! `XCOLORRANGE=FULL`. Every 4:2:0 siting is read as `420jpeg`'s (each chroma sample midway
-//! between the pixels it covers, [`crate::yuv`]); `420mpeg2`'s co-sited chroma comes out a
-//! quarter pixel off horizontally.
+//! `XCOLORRANGE=FULL`. Chroma is interpolated where the tag sites it ([`crate::yuv::Siting`]):
+//! `420jpeg` and plain `420` midway between the pixels each sample covers, `420mpeg2` on the
+//! left pixel of each pair (midway down), `420paldv` on the top-left one (its Cb and Cr sit on
+//! alternate rows; read as both on the top one), `422` co-sited across, as the format's
+//! definition says (ffmpeg writes every yuv422p as `C422`). The writer downsamples 4:2:2 to
+//! match.
 //! Interlaced streams (`It`, `Ib`) are delivered as stored, their field order reported in
 //! [`VideoInfo::field_order`]; [`crate::open_with`] rebuilds each frame from its first field
 //! ([`crate::adjust`]). Opening finds where every frame starts (from the file's length when
@@ -15,7 +18,7 @@
 use crate::VideoError;
 use crate::field::FieldOrder;
 use crate::source::{Frame, FrameSource, Rational, VideoInfo};
-use crate::yuv::{Chroma, Matrix, Planes, rgb_to_planes};
+use crate::yuv::{Chroma, Matrix, Planes, Siting, rgb_to_planes};
 use monocap_core::RgbImage;
 use monocap_core::image::MAX_DIMENSION;
 use std::fs::File;
@@ -50,6 +53,8 @@ pub struct Y4mHeader {
     pub colorspace: String,
     /// Whether an alpha plane follows the chroma planes (`444alpha`).
     pub alpha: bool,
+    /// Where the tag sites the chroma samples.
+    pub siting: Siting,
     /// `XCOLORRANGE=FULL` was present.
     pub full_range: bool,
     /// `It` / `Ib`: woven from two fields, this one taken first (`None`: progressive,
@@ -143,12 +148,14 @@ pub fn parse_header(path: &Path, line: &[u8]) -> Result<Y4mHeader, VideoError> {
             height: h,
         });
     }
-    let (chroma, alpha) = match colorspace.as_str() {
-        "420jpeg" | "420mpeg2" | "420paldv" | "420" => (Chroma::C420, false),
-        "422" => (Chroma::C422, false),
-        "444" => (Chroma::C444, false),
-        "444alpha" => (Chroma::C444, true),
-        "mono" => (Chroma::Mono, false),
+    let (chroma, alpha, siting) = match colorspace.as_str() {
+        "420jpeg" | "420" => (Chroma::C420, false, Siting::CENTRE),
+        "420mpeg2" => (Chroma::C420, false, Siting::LEFT),
+        "420paldv" => (Chroma::C420, false, Siting::TOP_LEFT),
+        "422" => (Chroma::C422, false, Siting::LEFT),
+        "444" => (Chroma::C444, false, Siting::CENTRE),
+        "444alpha" => (Chroma::C444, true, Siting::CENTRE),
+        "mono" => (Chroma::Mono, false, Siting::CENTRE),
         other => {
             return Err(VideoError::Unsupported {
                 path: path.to_path_buf(),
@@ -165,6 +172,7 @@ pub fn parse_header(path: &Path, line: &[u8]) -> Result<Y4mHeader, VideoError> {
         chroma,
         colorspace,
         alpha,
+        siting,
         full_range,
         field_order,
         mixed_interlace,
@@ -413,6 +421,7 @@ impl Y4mReader {
             self.header.full_range,
             Matrix::Bt601,
         )
+        .sited(self.header.siting)
     }
 }
 

@@ -71,6 +71,107 @@ impl Matrix {
     }
 }
 
+/// Where a subsampled chroma sample sits along one axis, between the two pixels it covers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Pos {
+    /// Midway between them.
+    #[default]
+    Mid,
+    /// On the first (even) one.
+    Even,
+    /// On the second (odd) one.
+    Odd,
+}
+
+impl Pos {
+    /// The same position on an axis of `len` pixels read backwards (a turned picture): the
+    /// pairs stay pairs when `len` is even, and then the first pixel becomes the second.
+    fn reversed(self, len: u32) -> Pos {
+        match self {
+            Pos::Even if len.is_multiple_of(2) => Pos::Odd,
+            Pos::Odd if len.is_multiple_of(2) => Pos::Even,
+            p => p,
+        }
+    }
+}
+
+/// Where each subsampled chroma sample sits among the luma samples it covers, across and
+/// down (down only matters for 4:2:0).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Siting {
+    /// Along a row.
+    pub across: Pos,
+    /// Along a column.
+    pub down: Pos,
+}
+
+impl Siting {
+    /// Midway both ways: JPEG and JFIF, Y4M's `420jpeg` (its default), ffmpeg's scaler
+    /// converting from RGB, H.264/HEVC `chroma_sample_loc_type` 1.
+    pub const CENTRE: Siting = Siting {
+        across: Pos::Mid,
+        down: Pos::Mid,
+    };
+    /// On the left pixel of each pair, midway down: MPEG-2, H.264/HEVC type 0 (also what a
+    /// stream that says nothing means, cameras' usual), Y4M's `420mpeg2` and `422`.
+    pub const LEFT: Siting = Siting {
+        across: Pos::Even,
+        down: Pos::Mid,
+    };
+    /// On the top-left pixel: H.264/HEVC type 2; Y4M's `420paldv` (PAL DV, whose Cb and Cr
+    /// sit on alternate rows, read as both on the top one).
+    pub const TOP_LEFT: Siting = Siting {
+        across: Pos::Even,
+        down: Pos::Even,
+    };
+
+    /// From an H.264/HEVC VUI `chroma_sample_loc_type` (0–5; 0 when the stream says
+    /// nothing): left, centre, top-left, top, bottom-left, bottom.
+    pub fn from_h26x(code: u32) -> Self {
+        let (across, down) = match code {
+            1 => (Pos::Mid, Pos::Mid),
+            2 => (Pos::Even, Pos::Even),
+            3 => (Pos::Mid, Pos::Even),
+            4 => (Pos::Even, Pos::Odd),
+            5 => (Pos::Mid, Pos::Odd),
+            _ => (Pos::Even, Pos::Mid),
+        };
+        Siting { across, down }
+    }
+
+    /// From ffprobe's `chroma_location`, which names the same six; `unspecified` or anything
+    /// else reads as centre.
+    pub fn from_ffprobe(name: &str) -> Self {
+        let code = ["left", "center", "topleft", "top", "bottomleft", "bottom"]
+            .iter()
+            .position(|n| *n == name)
+            .unwrap_or(1);
+        Siting::from_h26x(code as u32)
+    }
+
+    /// The siting of a `width` x `height` picture once turned by `degrees_cw` (0, 90, 180,
+    /// 270, as [`crate::mp4::rotate`] turns it): a quarter turn swaps across and down, and an
+    /// axis read backwards swaps its first and second pixels.
+    pub fn turned(self, degrees_cw: u32, (width, height): (u32, u32)) -> Self {
+        let Siting { across, down } = self;
+        match degrees_cw {
+            90 => Siting {
+                across: down.reversed(height),
+                down: across,
+            },
+            180 => Siting {
+                across: across.reversed(width),
+                down: down.reversed(height),
+            },
+            270 => Siting {
+                across: down,
+                down: across.reversed(width),
+            },
+            _ => self,
+        }
+    }
+}
+
 fn range(full: bool) -> YuvRange {
     if full {
         YuvRange::Full
@@ -102,6 +203,8 @@ pub struct Planes<'a> {
     pub full_range: bool,
     /// Colour matrix.
     pub matrix: Matrix,
+    /// Where the subsampled chroma samples sit.
+    pub siting: Siting,
 }
 
 /// Scratch of [`Planes::band_to_rgb`]: the band's chroma at full resolution, and one row of
@@ -143,7 +246,13 @@ impl<'a> Planes<'a> {
             chroma,
             full_range,
             matrix,
+            siting: Siting::CENTRE,
         }
+    }
+
+    /// These planes with their chroma sited as `siting` says.
+    pub fn sited(self, siting: Siting) -> Planes<'a> {
+        Planes { siting, ..self }
     }
 
     /// Checks that every plane is long enough for the declared size and strides, so the
@@ -291,16 +400,17 @@ impl<'a> Planes<'a> {
     }
 
     /// One subsampled chroma `plane` at full resolution for picture rows `y0..y0 + rows`, into
-    /// `out` (`width` per row), by the triangle filter: each chroma sample sits midway between
-    /// the two pixels it covers (JPEG's and Y4M's default siting, and what ffmpeg's scaler
-    /// writes from RGB), and each pixel takes its own sample and the next nearest 3:1 in each
-    /// subsampled direction. Replicating each sample over its pixels (ffmpeg's rgb24 output, and
+    /// `out` (`width` per row), by linear interpolation between the chroma samples where they
+    /// sit ([`Siting`]). Midway (JPEG's and Y4M's default siting, and what ffmpeg's scaler
+    /// writes from RGB), each pixel takes its own sample and the next nearest 3:1 in each
+    /// subsampled direction; co-sited, a pixel on a sample takes it and a pixel between two
+    /// takes both 1:1. Replicating each sample over its pixels (ffmpeg's rgb24 output, and
     /// this reader before) snaps a colour edge to the even pixels, so a small marker's colour
     /// reads up to a pixel wider or narrower with where it falls on that grid: through x264
     /// 4:2:0 the walk's markers, calibrated in the still init pose, read 0.92–1.03 of one
     /// size, and the size cue solved the left arm mirrored (MPJPE 55.0 mm; the 4:4:4 picture
-    /// 26.3, this 26.0). Co-sited chroma (H.264's default for cameras) measured 29.9 mm with
-    /// the tracks 0.37 px off against 0.24 on these ffmpeg-made files. `sums` is scratch.
+    /// 26.3, this 26.0). Read co-sited, those centred files tracked 0.37 px off against 0.24:
+    /// the siting matters as much as the interpolation. `sums` is scratch.
     fn upsample(&self, plane: &[u8], y0: usize, rows: usize, out: &mut [u8], sums: &mut Vec<u16>) {
         let w = self.width as usize;
         let (cw, ch) = self.chroma.plane_size(self.width, self.height);
@@ -316,14 +426,18 @@ impl<'a> Planes<'a> {
             let y = y0 + r;
             let mid = &mut sums[1..=cw];
             if self.chroma == Chroma::C420 {
+                // The two chroma rows this picture row lies between, and their weights (of 4).
                 let i = (y / 2).min(ch - 1);
-                let other = if y.is_multiple_of(2) {
-                    i.saturating_sub(1)
-                } else {
-                    (i + 1).min(ch - 1)
+                let (prev, next) = (i.saturating_sub(1), (i + 1).min(ch - 1));
+                let ((a, wa), (b, wb)) = match (self.siting.down, y.is_multiple_of(2)) {
+                    (Pos::Mid, true) => ((i, 3), (prev, 1)),
+                    (Pos::Mid, false) => ((i, 3), (next, 1)),
+                    (Pos::Even, true) | (Pos::Odd, false) => ((i, 4), (i, 0)),
+                    (Pos::Even, false) => ((i, 2), (next, 2)),
+                    (Pos::Odd, true) => ((i, 2), (prev, 2)),
                 };
-                for ((s, &a), &b) in mid.iter_mut().zip(row(i)).zip(row(other)) {
-                    *s = 3 * u16::from(a) + u16::from(b);
+                for ((s, &p), &q) in mid.iter_mut().zip(row(a)).zip(row(b)) {
+                    *s = wa * u16::from(p) + wb * u16::from(q);
                 }
             } else {
                 for (s, &a) in mid.iter_mut().zip(row(y.min(ch - 1))) {
@@ -332,17 +446,24 @@ impl<'a> Planes<'a> {
             }
             sums[0] = sums[1];
             sums[cw + 1] = sums[cw];
-            // Horizontally: pixel 2j takes sample j and j − 1 at 3:1, pixel 2j + 1 j and j + 1.
+            // Across: pixels 2j and 2j + 1 from samples j − 1 (l), j (m) and j + 1 (rt).
+            let pair = |l: u16, m: u16, rt: u16| -> [u16; 2] {
+                match self.siting.across {
+                    Pos::Mid => [3 * m + l, 3 * m + rt],
+                    Pos::Even => [4 * m, 2 * m + 2 * rt],
+                    Pos::Odd => [2 * l + 2 * m, 4 * m],
+                }
+            };
             let dst = &mut out[r * w..(r + 1) * w];
             let (pairs, tail) = dst.split_at_mut(w / 2 * 2);
             let (left, here, right) = (&sums[..cw], &sums[1..=cw], &sums[2..]);
             for (((px, &l), &m), &rt) in pairs.chunks_exact_mut(2).zip(left).zip(here).zip(right) {
-                px[0] = ((3 * m + l + 8) >> 4) as u8;
-                px[1] = ((3 * m + rt + 8) >> 4) as u8;
+                let [a, b] = pair(l, m, rt);
+                px[0] = ((a + 8) >> 4) as u8;
+                px[1] = ((b + 8) >> 4) as u8;
             }
             if let Some(last) = tail.first_mut() {
-                let (l, m) = (sums[cw - 1], sums[cw]);
-                *last = ((3 * m + l + 8) >> 4) as u8;
+                *last = ((pair(sums[cw - 1], sums[cw], sums[cw])[0] + 8) >> 4) as u8;
             }
         }
     }
@@ -365,8 +486,27 @@ impl<'a> Planes<'a> {
 }
 
 /// Converts an RGB image to tightly packed 8-bit limited-range BT.601 planes (Y, then U, then
-/// V), for the Y4M writer.
+/// V), for the Y4M writer, sited as Y4M's tags say: 4:2:0 midway (`420jpeg`, each chroma
+/// sample the mean of its 2 × 2 pixels), 4:2:2 co-sited across (`422`: each sample the
+/// 1-2-1 mean centred on its even pixel).
 pub fn rgb_to_planes(img: &RgbImage, chroma: Chroma) -> Result<Vec<u8>, String> {
+    if chroma == Chroma::C422 {
+        let full = rgb_to_planes(img, Chroma::C444)?;
+        let (w, h) = (img.width() as usize, img.height() as usize);
+        let cw = w.div_ceil(2);
+        let mut out = Vec::with_capacity(w * h + 2 * cw * h);
+        out.extend_from_slice(&full[..w * h]);
+        for plane in [&full[w * h..2 * w * h], &full[2 * w * h..]] {
+            for row in plane.chunks_exact(w) {
+                out.extend((0..cw).map(|j| {
+                    let at = |x: usize| u16::from(row[x.min(w - 1)]);
+                    let left = at((2 * j).saturating_sub(1));
+                    ((left + 2 * at(2 * j) + at(2 * j + 1) + 2) >> 2) as u8
+                }));
+            }
+        }
+        return Ok(out);
+    }
     let (w, h) = (img.width(), img.height());
     let r = YuvRange::Limited;
     let m = YuvStandardMatrix::Bt601;
@@ -377,13 +517,11 @@ pub fn rgb_to_planes(img: &RgbImage, chroma: Chroma) -> Result<Vec<u8>, String> 
         c => {
             let sub = match c {
                 Chroma::C420 => yuvutils_rs::YuvChromaSubsampling::Yuv420,
-                Chroma::C422 => yuvutils_rs::YuvChromaSubsampling::Yuv422,
                 _ => yuvutils_rs::YuvChromaSubsampling::Yuv444,
             };
             let mut planar = YuvPlanarImageMut::<u8>::alloc(w, h, sub);
             let res = match c {
                 Chroma::C420 => yuvutils_rs::rgb_to_yuv420(&mut planar, rgb, w * 3, r, m, mode),
-                Chroma::C422 => yuvutils_rs::rgb_to_yuv422(&mut planar, rgb, w * 3, r, m, mode),
                 _ => yuvutils_rs::rgb_to_yuv444(&mut planar, rgb, w * 3, r, m, mode),
             };
             res.map_err(|e| format!("colour conversion failed: {e:?}"))?;
@@ -406,6 +544,79 @@ fn push_plane(out: &mut Vec<u8>, plane: &[u8], stride: u32, w: u32, h: u32) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Turning a picture's planes and their siting converts to exactly the turned RGB of the
+    /// unturned planes, for every siting a stream can signal and every quarter turn (even
+    /// sizes, where the chroma pairs stay pairs).
+    #[test]
+    fn a_turned_siting_converts_like_the_turned_picture() {
+        use crate::mp4::rotate;
+        let (w, h) = (12u32, 8u32);
+        let (cw, ch) = Chroma::C420.plane_size(w, h);
+        let bytes =
+            |n: u32, k: u32| -> Vec<u8> { (0..n).map(|i| ((i * k + 7) % 251) as u8).collect() };
+        let (y, u, v) = (bytes(w * h, 37), bytes(cw * ch, 53), bytes(cw * ch, 91));
+        let plane = |d: &[u8], pw: u32, ph: u32| LumaImage::from_vec(pw, ph, d.to_vec()).unwrap();
+        for code in 0..6 {
+            let siting = Siting::from_h26x(code);
+            let planes = Planes {
+                y: &y,
+                y_stride: w as usize,
+                u: &u,
+                v: &v,
+                c_stride: cw as usize,
+                width: w,
+                height: h,
+                chroma: Chroma::C420,
+                full_range: false,
+                matrix: Matrix::Bt601,
+                siting,
+            };
+            let rgb = planes.to_rgb().unwrap();
+            for deg in [90, 180, 270] {
+                let ty = rotate(plane(&y, w, h), deg);
+                let tu = rotate(plane(&u, cw, ch), deg);
+                let tv = rotate(plane(&v, cw, ch), deg);
+                let turned = Planes {
+                    y: ty.as_bytes(),
+                    y_stride: ty.width() as usize,
+                    u: tu.as_bytes(),
+                    v: tv.as_bytes(),
+                    c_stride: tu.width() as usize,
+                    width: ty.width(),
+                    height: ty.height(),
+                    siting: siting.turned(deg, (w, h)),
+                    ..planes
+                };
+                assert_eq!(
+                    turned.to_rgb().unwrap().as_bytes(),
+                    rotate(rgb.clone(), deg).as_bytes(),
+                    "type {code} turned {deg}"
+                );
+            }
+        }
+    }
+
+    /// The six H.264/HEVC siting types and ffprobe's names for them.
+    #[test]
+    fn siting_codes_and_names() {
+        use Pos::*;
+        let s = |across, down| Siting { across, down };
+        let expected = [
+            ("left", s(Even, Mid)),
+            ("center", s(Mid, Mid)),
+            ("topleft", s(Even, Even)),
+            ("top", s(Mid, Even)),
+            ("bottomleft", s(Even, Odd)),
+            ("bottom", s(Mid, Odd)),
+        ];
+        for (code, (name, siting)) in expected.iter().enumerate() {
+            assert_eq!(Siting::from_h26x(code as u32), *siting, "{name}");
+            assert_eq!(Siting::from_ffprobe(name), *siting, "{name}");
+        }
+        assert_eq!(Siting::from_ffprobe("unspecified"), Siting::CENTRE);
+        assert_eq!(Siting::from_h26x(9), Siting::LEFT);
+    }
 
     /// Band-wise conversion must give exactly what one whole-picture call gives, for every
     /// subsampling, odd sizes and a last band shorter than the others.
@@ -440,6 +651,7 @@ mod tests {
                 chroma,
                 full_range: false,
                 matrix: Matrix::Bt709,
+                siting: Siting::CENTRE,
             };
             let mut whole = vec![0u8; (w * h * 3) as usize];
             p.to_rgb_into(&mut whole).unwrap();

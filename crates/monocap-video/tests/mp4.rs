@@ -687,3 +687,39 @@ fn mp4_bad_input() {
         eprintln!("corrupt sample concealed by the decoder; {ok} frames delivered");
     }
 }
+
+/// The chroma siting an H.264 stream signals (its VUI's `chroma_loc_info`) is the one the
+/// built-in reader converts with, and the ffmpeg route reads the same: a stream that says
+/// nothing is sited left, as the standard says.
+#[test]
+fn the_signalled_chroma_siting_is_read() {
+    use monocap_video::yuv::Siting;
+    let Some(ff) = ffmpeg_or_skip("chroma siting") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    for (flag, expected) in [
+        (None, Siting::LEFT),
+        (Some("left"), Siting::LEFT),
+        (Some("center"), Siting::CENTRE),
+        (Some("topleft"), Siting::TOP_LEFT),
+        (Some("bottom"), Siting::from_h26x(5)),
+    ] {
+        let mut args = vec!["-c:v", "libx264", "-pix_fmt", "yuv420p"];
+        if let Some(f) = flag {
+            args.extend(["-chroma_sample_location", f]);
+        }
+        let name = format!("siting_{}.mp4", flag.unwrap_or("unsaid"));
+        let Some(p) = make_clip(&ff, dir.path(), &name, &args, "160x96", 10) else {
+            return;
+        };
+        let monocap_video::mp4::Mp4Open::Reader(r) = monocap_video::Mp4Reader::open(&p).unwrap()
+        else {
+            panic!("{name}: not decoded here");
+        };
+        assert_eq!(r.chroma_siting(), expected, "{name}");
+        drop(r);
+        // Both routes convert alike, so they agree to the decoders' own differences.
+        compare_with_ffmpeg(&ff, &p, "rusty_h264");
+    }
+}

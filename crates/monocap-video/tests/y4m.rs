@@ -43,15 +43,29 @@ fn handmade(
         planes_all.push((y, u, v));
     }
     std::fs::write(path, &bytes).unwrap();
-    // Expected RGB: each pixel's chroma from the triangle filter, a subsampled direction's
-    // samples sited midway between the two pixels each covers: 3/4 of the own sample, 1/4 of
-    // the next nearest.
+    // Expected RGB: each pixel's chroma interpolated linearly between the samples where the
+    // tag sites them (the yuv4mpeg definition): 420jpeg (and plain 420) midway between the two
+    // pixels each sample covers, so 3/4 of the own sample and 1/4 of the next nearest;
+    // 420mpeg2 on the left pixel across (midway down), 420paldv on the top-left one, 422 on
+    // the left one: a pixel on a sample takes it, the pixel between two takes both halves.
     let (sx, sy) = (w.div_ceil(cw.max(1)), h.div_ceil(ch.max(1)));
-    let taps = |p: u32, s: u32, n: u32| -> [(u32, f64); 2] {
+    let (cosited_x, cosited_y) = match tag {
+        "420mpeg2" | "422" => (true, false),
+        "420paldv" => (true, true),
+        _ => (false, false),
+    };
+    let taps = |p: u32, s: u32, n: u32, cosited: bool| -> [(u32, f64); 2] {
         if s == 1 {
             return [(p, 1.0), (p, 0.0)];
         }
         let j = (p / 2).min(n - 1);
+        if cosited {
+            return if p.is_multiple_of(2) {
+                [(j, 1.0), (j, 0.0)]
+            } else {
+                [(j, 0.5), ((j + 1).min(n - 1), 0.5)]
+            };
+        }
         let other = if p.is_multiple_of(2) {
             j.saturating_sub(1)
         } else {
@@ -61,8 +75,8 @@ fn handmade(
     };
     let interp = |c: &[u8], xx: u32, yy: u32| -> u8 {
         let mut acc = 0.0;
-        for (j, wx) in taps(xx, sx, cw) {
-            for (i, wy) in taps(yy, sy, ch) {
+        for (j, wx) in taps(xx, sx, cw, cosited_x) {
+            for (i, wy) in taps(yy, sy, ch, cosited_y) {
                 acc += wx * wy * f64::from(c[(i * cw + j) as usize]);
             }
         }
