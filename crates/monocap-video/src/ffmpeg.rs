@@ -251,8 +251,9 @@ pub(crate) fn probe_format_name(path: &Path, ffmpeg: &Path) -> Option<String> {
 
 /// How ffmpeg hands frames over: planar 8-bit YUV in the stream's own subsampling, which this
 /// crate's [`crate::yuv`] turns into RGB as it does for every reader (so subsampled chroma is
-/// interpolated the same way everywhere; ffmpeg's own rgb24 output replicates it), or RGB8 for
-/// everything else (RGB, palette, grey sources).
+/// interpolated the same way everywhere, from where ffprobe's `chroma_location` sites it;
+/// ffmpeg's own rgb24 output replicates it), or RGB8 for everything else (RGB, palette, grey
+/// sources).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct PipeLayout {
     /// `None` for RGB8.

@@ -1,6 +1,7 @@
 //! YUV <-> RGB conversion for every planar source and writer, through `yuvutils-rs` (SIMD, no
-//! per-pixel branches). Subsampled chroma is first brought to full resolution here with the
-//! triangle filter ([`Planes::upsample`]), so a marker's colour edge moves with the marker.
+//! per-pixel branches). Subsampled chroma is first brought to full resolution here,
+//! interpolated linearly from where the stream sites its samples ([`Siting`],
+//! [`Planes::upsample`]), so a marker's colour edge moves with the marker and sits on it.
 
 use monocap_core::{LumaImage, RgbImage};
 use yuvutils_rs::{
@@ -446,24 +447,30 @@ impl<'a> Planes<'a> {
             }
             sums[0] = sums[1];
             sums[cw + 1] = sums[cw];
-            // Across: pixels 2j and 2j + 1 from samples j − 1 (l), j (m) and j + 1 (rt).
-            let pair = |l: u16, m: u16, rt: u16| -> [u16; 2] {
-                match self.siting.across {
-                    Pos::Mid => [3 * m + l, 3 * m + rt],
-                    Pos::Even => [4 * m, 2 * m + 2 * rt],
-                    Pos::Odd => [2 * l + 2 * m, 4 * m],
-                }
-            };
+            // Across: pixels 2j and 2j + 1 from samples j − 1 (l), j (m) and j + 1 (rt), in
+            // sixteenths; one loop per siting, so the loop body has no branch.
             let dst = &mut out[r * w..(r + 1) * w];
             let (pairs, tail) = dst.split_at_mut(w / 2 * 2);
             let (left, here, right) = (&sums[..cw], &sums[1..=cw], &sums[2..]);
-            for (((px, &l), &m), &rt) in pairs.chunks_exact_mut(2).zip(left).zip(here).zip(right) {
-                let [a, b] = pair(l, m, rt);
+            let taps = pairs.chunks_exact_mut(2).zip(left).zip(here).zip(right);
+            let put = |px: &mut [u8], a: u16, b: u16| {
                 px[0] = ((a + 8) >> 4) as u8;
                 px[1] = ((b + 8) >> 4) as u8;
+            };
+            match self.siting.across {
+                Pos::Mid => taps.for_each(|(((px, &l), &m), &rt)| put(px, 3 * m + l, 3 * m + rt)),
+                Pos::Even => taps.for_each(|(((px, _), &m), &rt)| put(px, 4 * m, 2 * m + 2 * rt)),
+                Pos::Odd => taps.for_each(|(((px, &l), &m), _)| put(px, 2 * l + 2 * m, 4 * m)),
             }
             if let Some(last) = tail.first_mut() {
-                *last = ((pair(sums[cw - 1], sums[cw], sums[cw])[0] + 8) >> 4) as u8;
+                // Pixel 2j of the last sample, whose next sample is itself.
+                let (l, m) = (sums[cw - 1], sums[cw]);
+                let a = match self.siting.across {
+                    Pos::Mid => 3 * m + l,
+                    Pos::Even => 4 * m,
+                    Pos::Odd => 2 * l + 2 * m,
+                };
+                *last = ((a + 8) >> 4) as u8;
             }
         }
     }
