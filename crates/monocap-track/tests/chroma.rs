@@ -58,3 +58,70 @@ fn a_markers_size_through_420_does_not_depend_on_the_chroma_grid() {
         assert!(hi - lo < 0.15, "{colour:?}: radii {radii:.3?}");
     }
 }
+
+/// `im` through 8-bit BT.601 4:2:0 with its chroma sited as cameras and H.264's default site
+/// it (each sample on the left pixel of its pair, midway down: a 1-2-1 mean across about the
+/// even pixel, the two rows averaged), read back as `read_as` says.
+fn through_left_sited_420(im: &mut RgbImage, read_as: monocap_video::yuv::Siting) {
+    use monocap_video::yuv::{Chroma, Matrix, Planes, rgb_to_planes};
+    let (w, h) = (im.width() as usize, im.height() as usize);
+    let full = rgb_to_planes(im, Chroma::C444).expect("to 4:4:4");
+    let (cw, ch) = (w.div_ceil(2), h.div_ceil(2));
+    let mut buf = full[..w * h].to_vec();
+    for k in 1..3 {
+        let plane = &full[k * w * h..(k + 1) * w * h];
+        let at = |x: usize, y: usize| u32::from(plane[y.min(h - 1) * w + x.min(w - 1)]);
+        for i in 0..ch {
+            for j in 0..cw {
+                let across = |y: usize| {
+                    at((2 * j).saturating_sub(1), y) + 2 * at(2 * j, y) + at(2 * j + 1, y)
+                };
+                buf.push(((across(2 * i) + across(2 * i + 1) + 4) / 8) as u8);
+            }
+        }
+    }
+    *im = Planes::packed(
+        &buf,
+        (w as u32, h as u32),
+        Chroma::C420,
+        false,
+        Matrix::Bt601,
+    )
+    .sited(read_as)
+    .to_rgb()
+    .expect("from 4:2:0");
+}
+
+#[test]
+fn a_marker_from_left_sited_chroma_is_found_where_it_is() {
+    use monocap_video::yuv::Siting;
+    let config = DetectConfig {
+        threshold: Threshold::Fixed(100),
+        ..DetectConfig::default()
+    };
+    // The palette's blue (almost all chroma), over two pixels each way in quarter steps.
+    let colour = [50u8, 110, 255];
+    let mean_dx = |read_as: Siting| -> f64 {
+        let mut sum = 0.0;
+        for k in 0..16 {
+            let (x, y) = (
+                30.0 + 0.25 * f64::from(k % 8),
+                24.0 + 0.5 * f64::from(k / 8),
+            );
+            let mut im = disc(x, y, 3.5, colour);
+            through_left_sited_420(&mut im, read_as);
+            let d = detect(&im, &config);
+            assert_eq!(d.blobs.len(), 1, "at ({x}, {y}): {:?}", d.blobs);
+            sum += d.blobs[0].x - x;
+        }
+        sum / 16.0
+    };
+    let (left, centre) = (mean_dx(Siting::LEFT), mean_dx(Siting::CENTRE));
+    // Read where it was sited: 0.000 px. Read midway, as every source was before: the colour,
+    // and the marker with it, lands 0.27 px to the right.
+    assert!(left.abs() < 0.05, "read left: {left:.3} px");
+    assert!(
+        centre > 0.15,
+        "read midway: {centre:.3} px (the test no longer shows the shift)"
+    );
+}
