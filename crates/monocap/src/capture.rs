@@ -52,7 +52,9 @@ pub struct CaptureArgs {
     /// or `off` (the default, measured best: smoothing blurs the in-plane angles).
     #[arg(long, value_name = "HZ|off")]
     pub smooth: Option<String>,
-    /// The camera's vertical field of view in degrees, or `ortho` for scaled orthographic.
+    /// The camera's vertical field of view in degrees (default 40: a phone's main camera or a
+    /// common webcam filming 16:9), or `ortho` for scaled orthographic. Worth getting right:
+    /// 15 degrees off doubles the 3-D error on some takes.
     #[arg(long, value_name = "DEG|ortho")]
     pub fov: Option<String>,
     /// Do not assume a floor: by default a foot that stands still as the lowest foot is taken
