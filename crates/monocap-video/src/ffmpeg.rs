@@ -290,12 +290,8 @@ impl PipeLayout {
             full_range: f.starts_with("yuvj") || p.color_range == "pc",
             matrix,
             // ffmpeg turns the planes for display before they reach the pipe.
-            siting: if p.codec_name == "hevc" {
-                crate::mp4::HEVC_SITING
-            } else {
-                Siting::from_ffprobe(&p.chroma_location)
-            }
-            .turned(p.rotation, (p.width, p.height)),
+            siting: Siting::from_ffprobe(&p.chroma_location)
+                .turned(p.rotation, (p.width, p.height)),
         }
     }
 

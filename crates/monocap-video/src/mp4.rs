@@ -301,31 +301,150 @@ fn h264_colour(sps: &[u8]) -> Signal {
     parse(&mut r).unwrap_or(default)
 }
 
-/// Colour matrix and range from an HEVC SPS NAL (with its two header bytes), via rusty_h265.
-/// The chroma is read as sited midway ([`HEVC_SITING`]).
+/// Colour matrix, range and chroma siting from an HEVC SPS NAL (with its two header bytes):
+/// the matrix and range via rusty_h265, the siting by [`hevc_chroma_siting`]; left where the
+/// stream says nothing, as HEVC's default is.
 fn hevc_colour(sps: &[u8]) -> Signal {
-    let unsaid = Signal(Matrix::Bt601, false, HEVC_SITING);
     let Some(body) = sps.get(2..) else {
-        return unsaid;
+        return Signal::default();
     };
     let rbsp = unescape(body);
+    let siting = catch_quietly(|| hevc_chroma_siting(&rbsp))
+        .ok()
+        .flatten()
+        .unwrap_or(Siting::LEFT);
     match catch_quietly(|| rusty_h265::ps::parse_sps(&rbsp)) {
-        Ok(Ok(s)) => s.vui.map_or(unsaid, |v| {
+        Ok(Ok(s)) => s.vui.map_or(Signal(Matrix::Bt601, false, siting), |v| {
             Signal(
                 Matrix::from_code(v.matrix_coeffs),
                 v.video_full_range_flag,
-                HEVC_SITING,
+                siting,
             )
         }),
-        _ => unsaid,
+        _ => Signal::default(),
     }
 }
 
-/// Where HEVC chroma is read as sited, whatever the stream says: rusty_h265 reads
-/// `chroma_loc_info` but does not keep it, so the stream's own siting is unknown here, and
-/// midway is what ffmpeg's scaler writes (the ffmpeg route reads HEVC the same way, so the two
-/// routes agree). HEVC's default, for a stream that says nothing, would be left.
-pub const HEVC_SITING: Siting = Siting::CENTRE;
+/// The `chroma_sample_loc_type_top_field` of an HEVC SPS (its RBSP, after the two header
+/// bytes), walked up to the VUI field by field (ITU-T H.265 §7.3.2.2, E.2.1): rusty_h265
+/// parses the field but does not keep it. Its short-term reference picture sets, the one part
+/// whose length depends on earlier sets, are read by rusty_h265's own parser. `None` when the
+/// SPS ends before (a damaged one), `Some(LEFT)` when the VUI says nothing.
+fn hevc_chroma_siting(rbsp: &[u8]) -> Option<Siting> {
+    use rusty_h265::bits::BitReader;
+    let mut reader = BitReader::new(rbsp);
+    let r = &mut reader;
+    r.read_bits(4).ok()?; // sps_video_parameter_set_id
+    let sub_layers = r.read_bits(3).ok()? as usize; // sps_max_sub_layers_minus1
+    if sub_layers > 6 {
+        return None;
+    }
+    r.read_bits(1).ok()?;
+    // profile_tier_level(1, sps_max_sub_layers_minus1): the general part, then the sub-layers'.
+    r.skip_bits(96).ok()?;
+    let mut present = Vec::with_capacity(sub_layers);
+    for _ in 0..sub_layers {
+        present.push((r.read_flag().ok()?, r.read_flag().ok()?));
+    }
+    if sub_layers > 0 {
+        r.skip_bits(2 * (8 - sub_layers) as u32).ok()?;
+    }
+    for (profile, level) in present {
+        r.skip_bits(if profile { 88 } else { 0 } + if level { 8 } else { 0 })
+            .ok()?;
+    }
+    r.read_ue().ok()?; // sps_seq_parameter_set_id
+    if r.read_ue().ok()? == 3 {
+        r.read_bits(1).ok()?; // separate_colour_plane_flag
+    }
+    r.read_ue().ok()?;
+    r.read_ue().ok()?;
+    if r.read_flag().ok()? {
+        for _ in 0..4 {
+            r.read_ue().ok()?;
+        }
+    }
+    r.read_ue().ok()?;
+    r.read_ue().ok()?;
+    let poc_lsb_bits = r.read_ue().ok()? + 4;
+    if poc_lsb_bits > 16 {
+        return None;
+    }
+    let first = if r.read_flag().ok()? { 0 } else { sub_layers };
+    for _ in first..=sub_layers {
+        for _ in 0..3 {
+            r.read_ue().ok()?;
+        }
+    }
+    for _ in 0..6 {
+        r.read_ue().ok()?; // block sizes, transform hierarchy depths
+    }
+    if r.read_flag().ok()? && r.read_flag().ok()? {
+        // scaling_list_data()
+        for size in 0..4u32 {
+            let step = if size == 3 { 3 } else { 1 };
+            for _ in (0..6).step_by(step) {
+                if !r.read_flag().ok()? {
+                    r.read_ue().ok()?;
+                } else {
+                    let coefs = 64.min(1 << (4 + (size << 1)));
+                    if size > 1 {
+                        r.read_se().ok()?;
+                    }
+                    for _ in 0..coefs {
+                        r.read_se().ok()?;
+                    }
+                }
+            }
+        }
+    }
+    r.read_bits(2).ok()?; // amp, sample_adaptive_offset
+    if r.read_flag().ok()? {
+        r.read_bits(8).ok()?; // pcm bit depths
+        r.read_ue().ok()?;
+        r.read_ue().ok()?;
+        r.read_bits(1).ok()?;
+    }
+    let sets = r.read_ue().ok()? as usize;
+    if sets > 64 {
+        return None;
+    }
+    let mut rps = Vec::with_capacity(sets);
+    for i in 0..sets {
+        let set = rusty_h265::ps::parse_st_ref_pic_set(r, i, &rps, false).ok()?;
+        rps.push(set);
+    }
+    if r.read_flag().ok()? {
+        let n = r.read_ue().ok()?;
+        if n > 32 {
+            return None;
+        }
+        for _ in 0..n {
+            r.skip_bits(poc_lsb_bits + 1).ok()?;
+        }
+    }
+    r.read_bits(2).ok()?; // temporal_mvp, strong_intra_smoothing
+    if !r.read_flag().ok()? {
+        return Some(Siting::LEFT); // no VUI
+    }
+    if r.read_flag().ok()? && r.read_bits(8).ok()? == 255 {
+        r.skip_bits(32).ok()?;
+    }
+    if r.read_flag().ok()? {
+        r.read_bits(1).ok()?;
+    }
+    if r.read_flag().ok()? {
+        r.read_bits(4).ok()?; // video_format, video_full_range_flag
+        if r.read_flag().ok()? {
+            r.skip_bits(24).ok()?;
+        }
+    }
+    Some(if r.read_flag().ok()? {
+        Siting::from_h26x(r.read_ue().ok()?)
+    } else {
+        Siting::LEFT
+    })
+}
 
 /// Splits a length-prefixed MP4 sample into NAL units.
 fn split_nals(data: &[u8], nal_len: usize) -> Result<Vec<&[u8]>, String> {
@@ -652,9 +771,7 @@ impl Mp4Reader {
             Codec::Hevc { params, .. } => params
                 .iter()
                 .find(|p| p.first().map(|b| (b >> 1) & 0x3F) == Some(33))
-                .map_or(Signal(Matrix::Bt601, false, HEVC_SITING), |p| {
-                    hevc_colour(p)
-                }),
+                .map_or(Signal::default(), |p| hevc_colour(p)),
         };
         let codec_name = match colour {
             Signal(Matrix::Bt601, false, _) => codec_name,
@@ -1065,8 +1182,8 @@ fn plane_image(data: Vec<u8>, w: u32, h: u32, rot: u32) -> Result<LumaImage, Str
 }
 
 impl Mp4Reader {
-    /// Where the stream's chroma samples sit, as its VUI says (H.264; left when it says
-    /// nothing) or as HEVC is read ([`HEVC_SITING`]), before any display rotation.
+    /// Where the stream's chroma samples sit, as its VUI says (left when it says nothing),
+    /// before any display rotation.
     pub fn chroma_siting(&self) -> Siting {
         self.colour.2
     }
@@ -1337,6 +1454,34 @@ mod tests {
             }
             assert_eq!(n, theirs.len());
             assert!(mixed.next_planes().unwrap().is_none());
+        }
+    }
+
+    /// A damaged or cut-off HEVC SPS gives no siting (the reader then assumes left), and
+    /// never a panic.
+    #[test]
+    fn a_damaged_hevc_sps_gives_no_siting() {
+        for bytes in [
+            &[][..],
+            &[0x01],
+            &[0xFF; 64],
+            &[0x00; 64],
+            &[0x01, 0x01, 0x60, 0x00],
+        ] {
+            assert_eq!(hevc_chroma_siting(bytes), None, "{bytes:?}");
+        }
+        let mut seed = 1u32;
+        for n in 0..200 {
+            let junk: Vec<u8> = (0..n % 90)
+                .map(|_| {
+                    seed = seed.wrapping_mul(1_103_515_245).wrapping_add(12_345);
+                    (seed >> 16) as u8
+                })
+                .collect();
+            assert!(
+                catch_quietly(|| hevc_chroma_siting(&junk)).is_ok(),
+                "{junk:?}"
+            );
         }
     }
 

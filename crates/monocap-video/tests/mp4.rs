@@ -688,9 +688,9 @@ fn mp4_bad_input() {
     }
 }
 
-/// The chroma siting an H.264 stream signals (its VUI's `chroma_loc_info`) is the one the
-/// built-in reader converts with, and the ffmpeg route reads the same: a stream that says
-/// nothing is sited left, as the standard says.
+/// The chroma siting an H.264 or HEVC stream signals (its VUI's `chroma_loc_info`) is the one
+/// the built-in reader converts with, and the ffmpeg route reads the same: a stream that says
+/// nothing is sited left, as both standards say.
 #[test]
 fn the_signalled_chroma_siting_is_read() {
     use monocap_video::yuv::Siting;
@@ -698,18 +698,34 @@ fn the_signalled_chroma_siting_is_read() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    for (flag, expected) in [
-        (None, Siting::LEFT),
-        (Some("left"), Siting::LEFT),
-        (Some("center"), Siting::CENTRE),
-        (Some("topleft"), Siting::TOP_LEFT),
-        (Some("bottom"), Siting::from_h26x(5)),
+    let x264 = ["-c:v", "libx264", "-pix_fmt", "yuv420p"];
+    // x265 with B-frames writes several short-term reference sets, some predicted from the
+    // one before: the walk to the VUI must get their lengths right.
+    let x265 = [
+        "-c:v",
+        "libx265",
+        "-x265-params",
+        "log-level=error:bframes=4",
+        "-tag:v",
+        "hvc1",
+    ];
+    for (codec, flag, expected) in [
+        (&x264[..], None, Siting::LEFT),
+        (&x264, Some("left"), Siting::LEFT),
+        (&x264, Some("center"), Siting::CENTRE),
+        (&x264, Some("topleft"), Siting::TOP_LEFT),
+        (&x264, Some("bottom"), Siting::from_h26x(5)),
+        (&x265, None, Siting::LEFT),
+        (&x265, Some("center"), Siting::CENTRE),
+        (&x265, Some("topleft"), Siting::TOP_LEFT),
+        (&x265, Some("top"), Siting::from_h26x(3)),
     ] {
-        let mut args = vec!["-c:v", "libx264", "-pix_fmt", "yuv420p"];
+        let mut args = codec.to_vec();
+        args.extend(["-pix_fmt", "yuv420p"]);
         if let Some(f) = flag {
             args.extend(["-chroma_sample_location", f]);
         }
-        let name = format!("siting_{}.mp4", flag.unwrap_or("unsaid"));
+        let name = format!("siting_{}_{}.mp4", codec[1], flag.unwrap_or("unsaid"));
         let Some(p) = make_clip(&ff, dir.path(), &name, &args, "160x96", 10) else {
             return;
         };
@@ -720,6 +736,11 @@ fn the_signalled_chroma_siting_is_read() {
         assert_eq!(r.chroma_siting(), expected, "{name}");
         drop(r);
         // Both routes convert alike, so they agree to the decoders' own differences.
-        compare_with_ffmpeg(&ff, &p, "rusty_h264");
+        let decoder = if codec[1] == "libx265" {
+            "rusty_h265"
+        } else {
+            "rusty_h264"
+        };
+        compare_with_ffmpeg(&ff, &p, decoder);
     }
 }
