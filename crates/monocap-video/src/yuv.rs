@@ -566,19 +566,9 @@ mod tests {
         let plane = |d: &[u8], pw: u32, ph: u32| LumaImage::from_vec(pw, ph, d.to_vec()).unwrap();
         for code in 0..6 {
             let siting = Siting::from_h26x(code);
-            let planes = Planes {
-                y: &y,
-                y_stride: w as usize,
-                u: &u,
-                v: &v,
-                c_stride: cw as usize,
-                width: w,
-                height: h,
-                chroma: Chroma::C420,
-                full_range: false,
-                matrix: Matrix::Bt601,
-                siting,
-            };
+            let packed = [&y[..], &u, &v].concat();
+            let planes =
+                Planes::packed(&packed, (w, h), Chroma::C420, false, Matrix::Bt601).sited(siting);
             let rgb = planes.to_rgb().unwrap();
             for deg in [90, 180, 270] {
                 let ty = rotate(plane(&y, w, h), deg);
