@@ -1040,6 +1040,15 @@ fn upper7_root_depth_rests_among_the_torsos_bounds() {
     assert!(depth < 7.0, "depth MAE {depth:.2}°");
 }
 
+/// The three-quarter `occlusion` walk seen from a yaw of −50°, from 5 s: it ends in a still
+/// stride (`examples/views`).
+fn still_stride_from_minus_50() -> Option<common::Scene> {
+    common::scene_with("occlusion", "full12", |c| {
+        c.camera.yaw_deg = -50.0;
+        c.start_s = 5.0;
+    })
+}
+
 #[test]
 #[cfg_attr(debug_assertions, ignore = "heavy: run with --release")]
 fn a_still_stride_keeps_its_thighs_where_the_floor_puts_the_feet() {
@@ -1050,10 +1059,7 @@ fn a_still_stride_keeps_its_thighs_where_the_floor_puts_the_feet() {
     // floor cost, the one cue against the mirror (seed 1: 134 mm, both thighs wrong over the
     // last 35 frames). A foot still for a stand's length now stands within 12 cm: 51.5 mm
     // (seed 2: 62.4), neither thigh wrong over the last 30 frames.
-    let Some(scene) = common::scene_with("occlusion", "full12", |c| {
-        c.camera.yaw_deg = -50.0;
-        c.start_s = 5.0;
-    }) else {
+    let Some(scene) = still_stride_from_minus_50() else {
         return;
     };
     let thighs: Vec<usize> = ["l", "r"]
@@ -1100,10 +1106,7 @@ fn a_stand_solved_with_its_legs_mirrored_is_turned_on_a_second_look() {
     // 2-D points on noise seed 3: first solved with both thighs mirrored in depth and the body
     // 35–50 cm too far, so the right shank looks up to 14 % longer than it can be (MPJPE
     // 125.1 mm); flipped on a second look, 48.4 mm.
-    let Some(scene) = common::scene_with("occlusion", "full12", |c| {
-        c.camera.yaw_deg = -50.0;
-        c.start_s = 5.0;
-    }) else {
+    let Some(scene) = still_stride_from_minus_50() else {
         return;
     };
     let tracks = common::tracks(&scene, 0.2, 3);
