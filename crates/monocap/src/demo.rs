@@ -9,7 +9,7 @@ use monocap_pipeline::evaluate;
 use monocap_pipeline::{CaptureConfig, CaptureError};
 use monocap_synth::output::{OutputOptions, write_render};
 use monocap_synth::{Renderer, SceneConfig, SynthError};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// The bundled clip: 4.2 s of CMU subject 131 walking and stopping (assets/README.md says where it is from).
 const SAMPLE_BVH: &str = include_str!("../../../assets/sample_walk.bvh");
@@ -26,6 +26,24 @@ pub struct DemoArgs {
     /// Seconds of walking after the init pose (at most 3.98: the bundled clip after its start).
     #[arg(long, default_value_t = 3.5, value_parser = crate::positive_f64)]
     pub duration: f64,
+}
+
+/// The take's `name` and the render's `gt_` file of it, read by `read`, when the take wrote
+/// one (a take that stopped after tracking has no angles or joints).
+fn scored<T>(
+    take: &Path,
+    render: &Path,
+    name: &str,
+    read: fn(&Path) -> Result<T, CaptureError>,
+) -> Result<Option<(T, T)>, CaptureError> {
+    let solved = take.join(name);
+    if !solved.exists() {
+        return Ok(None);
+    }
+    Ok(Some((
+        read(&solved)?,
+        read(&render.join(format!("gt_{name}")))?,
+    )))
 }
 
 /// Runs `monocap demo`.
@@ -88,33 +106,13 @@ pub fn run(a: DemoArgs, quiet: bool) -> Result<(), Failure> {
     let truth = evaluate::read_truth_tracks(&render_dir.join("gt_tracks.csv"), &tracks.markers)
         .map_err(|e| internal(e.to_string()))?;
     let ts = evaluate::score_tracks(&tracks, &truth);
-    let angles = take_dir.join("angles.csv");
-    let ascore = if angles.exists() {
-        let solved = evaluate::read_angles(&angles).map_err(|e| internal(e.to_string()))?;
-        let gt = evaluate::read_angles(&render_dir.join("gt_angles.csv"))
-            .map_err(|e| internal(e.to_string()))?;
-        Some(evaluate::score_angles(
-            &solved,
-            &gt,
-            renderer.config().fps as usize,
-        ))
-    } else {
-        None
-    };
-    let joints = take_dir.join("joints.csv");
-    let jscore = if joints.exists() {
-        let solved = evaluate::read_joints(&joints).map_err(|e| internal(e.to_string()))?;
-        let gt = evaluate::read_joints(&render_dir.join("gt_joints.csv"))
-            .map_err(|e| internal(e.to_string()))?;
-        Some(evaluate::score_joints(
-            &solved,
-            &gt,
-            &set,
-            renderer.config().fps as usize,
-        ))
-    } else {
-        None
-    };
+    let skip = renderer.config().fps as usize;
+    let ascore = scored(&take_dir, &render_dir, "angles.csv", evaluate::read_angles)
+        .map_err(|e| internal(e.to_string()))?
+        .map(|(solved, gt)| evaluate::score_angles(&solved, &gt, skip));
+    let jscore = scored(&take_dir, &render_dir, "joints.csv", evaluate::read_joints)
+        .map_err(|e| internal(e.to_string()))?
+        .map(|(solved, gt)| evaluate::score_joints(&solved, &gt, &set, skip));
     if quiet {
         return Ok(());
     }
