@@ -181,12 +181,121 @@ pub struct BodyIndex {
     pub hip_line: Option<(usize, f64)>,
     /// Torso segments (hip → shoulder) and which side each reaches.
     pub torso: Vec<(usize, Option<bool>)>,
+    /// Per torso segment, +1 when it runs from its hip up to its shoulder, −1 the other way
+    /// (read once from the names: the sign solve evaluates the prior for every candidate state
+    /// of every frame).
+    torso_up: Vec<f64>,
+    /// The limbs the body frame is computed from ([`BodyIndex::frame`]).
+    frame_limbs: Vec<usize>,
+    /// The priors' limits with their sines and cosines.
+    limits: Limits,
+}
+
+/// How far (squared, radians) an angle goes past its limit.
+fn over(v: f64, limit_deg: f64) -> f64 {
+    (v - limit_deg.to_radians()).max(0.0).powi(2)
+}
+
+/// Below this (in a sine or cosine) an angle is surely within its limit, whatever the rounding
+/// of the arcsine, arctangent or arccosine that [`over`] would be given.
+const WITHIN_MARGIN: f64 = 1e-12;
+
+/// A prior's limit (degrees) with its sine and cosine, computed once: the sign solve evaluates
+/// the priors for every candidate state of every frame, and most angles are well within their
+/// limits, where the inverse trigonometric function can be skipped. The costs are the same to
+/// the bit.
+#[derive(Clone, Copy, Debug, Default)]
+struct Limit {
+    deg: f64,
+    sin: f64,
+    cos: f64,
+}
+
+impl Limit {
+    fn new(deg: f64) -> Limit {
+        let r = deg.to_radians();
+        Limit {
+            deg,
+            sin: r.sin(),
+            cos: r.cos(),
+        }
+    }
+
+    /// Whether `y.atan2(x)` may exceed the limit (one in [0°, 90°)): only left of the ray at
+    /// the limit, and not below the x axis.
+    fn atan2_may_pass(self, y: f64, x: f64) -> bool {
+        y >= 0.0 && y * self.cos - x * self.sin >= -WITHIN_MARGIN * (x.abs() + y.abs())
+    }
+
+    /// [`over`] of `x.asin()` (x in [−1, 1]).
+    fn past_asin(self, x: f64) -> f64 {
+        if x < self.sin - WITHIN_MARGIN {
+            0.0
+        } else {
+            over(x.asin(), self.deg)
+        }
+    }
+
+    /// [`over`] of `y.atan2(x)`.
+    fn past_atan2(self, y: f64, x: f64) -> f64 {
+        if self.atan2_may_pass(y, x) {
+            over(y.atan2(x), self.deg)
+        } else {
+            0.0
+        }
+    }
+
+    /// [`over`] of `c.acos()` (c in [−1, 1]).
+    fn past_acos(self, c: f64) -> f64 {
+        if c > self.cos + WITHIN_MARGIN {
+            0.0
+        } else {
+            over(c.acos(), self.deg)
+        }
+    }
+}
+
+/// The limits [`BodyIndex::prior_masked`] checks.
+#[derive(Clone, Copy, Debug, Default)]
+struct Limits {
+    knee: Limit,
+    hip: Limit,
+    shoulder: Limit,
+    adduction: Limit,
+    overhead: Limit,
+    arm_down: Limit,
+    elbow_back: Limit,
+    trunk: Limit,
+    hip_line: Limit,
+    shoulder_line: Limit,
+    twist: Limit,
+}
+
+impl Limits {
+    fn new() -> Limits {
+        Limits {
+            knee: Limit::new(KNEE_HYPEREXTENSION_DEG),
+            hip: Limit::new(HIP_EXTENSION_DEG),
+            shoulder: Limit::new(SHOULDER_EXTENSION_DEG),
+            adduction: Limit::new(ARM_ADDUCTION_DEG),
+            overhead: Limit::new(ARM_OVERHEAD_DEG),
+            arm_down: Limit::new(ARM_DOWN_DEG),
+            elbow_back: Limit::new(ELBOW_BACK_DEG),
+            trunk: Limit::new(TRUNK_EXTENSION_DEG),
+            hip_line: Limit::new(HIP_LINE_TOL_DEG),
+            shoulder_line: Limit::new(SHOULDER_LINE_TOL_DEG),
+            twist: Limit::new(TORSO_TWIST_DEG),
+        }
+    }
 }
 
 impl BodyIndex {
     /// Builds the index for a list of solver limbs.
     pub fn new(limbs: &[SolverLimb], set: &MarkerSet) -> BodyIndex {
-        let mut b = BodyIndex::default();
+        let mut b = BodyIndex {
+            limits: Limits::new(),
+            ..BodyIndex::default()
+        };
         let side = |l: bool| if l { 0 } else { 1 };
         for (i, l) in limbs.iter().enumerate() {
             match l.role {
@@ -207,36 +316,41 @@ impl BodyIndex {
                         b.hip_line = Some((i, f));
                     }
                 }
-                Role::Torso { left } => b.torso.push((i, left)),
+                Role::Torso { left } => {
+                    b.torso.push((i, left));
+                    b.torso_up
+                        .push(if part(&set.markers[l.parent].name).1 == "hip" {
+                            1.0
+                        } else {
+                            -1.0
+                        });
+                }
                 Role::Other => {}
             }
+        }
+        b.frame_limbs = b.torso.iter().map(|t| t.0).collect();
+        if let Some((i, _)) = b.hip_line.or(b.shoulder_line) {
+            b.frame_limbs.push(i);
         }
         b
     }
 
     /// The actor's left and up directions from the limb directions, if the set tells them.
-    pub fn frame(&self, dirs: &[DVec3], limbs: &[SolverLimb], set: &MarkerSet) -> Option<Frame> {
-        let torso_dir = |i: usize| {
-            let up_f = if part(&set.markers[limbs[i].parent].name).1 == "hip" {
-                1.0
-            } else {
-                -1.0
-            };
-            dirs[i] * up_f
-        };
+    pub fn frame(&self, dirs: &[DVec3]) -> Option<Frame> {
+        let torso_dir = |k: usize| dirs[self.torso[k].0] * self.torso_up[k];
         let left = if let Some((i, f)) = self.hip_line {
             -dirs[i] * f
         } else if let Some((i, f)) = self.shoulder_line {
             -dirs[i] * f
         } else {
-            let l = self.torso.iter().find(|t| t.1 == Some(true))?;
-            let r = self.torso.iter().find(|t| t.1 == Some(false))?;
-            torso_dir(l.0) - torso_dir(r.0)
+            let l = self.torso.iter().position(|t| t.1 == Some(true))?;
+            let r = self.torso.iter().position(|t| t.1 == Some(false))?;
+            torso_dir(l) - torso_dir(r)
         };
         let up = if self.torso.is_empty() {
             return None;
         } else {
-            self.torso.iter().map(|t| torso_dir(t.0)).sum::<DVec3>()
+            (0..self.torso.len()).map(torso_dir).sum::<DVec3>()
         };
         let left = left.normalize_or_zero();
         let up = (up - left * up.dot(left)).normalize_or_zero();
@@ -250,69 +364,63 @@ impl BodyIndex {
         })
     }
 
-    /// The limbs the body frame is computed from.
-    fn frame_limbs(&self) -> Vec<usize> {
-        let mut v: Vec<usize> = self.torso.iter().map(|t| t.0).collect();
-        if let Some((i, _)) = self.hip_line.or(self.shoulder_line) {
-            v.push(i);
-        }
-        v
-    }
-
     /// The total prior cost of one frame's limb directions (unit vectors per solver limb).
-    pub fn prior(&self, dirs: &[DVec3], limbs: &[SolverLimb], set: &MarkerSet) -> f64 {
-        self.prior_masked(dirs, limbs, set, &vec![true; dirs.len()])
+    pub fn prior(&self, dirs: &[DVec3]) -> f64 {
+        self.prior_masked(dirs, &vec![true; dirs.len()])
     }
 
     /// The prior cost counting only the terms whose limbs are all `active` (limbs whose sign
     /// is not decided yet must not pull on the others).
-    pub fn prior_masked(
-        &self,
-        dirs: &[DVec3],
-        limbs: &[SolverLimb],
-        set: &MarkerSet,
-        active: &[bool],
-    ) -> f64 {
-        if !self.frame_limbs().iter().all(|&i| active[i]) {
+    pub fn prior_masked(&self, dirs: &[DVec3], active: &[bool]) -> f64 {
+        if !self.frame_limbs.iter().all(|&i| active[i]) {
             return 0.0;
         }
-        let Some(fr) = self.frame(dirs, limbs, set) else {
+        let Some(fr) = self.frame(dirs) else {
             return 0.0;
         };
         let on = |i: Option<usize>| i.filter(|&i| active[i]);
-        let over = |v: f64, limit_deg: f64| (v - limit_deg.to_radians()).max(0.0).powi(2);
+        let lim = &self.limits;
         let mut cost = 0.0;
         for s in 0..2 {
             if let (Some(t), Some(k)) = (on(self.thigh[s]), on(self.shank[s])) {
                 let (t, k) = (dirs[t], dirs[k]);
                 // Signed knee flexion in the sagittal plane: positive when the foot goes back.
-                let flex = t.cross(k).dot(fr.left).atan2(t.dot(k));
-                cost += over(-flex, KNEE_HYPEREXTENSION_DEG);
+                let (y, x) = (t.cross(k).dot(fr.left), t.dot(k));
+                if lim.knee.atan2_may_pass(-y, x) {
+                    cost += over(-y.atan2(x), KNEE_HYPEREXTENSION_DEG);
+                }
             }
             if let Some(t) = on(self.thigh[s]) {
                 let t = dirs[t];
                 // Hip extension: 0 hanging down, positive when the thigh points back.
-                let ext = (-t.dot(fr.forward)).atan2(-t.dot(fr.up));
-                cost += over(ext, HIP_EXTENSION_DEG);
+                cost += lim.hip.past_atan2(-t.dot(fr.forward), -t.dot(fr.up));
             }
             if let Some(u) = on(self.upper_arm[s]) {
                 let u = dirs[u];
-                let back = (-u.dot(fr.forward)).clamp(-1.0, 1.0).asin();
-                cost += 0.5 * over(back, SHOULDER_EXTENSION_DEG);
+                cost += 0.5
+                    * lim
+                        .shoulder
+                        .past_asin((-u.dot(fr.forward)).clamp(-1.0, 1.0));
                 // Toward the midline only in front of the body: the arm cannot pass through it.
-                // Raised high, it may cross over the head.
-                if u.dot(fr.up) < ARM_OVERHEAD_DEG.to_radians().sin() {
+                // Raised high, it may cross over the head. (The forward part is never negative,
+                // so a limb that does not lean inward past the limit is within it.)
+                if u.dot(fr.up) < lim.overhead.sin {
                     let medial = if s == 0 { -fr.left } else { fr.left };
-                    let inward = u.dot(medial).clamp(-1.0, 1.0).asin();
-                    let ahead = u.dot(fr.forward).clamp(0.0, 1.0).asin();
-                    cost += 0.5 * over(inward - ahead, ARM_ADDUCTION_DEG);
+                    let x = u.dot(medial).clamp(-1.0, 1.0);
+                    if x >= lim.adduction.sin - WITHIN_MARGIN {
+                        let inward = x.asin();
+                        let ahead = u.dot(fr.forward).clamp(0.0, 1.0).asin();
+                        cost += 0.5 * over(inward - ahead, ARM_ADDUCTION_DEG);
+                    }
                 }
                 if let Some(f) = on(self.forearm[s]) {
                     let f = dirs[f];
-                    if (-u.dot(fr.up)) > ARM_DOWN_DEG.to_radians().cos() {
+                    if (-u.dot(fr.up)) > lim.arm_down.cos {
                         let perp = f - u * f.dot(u);
-                        let back = (-perp.dot(fr.forward)).clamp(-1.0, 1.0).asin();
-                        cost += 0.5 * over(back, ELBOW_BACK_DEG);
+                        cost += 0.5
+                            * lim
+                                .elbow_back
+                                .past_asin((-perp.dot(fr.forward)).clamp(-1.0, 1.0));
                     }
                 }
             }
@@ -320,10 +428,9 @@ impl BodyIndex {
         // The trunk bends forward far more than back: with the camera about level, lean is the
         // torso's tilt toward the horizontal forward direction.
         let fwd_h = fr.left.cross(DVec3::Y);
-        if fwd_h.length() > 0.3 && self.frame_limbs().iter().all(|&i| active[i]) {
+        if fwd_h.length() > 0.3 {
             let f = fwd_h.normalize();
-            let lean_back = (-fr.up.dot(f)).atan2(fr.up.dot(DVec3::Y));
-            cost += over(lean_back, TRUNK_EXTENSION_DEG);
+            cost += lim.trunk.past_atan2(-fr.up.dot(f), fr.up.dot(DVec3::Y));
         }
         // The legs' bends say where the actor faces, whatever the hip line says: a bent knee
         // points forward. The hip and shoulder lines stay near-perpendicular to that.
@@ -337,12 +444,11 @@ impl BodyIndex {
         if bend.length() > BEND_MIN {
             let f = bend.normalize();
             for (line, tol) in [
-                (self.hip_line, HIP_LINE_TOL_DEG),
-                (self.shoulder_line, SHOULDER_LINE_TOL_DEG),
+                (self.hip_line, lim.hip_line),
+                (self.shoulder_line, lim.shoulder_line),
             ] {
                 if let Some((i, _)) = line.filter(|l| active[l.0]) {
-                    let off = dirs[i].dot(f).abs().clamp(0.0, 1.0).asin();
-                    cost += over(off, tol);
+                    cost += tol.past_asin(dirs[i].dot(f).abs().clamp(0.0, 1.0));
                 }
             }
         }
@@ -351,7 +457,7 @@ impl BodyIndex {
             && active[h]
         {
             let c = (dirs[s] * fs).dot(dirs[h] * fh).clamp(-1.0, 1.0);
-            cost += over(c.acos(), TORSO_TWIST_DEG);
+            cost += lim.twist.past_acos(c);
         }
         PRIOR_WEIGHT * cost
     }
@@ -371,6 +477,46 @@ pub struct Frame {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_skipped_limit_check_costs_what_the_full_one_does() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let limits = [0.0, 8.0, 10.0, 20.0, 25.0, 35.0, 50.0, 65.0, 89.0];
+        for _ in 0..200_000 {
+            let l = Limit::new(limits[rng.random_range(0..limits.len())]);
+            let (y, x): (f64, f64) = (rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+            assert_eq!(
+                l.past_atan2(y, x).to_bits(),
+                over(y.atan2(x), l.deg).to_bits(),
+                "atan2({y}, {x}) at {}°",
+                l.deg
+            );
+            let c: f64 = rng.random_range(-1.0..=1.0);
+            assert_eq!(l.past_asin(c).to_bits(), over(c.asin(), l.deg).to_bits());
+            assert_eq!(l.past_acos(c).to_bits(), over(c.acos(), l.deg).to_bits());
+        }
+        // On the limits themselves and on the axes.
+        for deg in limits {
+            let l = Limit::new(deg);
+            for (y, x) in [
+                (l.sin, l.cos),
+                (0.0, -1.0),
+                (-0.0, -1.0),
+                (0.0, 1.0),
+                (1.0, 0.0),
+            ] {
+                assert_eq!(
+                    l.past_atan2(y, x).to_bits(),
+                    over(y.atan2(x), deg).to_bits()
+                );
+            }
+            for c in [l.sin, l.cos, -1.0, 1.0, 0.0] {
+                assert_eq!(l.past_asin(c).to_bits(), over(c.asin(), deg).to_bits());
+                assert_eq!(l.past_acos(c).to_bits(), over(c.acos(), deg).to_bits());
+            }
+        }
+    }
 
     #[test]
     fn roles_from_names() {

@@ -466,7 +466,6 @@ pub(crate) fn run(
                     &forced,
                     &index,
                     &limbs,
-                    set,
                     &active,
                     &states,
                     &still,
@@ -1193,7 +1192,6 @@ fn solve_signs(
     forced: &[Vec<Option<usize>>],
     index: &BodyIndex,
     limbs: &[SolverLimb],
-    set: &MarkerSet,
     active: &[bool],
     states: &[Vec<TrackState>],
     still: &[bool],
@@ -1222,7 +1220,6 @@ fn solve_signs(
                 current,
                 index,
                 limbs,
-                set,
                 active,
                 g,
             );
@@ -1265,7 +1262,7 @@ fn solve_signs(
             *u = if bad {
                 f64::INFINITY
             } else {
-                let mut c = index.prior_masked(&dirs, limbs, set, &masked);
+                let mut c = index.prior_masked(&dirs, &masked);
                 for (j, &i) in group.iter().enumerate() {
                     c += size_cost[t][i][(st >> j) & 1];
                 }
@@ -1663,7 +1660,6 @@ fn add_counter_swing(
     current: &[Vec<usize>],
     index: &BodyIndex,
     limbs: &[SolverLimb],
-    set: &MarkerSet,
     active: &[bool],
     ground: &Ground<'_>,
 ) {
@@ -1685,7 +1681,7 @@ fn add_counter_swing(
         for (q, d) in dirs.iter_mut().enumerate() {
             *d = cand[t][q][current[t][q]];
         }
-        let Some(frame) = index.frame(&dirs, limbs, set) else {
+        let Some(frame) = index.frame(&dirs) else {
             continue;
         };
         let speed = |q: usize, before: usize, after: usize| {
