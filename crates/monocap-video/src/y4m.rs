@@ -19,8 +19,8 @@ use crate::VideoError;
 use crate::field::FieldOrder;
 use crate::source::{Frame, FrameSource, Rational, VideoInfo};
 use crate::yuv::{Chroma, Matrix, Planes, Siting, rgb_to_planes};
-use monocap_core::RgbImage;
 use monocap_core::image::MAX_DIMENSION;
+use monocap_core::{LumaImage, RgbImage};
 use std::fs::File;
 use std::io::{BufRead, BufReader, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
@@ -291,6 +291,10 @@ pub struct Y4mReader {
     /// Where each frame's `FRAME` line starts (the last may be incomplete), for seeking.
     offsets: Vec<u64>,
     file_len: u64,
+    /// The frame's luma plane as read: moved into the frame it belongs to, so it is never
+    /// copied (a fresh buffer per frame, read into without being zeroed first).
+    luma: Vec<u8>,
+    /// The rest of the frame's picture data (chroma, alpha).
     buf: Vec<u8>,
     line: Vec<u8>,
 }
@@ -348,6 +352,7 @@ impl Y4mReader {
             field_order: header.field_order,
         };
         let frame_len = header.frame_bytes() as usize;
+        let luma_len = header.width as usize * header.height as usize;
         Ok(Self {
             path,
             reader,
@@ -356,7 +361,8 @@ impl Y4mReader {
             next_index: 0,
             offsets,
             file_len,
-            buf: vec![0; frame_len],
+            luma: Vec::new(),
+            buf: vec![0; frame_len.saturating_sub(luma_len)],
             line,
         })
     }
@@ -394,17 +400,26 @@ impl Y4mReader {
                 ),
             });
         }
+        let luma_len = self.header.width as usize * self.header.height as usize;
+        let expected = self.header.frame_bytes();
+        let truncated = |got: usize| VideoError::TruncatedFrame {
+            path: path.clone(),
+            index,
+            got: got as u64,
+            expected,
+        };
+        self.luma = Vec::with_capacity(luma_len);
+        (&mut self.reader)
+            .take(luma_len as u64)
+            .read_to_end(&mut self.luma)
+            .map_err(|e| VideoError::io(path, format!("read frame {index}"), e))?;
+        if self.luma.len() < luma_len {
+            return Err(truncated(self.luma.len()));
+        }
         let mut got = 0usize;
         while got < self.buf.len() {
             match self.reader.read(&mut self.buf[got..]) {
-                Ok(0) => {
-                    return Err(VideoError::TruncatedFrame {
-                        path: path.clone(),
-                        index,
-                        got: got as u64,
-                        expected: self.buf.len() as u64,
-                    });
-                }
+                Ok(0) => return Err(truncated(luma_len + got)),
                 Ok(n) => got += n,
                 Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
                 Err(e) => return Err(VideoError::io(path, format!("read frame {index}"), e)),
@@ -414,7 +429,8 @@ impl Y4mReader {
     }
 
     fn planes(&self) -> Planes<'_> {
-        Planes::packed(
+        Planes::packed_after_luma(
+            &self.luma,
             &self.buf,
             (self.header.width, self.header.height),
             self.header.chroma,
@@ -446,7 +462,9 @@ impl FrameSource for Y4mReader {
             message,
         };
         let image = planes.to_rgb_reusing(reuse).map_err(corrupt)?;
-        let luma = planes.luma().map_err(corrupt)?;
+        let (w, h) = (self.header.width, self.header.height);
+        let luma = LumaImage::from_vec(w, h, std::mem::take(&mut self.luma))
+            .map_err(|e| corrupt(e.to_string()))?;
         self.next_index += 1;
         Ok(Some(Frame {
             index,

@@ -232,15 +232,29 @@ impl<'a> Planes<'a> {
         full_range: bool,
         matrix: Matrix,
     ) -> Planes<'a> {
-        let ys = width as usize * height as usize;
+        let ys = (width as usize * height as usize).min(buf.len());
+        let (y, rest) = buf.split_at(ys);
+        Planes::packed_after_luma(y, rest, (width, height), chroma, full_range, matrix)
+    }
+
+    /// [`Planes::packed`] with the luma plane in a buffer of its own and the chroma planes
+    /// packed in `rest` (a reader that moves each frame's luma out without copying it).
+    pub fn packed_after_luma(
+        y: &'a [u8],
+        rest: &'a [u8],
+        (width, height): (u32, u32),
+        chroma: Chroma,
+        full_range: bool,
+        matrix: Matrix,
+    ) -> Planes<'a> {
         let (cw, ch) = chroma.plane_size(width, height);
         let cs = cw as usize * ch as usize;
-        let part = |a: usize, b: usize| buf.get(a..b.min(buf.len())).unwrap_or(&[]);
+        let part = |a: usize, b: usize| rest.get(a..b.min(rest.len())).unwrap_or(&[]);
         Planes {
-            y: part(0, ys),
+            y,
             y_stride: width as usize,
-            u: part(ys, ys + cs),
-            v: part(ys + cs, ys + 2 * cs),
+            u: part(0, cs),
+            v: part(cs, 2 * cs),
             c_stride: cw as usize,
             width,
             height,
