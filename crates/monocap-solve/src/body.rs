@@ -378,6 +378,18 @@ impl BodyIndex {
         let Some(fr) = self.frame(dirs) else {
             return 0.0;
         };
+        self.prior_in(dirs, active, &fr)
+    }
+
+    /// The limbs the body frame is computed from: while their directions stay, so does the
+    /// frame, and a caller trying other signs for other limbs can compute it once.
+    pub fn frame_limbs(&self) -> &[usize] {
+        &self.frame_limbs
+    }
+
+    /// [`BodyIndex::prior_masked`] in the body frame `fr` (the [`BodyIndex::frame`] of
+    /// `dirs`), for a caller that has checked that the frame limbs are active.
+    pub fn prior_in(&self, dirs: &[DVec3], active: &[bool], fr: &Frame) -> f64 {
         let on = |i: Option<usize>| i.filter(|&i| active[i]);
         let lim = &self.limits;
         let mut cost = 0.0;

@@ -1246,10 +1246,17 @@ fn solve_signs(
     let mut dirs: Vec<DVec3> = vec![DVec3::ZERO; limbs.len()];
     let mut unary = vec![vec![0.0; s]; n];
     let masked: Vec<bool> = active.to_vec();
+    // Where the group holds none of the limbs the body frame is computed from, the frame is
+    // the same for all of the group's states: computed once a frame.
+    let frame_limbs = index.frame_limbs();
+    let fixed_frame = frame_limbs
+        .iter()
+        .all(|&i| masked[i] && !group.contains(&i));
     for t in 0..n {
         for (i, d) in dirs.iter_mut().enumerate() {
             *d = cand[t][i][current[t][i]];
         }
+        let frame = fixed_frame.then(|| index.frame(&dirs));
         for (st, u) in unary[t].iter_mut().enumerate() {
             let mut bad = false;
             for (j, &i) in group.iter().enumerate() {
@@ -1262,7 +1269,11 @@ fn solve_signs(
             *u = if bad {
                 f64::INFINITY
             } else {
-                let mut c = index.prior_masked(&dirs, &masked);
+                let mut c = match &frame {
+                    Some(Some(fr)) => index.prior_in(&dirs, &masked, fr),
+                    Some(None) => 0.0,
+                    None => index.prior_masked(&dirs, &masked),
+                };
                 for (j, &i) in group.iter().enumerate() {
                     c += size_cost[t][i][(st >> j) & 1];
                 }
