@@ -2,7 +2,10 @@
 //! `cargo run --release -p monocap-solve --example tracked [-- SCENE...] [--no-floor] [--no-refine]
 //! [--no-size-cue] [--cutoff HZ | --no-smooth]` (default scenes: walk, walk2, hop, arms,
 //! occlusion; the tracks' smoothing as `SolveConfig::default()` unless given). `ROOTZ=1` adds
-//! the root's solved depth over the true one, every third frame.
+//! the root's solved depth over the true one, every third frame. `--render-seeds N` renders
+//! each scene N times with sensor noise (`--sensor-noise LEVELS`, default 3 of 255, for scenes
+//! rendered clean) and prints the mean of each figure and the MPJPE's range: one render's
+//! figure is one draw of the noise.
 #[path = "../tests/common/mod.rs"]
 mod common;
 fn main() {
@@ -16,6 +19,14 @@ fn main() {
         .and_then(|i| args.get(i + 1))
         .and_then(|v| v.parse().ok());
     let no_smooth = args.iter().any(|a| a == "--no-smooth");
+    let value = |k: &str| {
+        args.iter()
+            .position(|a| a == k)
+            .and_then(|i| args.get(i + 1))
+            .and_then(|v| v.parse::<f64>().ok())
+    };
+    let render_seeds = value("--render-seeds").map(|v| v as u64);
+    let sensor_noise = value("--sensor-noise").unwrap_or(3.0);
     println!(
         "| scene | frames | in-plane MAE ° | depth MAE ° | sign ok | dir median ° | dir p90 ° | MPJPE mm |"
     );
@@ -30,6 +41,39 @@ fn main() {
     } else {
         &named[..]
     } {
+        if let Some(seeds) = render_seeds {
+            let mut runs = Vec::new();
+            for seed in 1..=seeds {
+                let Some(scene) = common::scene_with(name, "full12", |c| {
+                    c.seed = seed;
+                    if c.noise_sigma == 0.0 {
+                        c.noise_sigma = sensor_noise;
+                    }
+                }) else {
+                    return;
+                };
+                let (tracks, lengths) = common::tracked(&scene);
+                let sol =
+                    monocap_solve::solve(&tracks, &scene.set, &lengths, &common::config(&scene))
+                        .expect("solve");
+                runs.push(common::evaluate(&scene, &sol, common::init_frames(&scene)));
+            }
+            let k = runs.len() as f64;
+            let mean = |f: fn(&common::Metrics) -> f64| runs.iter().map(f).sum::<f64>() / k;
+            let (lo, hi) = runs.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), m| {
+                (lo.min(m.mpjpe_mm), hi.max(m.mpjpe_mm))
+            });
+            println!(
+                "| {name} ({seeds} renders) | | {:.2} | {:.2} | {:.1} % | {:.2} | {:.2} | {:.1} ({lo:.1}–{hi:.1}) |",
+                mean(|m| m.in_plane_mae),
+                mean(|m| m.depth_mae),
+                100.0 * mean(|m| m.sign_ok),
+                mean(|m| m.dir_median),
+                mean(|m| m.dir_p90),
+                mean(|m| m.mpjpe_mm),
+            );
+            continue;
+        }
         let Some(scene) = common::scene(name, "full12", None) else {
             return;
         };
