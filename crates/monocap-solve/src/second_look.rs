@@ -116,7 +116,7 @@ pub(crate) fn second_look(
 
 /// The flips worth a re-solve: each thigh turned over each unexplained stretch (a run of at
 /// least [`RUN_MIN_FRAMES`] frames where one limb looks over [`RUN_EXCESS`] too long, summing
-/// to [`STRETCH_MIN_BADNESS`]) that no sign fix of the caller's touches; worst stretches
+/// to [`STRETCH_MIN_BADNESS`]) that no sign fix of a thigh by the caller touches; worst stretches
 /// first, at most [`MAX_LOOKS`].
 fn candidates(core: &Core, config: &SolveConfig) -> Vec<Flip> {
     let n = core.excess.len();
@@ -145,11 +145,12 @@ fn candidates(core: &Core, config: &SolveConfig) -> Vec<Flip> {
         .collect();
     let mut out: Vec<Flip> = Vec::new();
     for &(_, first, last) in &stretches {
-        // A person's sign fix anywhere in the stretch means it was looked at.
+        // A person's sign fix of a thigh in the stretch means its legs were looked at (a fix
+        // of an arm there says nothing about them).
         if config
             .forced_signs
             .iter()
-            .any(|f| f.first_frame <= last && first <= f.last_frame)
+            .any(|f| thighs.contains(&f.limb) && f.first_frame <= last && first <= f.last_frame)
         {
             continue;
         }

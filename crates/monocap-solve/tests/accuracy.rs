@@ -1173,4 +1173,24 @@ fn a_stand_solved_with_its_legs_mirrored_is_turned_on_a_second_look() {
             .iter()
             .any(|r| r.reason == monocap_solve::RunReason::Flipped)
     );
+    // A person's fix of an arm in the stretch says nothing about the legs: the second look
+    // still turns them (it used to stand down for a fix of any limb there, and a reviewer's
+    // flip of the hidden far forearm put the mirrored stand back: 56.3 → 137.3 mm).
+    let fore = sol
+        .limbs
+        .iter()
+        .position(|l| l.name == "r_elbow-r_hand")
+        .unwrap();
+    let arm = sol
+        .flip(fore, run.first_frame, run.last_frame)
+        .expect("flip");
+    for t in run.first_frame.max(70)..=run.last_frame {
+        assert_eq!(arm.signs[t][l_thigh], sol.signs[t][l_thigh], "frame {t}");
+        assert_eq!(arm.signs[t][fore], -sol.signs[t][fore], "frame {t}");
+    }
+    assert!(
+        arm.low_confidence_runs
+            .iter()
+            .any(|r| r.reason == monocap_solve::RunReason::Flipped && r.limb == l_thigh)
+    );
 }
