@@ -317,9 +317,11 @@ fn solve_section(s: &Solution) -> serde_json::Value {
                 "last_frame": r.last_frame, "reason": format!("{:?}", r.reason).to_lowercase(),
                 "min_confidence": r.min_confidence,
             });
-            if matches!(r.reason, RunReason::Sign | RunReason::Flipped) {
+            if matches!(r.reason, RunReason::Sign | RunReason::Flipped | RunReason::Tracking) {
                 // What a person pastes into a sign-fixes file (--signs) to flip the run (a
-                // flipped run: back to the first reading).
+                // flipped run: back to the first reading; a run with a hidden marker: its
+                // sign is as much a guess as the marker's place). A clamped run lies in the
+                // image plane, where both signs are the same.
                 run["flip"] = json!(signfix::flip_lines(s, r.limb, r.first_frame, r.last_frame));
             }
             run

@@ -1,9 +1,11 @@
 //! How much of the solver's error is its choice of depth signs (a development aid): solves each
 //! scene as it is, again with every limb's sign forced to the truth's, and once more as a
-//! person reviewing the low-confidence runs would (flip each listed sign run that is mostly
-//! wrong, one action each, re-solving after every flip), on synthetic tracks, and prints the
-//! three rows: `cargo run --release -p monocap-solve --example oracle -- [SCENE...]
-//! [--seeds 8] [--noise 0.2] [--only 1,3] [--tracked] [--view YAW,START]` (`--only` forces only those solver limbs, as the
+//! person reviewing the low-confidence runs would (flip each listed run that report.json gives
+//! flip lines for, a sign run or a run with a hidden marker, that is mostly wrong, one action
+//! each, re-solving after every flip; `--sign-runs-only` reviews the sign runs alone), on
+//! synthetic tracks, and prints the three rows: `cargo run --release -p monocap-solve --example
+//! oracle -- [SCENE...] [--seeds 8] [--noise 0.2] [--only 1,3] [--tracked] [--view YAW,START]
+//! [--sign-runs-only]` (`--only` forces only those solver limbs, as the
 //! debug example numbers them; `--tracked` solves the real tracker's tracks of one render instead of
 //! synthetic ones; `--view` films the scenes from the camera yaw YAW° with the motion from
 //! START s, as `examples/views` does; default scenes: walk, walk2, hop, arms, occlusion).
@@ -21,6 +23,7 @@ fn main() {
             .cloned()
     };
     let tracked = args.iter().any(|a| a == "--tracked");
+    let sign_only = args.iter().any(|a| a == "--sign-runs-only");
     let seeds: u64 = if tracked {
         1
     } else {
@@ -84,7 +87,7 @@ fn main() {
             let cfg = common::config(&sc);
             let sol = solve(&tracks, &sc.set, &lengths, &cfg).expect("solve");
             rows[0].push(common::evaluate(&sc, &sol, from));
-            let (reviewed, n) = review(&sc, sol.clone(), from);
+            let (reviewed, n) = review(&sc, sol.clone(), from, sign_only);
             flips += n;
             rows[2].push(common::evaluate(&sc, &reviewed, from));
             let mut forced = Vec::new();
@@ -141,7 +144,8 @@ fn true_sign(sc: &common::Scene, parent: usize, child: usize, t: usize) -> i8 {
     if c.length() <= other { 1 } else { -1 }
 }
 
-/// A person going through the listed sign runs: each run whose sign is wrong in most of its
+/// A person going through the listed runs that have flip lines (sign runs, and runs with a
+/// hidden marker unless `sign_only`): each run whose sign is wrong in most of its
 /// frames where the true limb is more than 10° out of the image plane gets flipped (one action,
 /// the solver re-solves), until no listed run is wrong or 40 flips. Returns the last solution
 /// and the flips made.
@@ -149,13 +153,14 @@ fn review(
     sc: &common::Scene,
     mut sol: monocap_solve::Solution,
     from: usize,
+    sign_only: bool,
 ) -> (monocap_solve::Solution, usize) {
     let mut done = Vec::new();
     for n in 0..40 {
         let wrong = sol.low_confidence_runs.iter().find(|r| {
-            if r.reason != monocap_solve::RunReason::Sign
-                || done.contains(&(r.limb, r.first_frame, r.last_frame))
-            {
+            let listed = r.reason == monocap_solve::RunReason::Sign
+                || (!sign_only && r.reason == monocap_solve::RunReason::Tracking);
+            if !listed || done.contains(&(r.limb, r.first_frame, r.last_frame)) {
                 return false;
             }
             let l = &sol.limbs[r.limb];
