@@ -254,7 +254,7 @@ pub fn summary_line(r: &Report, out: &std::path::Path) -> String {
 /// What to do about the depth-sign runs the solve was unsure of, if there are any.
 pub fn sign_runs_line(r: &Report, out: &std::path::Path) -> Option<String> {
     let runs = r.stages.get("solve")?["low_confidence_runs"].as_array()?;
-    let n = runs.iter().filter(|run| run["reason"] == "sign").count();
+    let n = runs_to_check(runs);
     (n > 0).then(|| {
         format!(
             "{n} depth-sign run(s) to check (report.json, stages.solve.low_confidence_runs): to flip one, add its \"flip\" lines to {} and re-run with --signs {}",
@@ -262,6 +262,12 @@ pub fn sign_runs_line(r: &Report, out: &std::path::Path) -> Option<String> {
             out.join("signs.csv").display()
         )
     })
+}
+
+/// The listed runs a person can flip: those report.json gives `flip` lines (a sign near a
+/// tie, a limb with a hidden marker, a second look's flip).
+fn runs_to_check(runs: &[serde_json::Value]) -> usize {
+    runs.iter().filter(|run| run.get("flip").is_some()).count()
 }
 
 /// Builds the pipeline configuration from the command line.
@@ -334,5 +340,21 @@ fn run_in_format(a: CaptureArgs, quiet: bool) -> Result<(), Failure> {
             }
             Err(failure(e))
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_run_with_flip_lines_is_counted_for_checking() {
+        let runs = serde_json::json!([
+            {"reason": "sign", "flip": ["l_hip-l_knee,30,43,away"]},
+            {"reason": "tracking", "flip": ["r_elbow-r_hand,41,88,away"]},
+            {"reason": "flipped", "flip": ["l_hip-l_knee,70,99,toward"]},
+            {"reason": "clamped"},
+        ]);
+        assert_eq!(runs_to_check(runs.as_array().unwrap()), 3);
     }
 }
