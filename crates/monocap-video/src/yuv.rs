@@ -467,9 +467,10 @@ impl<'a> Planes<'a> {
             let (pairs, tail) = dst.split_at_mut(w / 2 * 2);
             let (left, here, right) = (&sums[..cw], &sums[1..=cw], &sums[2..]);
             let taps = pairs.chunks_exact_mut(2).zip(left).zip(here).zip(right);
+            // The pair as one little-endian u16, which the compiler stores in vectors.
             let put = |px: &mut [u8], a: u16, b: u16| {
-                px[0] = ((a + 8) >> 4) as u8;
-                px[1] = ((b + 8) >> 4) as u8;
+                let v = ((a + 8) >> 4) | (((b + 8) >> 4) << 8);
+                px.copy_from_slice(&v.to_le_bytes());
             };
             match self.siting.across {
                 Pos::Mid => taps.for_each(|(((px, &l), &m), &rt)| put(px, 3 * m + l, 3 * m + rt)),
