@@ -164,8 +164,9 @@ pub const SHOULDER_LINE_TOL_DEG: f64 = 30.0;
 /// much as ten frames of a wrong-sign kink, so anatomy wins over smoothness.
 pub const PRIOR_WEIGHT: f64 = 1.0;
 
-/// Limb indices by role, for evaluating the priors on a vector of limb directions.
-#[derive(Clone, Debug, Default)]
+/// Limb indices by role, for evaluating the priors on a vector of limb directions. Built by
+/// [`BodyIndex::new`] only: the body-frame limbs and the limits are read once there.
+#[derive(Clone, Debug)]
 pub struct BodyIndex {
     /// Upper arm per side (0 = left, 1 = right).
     pub upper_arm: [Option<usize>; 2],
@@ -175,12 +176,12 @@ pub struct BodyIndex {
     pub thigh: [Option<usize>; 2],
     /// Shank per side.
     pub shank: [Option<usize>; 2],
-    /// The shoulder line (left → right or right → left; `flip` says which).
-    pub shoulder_line: Option<(usize, f64)>,
+    /// The shoulder line and its orientation factor (+1 when it runs left → right).
+    shoulder_line: Option<(usize, f64)>,
     /// The hip line and its orientation factor (+1 when it runs left → right).
-    pub hip_line: Option<(usize, f64)>,
+    hip_line: Option<(usize, f64)>,
     /// Torso segments (hip → shoulder) and which side each reaches.
-    pub torso: Vec<(usize, Option<bool>)>,
+    torso: Vec<(usize, Option<bool>)>,
     /// Per torso segment, +1 when it runs from its hip up to its shoulder, −1 the other way
     /// (read once from the names: the sign solve evaluates the prior for every candidate state
     /// of every frame).
@@ -204,7 +205,7 @@ const WITHIN_MARGIN: f64 = 1e-12;
 /// the priors for every candidate state of every frame, and most angles are well within their
 /// limits, where the inverse trigonometric function can be skipped. The costs are the same to
 /// the bit.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 struct Limit {
     deg: f64,
     sin: f64,
@@ -256,7 +257,7 @@ impl Limit {
 }
 
 /// The limits [`BodyIndex::prior_masked`] checks.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 struct Limits {
     knee: Limit,
     hip: Limit,
@@ -293,8 +294,16 @@ impl BodyIndex {
     /// Builds the index for a list of solver limbs.
     pub fn new(limbs: &[SolverLimb], set: &MarkerSet) -> BodyIndex {
         let mut b = BodyIndex {
+            upper_arm: [None; 2],
+            forearm: [None; 2],
+            thigh: [None; 2],
+            shank: [None; 2],
+            shoulder_line: None,
+            hip_line: None,
+            torso: Vec::new(),
+            torso_up: Vec::new(),
+            frame_limbs: Vec::new(),
             limits: Limits::new(),
-            ..BodyIndex::default()
         };
         let side = |l: bool| if l { 0 } else { 1 };
         for (i, l) in limbs.iter().enumerate() {
@@ -389,7 +398,7 @@ impl BodyIndex {
 
     /// [`BodyIndex::prior_masked`] in the body frame `fr` (the [`BodyIndex::frame`] of
     /// `dirs`), for a caller that has checked that the frame limbs are active.
-    pub fn prior_in(&self, dirs: &[DVec3], active: &[bool], fr: &Frame) -> f64 {
+    pub(crate) fn prior_in(&self, dirs: &[DVec3], active: &[bool], fr: &Frame) -> f64 {
         let on = |i: Option<usize>| i.filter(|&i| active[i]);
         let lim = &self.limits;
         let mut cost = 0.0;
@@ -508,26 +517,77 @@ mod tests {
             assert_eq!(l.past_asin(c).to_bits(), over(c.asin(), l.deg).to_bits());
             assert_eq!(l.past_acos(c).to_bits(), over(c.acos(), l.deg).to_bits());
         }
-        // On the limits themselves and on the axes.
+        // On the limits themselves, a few units in the last place either side, and the axes.
+        let near = |v: f64| {
+            let (mut lo, mut hi) = (v, v);
+            let mut out = vec![v];
+            for _ in 0..4 {
+                lo = lo.next_down();
+                hi = hi.next_up();
+                out.extend([lo, hi]);
+            }
+            out
+        };
         for deg in limits {
             let l = Limit::new(deg);
-            for (y, x) in [
-                (l.sin, l.cos),
+            let mut rays = vec![
                 (0.0, -1.0),
                 (-0.0, -1.0),
                 (0.0, 1.0),
                 (1.0, 0.0),
-            ] {
+                (-0.0, 0.0),
+            ];
+            for y in near(l.sin) {
+                rays.extend(near(l.cos).into_iter().map(|x| (y, x)));
+            }
+            for (y, x) in rays {
                 assert_eq!(
                     l.past_atan2(y, x).to_bits(),
                     over(y.atan2(x), deg).to_bits()
                 );
             }
-            for c in [l.sin, l.cos, -1.0, 1.0, 0.0] {
+            for c in [near(l.sin), near(l.cos), vec![-1.0, 1.0, 0.0, -0.0]].concat() {
+                let c = c.clamp(-1.0, 1.0);
                 assert_eq!(l.past_asin(c).to_bits(), over(c.asin(), deg).to_bits());
                 assert_eq!(l.past_acos(c).to_bits(), over(c.acos(), deg).to_bits());
             }
         }
+    }
+
+    #[test]
+    fn a_knee_bent_backward_past_its_limit_costs_and_one_bent_forward_does_not() {
+        // A left leg under a torso facing the camera (+z): the hip line runs left to right
+        // along −x, so the actor's left is +x and forward +z.
+        let set = MarkerSet::full12();
+        let m = |n: &str| set.find(n).unwrap();
+        let limb = |parent: &str, child: &str| SolverLimb {
+            parent: m(parent),
+            child: m(child),
+            length_px: 50.0,
+            role: role(parent, child),
+            set_limb: None,
+        };
+        let limbs = [
+            limb("l_hip", "l_knee"),
+            limb("l_knee", "l_foot"),
+            limb("l_hip", "r_hip"),
+            limb("l_hip", "l_shoulder"),
+        ];
+        let index = BodyIndex::new(&limbs, &set);
+        // The shank turned from straight down by `deg`, its foot going back (−z) for a bend.
+        let cost = |deg: f64| {
+            let (s, c) = f64::to_radians(deg).sin_cos();
+            let dirs = [-DVec3::Y, DVec3::new(0.0, -c, -s), -DVec3::X, DVec3::Y];
+            index.prior(&dirs)
+        };
+        assert_eq!(cost(20.0), 0.0);
+        assert_eq!(cost(-5.0), 0.0);
+        let past = (20.0 - KNEE_HYPEREXTENSION_DEG).to_radians().powi(2);
+        assert!(
+            (cost(-20.0) - PRIOR_WEIGHT * past).abs() < 1e-12,
+            "{}",
+            cost(-20.0)
+        );
     }
 
     #[test]
