@@ -116,8 +116,8 @@ pub(crate) fn second_look(
 
 /// The flips worth a re-solve: each thigh turned over each unexplained stretch (a run of at
 /// least [`RUN_MIN_FRAMES`] frames where one limb looks over [`RUN_EXCESS`] too long, summing
-/// to [`STRETCH_MIN_BADNESS`]) that no sign fix of a thigh by the caller touches; worst stretches
-/// first, at most [`MAX_LOOKS`].
+/// to [`STRETCH_MIN_BADNESS`]) where the caller fixed no leg's or hip line's sign; worst
+/// stretches first, at most [`MAX_LOOKS`].
 fn candidates(core: &Core, config: &SolveConfig) -> Vec<Flip> {
     let n = core.excess.len();
     let mut stretches: Vec<(f64, usize, usize)> = Vec::new();
@@ -143,14 +143,22 @@ fn candidates(core: &Core, config: &SolveConfig) -> Vec<Flip> {
     let thighs: Vec<usize> = (0..core.limbs.len())
         .filter(|&k| matches!(core.limbs[k].role, Role::Thigh { .. }))
         .collect();
+    // A person's sign fix of a leg (thigh or shank) or of the hip line in a stretch means the
+    // legs were looked at there; a fix of an arm or the torso says nothing about them.
+    let legs: Vec<usize> = (0..core.limbs.len())
+        .filter(|&k| {
+            matches!(
+                core.limbs[k].role,
+                Role::Thigh { .. } | Role::Shank { .. } | Role::HipLine
+            )
+        })
+        .collect();
     let mut out: Vec<Flip> = Vec::new();
     for &(_, first, last) in &stretches {
-        // A person's sign fix of a thigh in the stretch means its legs were looked at (a fix
-        // of an arm there says nothing about them).
         if config
             .forced_signs
             .iter()
-            .any(|f| thighs.contains(&f.limb) && f.first_frame <= last && first <= f.last_frame)
+            .any(|f| legs.contains(&f.limb) && f.first_frame <= last && first <= f.last_frame)
         {
             continue;
         }
