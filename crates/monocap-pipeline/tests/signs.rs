@@ -53,15 +53,19 @@ fn the_listed_sign_runs_flip_with_their_own_lines() {
     let sign_runs: Vec<&serde_json::Value> =
         runs.iter().filter(|r| r["reason"] == "sign").collect();
     assert!(!sign_runs.is_empty(), "no sign run listed: {runs:?}");
-    // Every sign run, and every run of a limb with a hidden marker, carries its flip lines,
-    // for its own limb and frames; a clamped run (in the image plane) does not.
+    // Every sign run, every run of a limb with a hidden marker and every second look's flip
+    // carries its flip lines, for its own limb and frames; a clamped run (in the image plane)
+    // does not.
     assert!(
         runs.iter().any(|r| r["reason"] == "tracking"),
         "the far side's hidden markers list no run: {runs:?}"
     );
     for run in &runs {
         let lines = run["flip"].as_array();
-        if run["reason"] != "sign" && run["reason"] != "tracking" {
+        if !["sign", "tracking", "flipped"]
+            .iter()
+            .any(|r| run["reason"] == *r)
+        {
             assert!(lines.is_none(), "{run}");
             continue;
         }

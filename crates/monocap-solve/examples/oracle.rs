@@ -1,7 +1,7 @@
 //! How much of the solver's error is its choice of depth signs (a development aid): solves each
 //! scene as it is, again with every limb's sign forced to the truth's, and once more as a
-//! person reviewing the low-confidence runs would (flip each listed run that report.json gives
-//! flip lines for, a sign run or a run with a hidden marker, that is mostly wrong, one action
+//! person reviewing the low-confidence runs would (flip each listed sign run or run with a
+//! hidden marker, as report.json gives flip lines for, that is mostly wrong, one action
 //! each, re-solving after every flip; `--sign-runs-only` reviews the sign runs alone), on
 //! synthetic tracks, and prints the three rows: `cargo run --release -p monocap-solve --example
 //! oracle -- [SCENE...] [--seeds 8] [--noise 0.2] [--only 1,3] [--tracked] [--view YAW,START]

@@ -25,7 +25,20 @@ fn main() {
             .and_then(|i| args.get(i + 1))
             .and_then(|v| v.parse::<f64>().ok())
     };
-    let render_seeds = value("--render-seeds").map(|v| v as u64);
+    let render_seeds = value("--render-seeds").map(|v| v.round().max(1.0) as u64);
+    // The solve's configuration for a scene, with the flags above.
+    let configure = |scene: &common::Scene| {
+        let mut cfg = common::config(scene);
+        cfg.floor_contact = !no_floor;
+        cfg.refine = !no_refine;
+        cfg.size_cue = !no_size;
+        if no_smooth {
+            cfg.smoothing = monocap_solve::Smoothing::Off;
+        } else if let Some(c) = cutoff {
+            cfg.smoothing = monocap_solve::Smoothing::Butterworth { cutoff_hz: c };
+        }
+        cfg
+    };
     let sensor_noise = value("--sensor-noise").unwrap_or(3.0);
     println!(
         "| scene | frames | in-plane MAE ° | depth MAE ° | sign ok | dir median ° | dir p90 ° | MPJPE mm |"
@@ -53,9 +66,8 @@ fn main() {
                     return;
                 };
                 let (tracks, lengths) = common::tracked(&scene);
-                let sol =
-                    monocap_solve::solve(&tracks, &scene.set, &lengths, &common::config(&scene))
-                        .expect("solve");
+                let sol = monocap_solve::solve(&tracks, &scene.set, &lengths, &configure(&scene))
+                    .expect("solve");
                 runs.push(common::evaluate(&scene, &sol, common::init_frames(&scene)));
             }
             let k = runs.len() as f64;
@@ -78,15 +90,7 @@ fn main() {
             return;
         };
         let (tracks, lengths) = common::tracked(&scene);
-        let mut cfg = common::config(&scene);
-        cfg.floor_contact = !no_floor;
-        cfg.refine = !no_refine;
-        cfg.size_cue = !no_size;
-        if no_smooth {
-            cfg.smoothing = monocap_solve::Smoothing::Off;
-        } else if let Some(c) = cutoff {
-            cfg.smoothing = monocap_solve::Smoothing::Butterworth { cutoff_hz: c };
-        }
+        let cfg = configure(&scene);
         let sol = monocap_solve::solve(&tracks, &scene.set, &lengths, &cfg).expect("solve");
         let m = common::evaluate(&scene, &sol, common::init_frames(&scene));
         println!("| {name} | {} | {} |", tracks.frames.len(), m.cells());

@@ -3,7 +3,8 @@
 //! GUI, the way a corrections file pins markers. `sign` is `toward` or `away`: which of the two
 //! places the child's ray allows at the limb's length from its parent, the nearer to the camera
 //! or the farther ([`Solution::signs`]' +1 / −1; away from the image centre, near the image
-//! plane, both can be nearer than the parent). The solve lists each sign run with the lines that
+//! plane, both can be nearer than the parent). report.json lists each run a person may flip (a
+//! sign near a tie, a limb with a hidden marker, a second look's flip) with the lines that
 //! flip it ([`flip_lines`]); the file names limbs as the solution does (`parent-child` marker
 //! names), so it survives re-tracking and does not depend on indices. Lines pasted from
 //! report.json's `flip` arrays (quoted, with a trailing comma) are read as they are.

@@ -251,13 +251,13 @@ pub fn summary_line(r: &Report, out: &std::path::Path) -> String {
     )
 }
 
-/// What to do about the depth-sign runs the solve was unsure of, if there are any.
+/// What to do about the depth-sign runs a person may want to flip, if there are any.
 pub fn sign_runs_line(r: &Report, out: &std::path::Path) -> Option<String> {
     let runs = r.stages.get("solve")?["low_confidence_runs"].as_array()?;
     let n = runs_to_check(runs);
     (n > 0).then(|| {
         format!(
-            "{n} depth-sign run(s) to check (report.json, stages.solve.low_confidence_runs): to flip one, add its \"flip\" lines to {} and re-run with --signs {}",
+            "{n} depth-sign run(s) to check, near a tie, under a hidden marker or turned on a second look (report.json, stages.solve.low_confidence_runs): to flip one, add its \"flip\" lines to {} and re-run with --signs {}",
             out.join("signs.csv").display(),
             out.join("signs.csv").display()
         )
