@@ -1128,11 +1128,8 @@ fn a_stand_solved_with_its_legs_mirrored_is_turned_on_a_second_look() {
     assert!(seen.windows(2).all(|w| w[0] <= w[1]), "{seen:?}");
     assert!(seen.iter().any(|&f| f > share && f < 1.0), "{seen:?}");
     assert_eq!(seen.last(), Some(&1.0));
-    let l_thigh = sol
-        .limbs
-        .iter()
-        .position(|l| l.name == "l_hip-l_knee")
-        .unwrap();
+    let limb = |name: &str| sol.limbs.iter().position(|l| l.name == name).unwrap();
+    let l_thigh = limb("l_hip-l_knee");
     let run = sol
         .low_confidence_runs
         .iter()
@@ -1176,11 +1173,7 @@ fn a_stand_solved_with_its_legs_mirrored_is_turned_on_a_second_look() {
     // A person's fix of an arm in the stretch says nothing about the legs: the second look
     // still turns them (it used to stand down for a fix of any limb there, and a reviewer's
     // flip of the hidden far forearm put the mirrored stand back: 56.3 → 137.3 mm).
-    let fore = sol
-        .limbs
-        .iter()
-        .position(|l| l.name == "r_elbow-r_hand")
-        .unwrap();
+    let fore = limb("r_elbow-r_hand");
     let arm = sol
         .flip(fore, run.first_frame, run.last_frame)
         .expect("flip");

@@ -67,6 +67,11 @@ pub struct Y4mHeader {
 }
 
 impl Y4mHeader {
+    /// Bytes of the luma plane, which comes first in every frame.
+    pub fn luma_bytes(&self) -> usize {
+        self.width as usize * self.height as usize
+    }
+
     /// Bytes of picture data per frame (without the `FRAME` line).
     pub fn frame_bytes(&self) -> u64 {
         let base = self.chroma.frame_bytes(self.width, self.height);
@@ -352,7 +357,7 @@ impl Y4mReader {
             field_order: header.field_order,
         };
         let frame_len = header.frame_bytes() as usize;
-        let luma_len = header.width as usize * header.height as usize;
+        let luma_len = header.luma_bytes();
         Ok(Self {
             path,
             reader,
@@ -400,7 +405,7 @@ impl Y4mReader {
                 ),
             });
         }
-        let luma_len = self.header.width as usize * self.header.height as usize;
+        let luma_len = self.header.luma_bytes();
         let expected = self.header.frame_bytes();
         let truncated = |got: usize| VideoError::TruncatedFrame {
             path: path.clone(),
